@@ -1,0 +1,57 @@
+"""Goal-candidate sampling configuration (stored in checkpoints and ``model.json``)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any, Literal
+
+from densetnt_rt.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class GoalConfig:
+    """Where goal candidates go.
+
+    dense: every ``spacing_m`` on a grid aligned with the target frame, kept where it lies on a lane's surface
+    (within half the lane width of the centreline, plus ``spacing_m * sqrt(2) / 2`` so that every point of the
+    surface is within that distance of a candidate), in driveways/parking areas, on crosswalks when
+    ``include_crosswalks``, and within ``free_space_radius_m`` of the target (pedestrians walk off the lanes).
+    sparse (TNT): points on lane centrelines every ``sparse_spacing_m``.
+    A target with no candidate in its submap gets the fallback: grid points within ``fallback_radius_m`` of its
+    constant-velocity path over ``fallback_horizon_s``.
+    """
+
+    mode: Literal["dense", "sparse"] = "dense"
+    spacing_m: float = 1.0
+    sparse_spacing_m: float = 3.0
+    include_driveways: bool = True
+    include_crosswalks: bool = False
+    free_space_radius_m: float = 0.0
+    fallback_radius_m: float = 15.0
+    fallback_horizon_s: float = 8.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("dense", "sparse"):
+            raise ConfigError(f"goals: mode must be 'dense' or 'sparse', got {self.mode!r}")
+        if self.spacing_m <= 0 or self.sparse_spacing_m <= 0 or self.fallback_radius_m <= 0:
+            raise ConfigError("goals: spacings and fallback_radius_m must be positive")
+
+    @classmethod
+    def for_agent_type(cls, agent_type: str, **overrides: Any) -> "GoalConfig":
+        """Defaults per agent type: pedestrians also get crosswalks and a 15 m free-space disk."""
+        base = cls()
+        if agent_type == "pedestrian":
+            base = replace(base, include_crosswalks=True, free_space_radius_m=15.0)
+        elif agent_type == "cyclist":
+            base = replace(base, free_space_radius_m=5.0)
+        return replace(base, **overrides)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "GoalConfig":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ConfigError(f"goals: unknown keys {sorted(unknown)}")
+        return cls(**d)

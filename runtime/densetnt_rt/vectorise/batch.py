@@ -1,0 +1,55 @@
+"""The vectoriser's output: padded arrays in exactly the layout the encoder graph takes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from densetnt_rt.vectorise.frame import TargetFrame
+
+
+@dataclass(frozen=True)
+class VectorBatch:
+    """B targets of one scene.
+
+    vectors: (B, P, V, F) float32 (layout in :mod:`densetnt_rt.vectorise.features`);
+    vector_mask: (B, P, V) bool, True for real vectors; polyline_mask: (B, P) bool, True for real polylines.
+    Polyline 0 of every row is the target's own history; polylines 1..num_agents-1 are other agents, the
+    rest are map segments. num_agents: (B,) int64. frames: the B target frames (to go back to the world).
+    """
+
+    vectors: np.ndarray
+    vector_mask: np.ndarray
+    polyline_mask: np.ndarray
+    num_agents: np.ndarray
+    frames: tuple[TargetFrame, ...]
+    target_ids: tuple[str, ...]
+
+    @property
+    def size(self) -> int:
+        return int(self.vectors.shape[0])
+
+    def row(self, b: int) -> "VectorBatch":
+        """Target ``b`` alone, trimmed to its own polylines: (1, P_b, V, F)."""
+        p = int(self.polyline_mask[b].sum())
+        return VectorBatch(
+            vectors=self.vectors[b : b + 1, :p],
+            vector_mask=self.vector_mask[b : b + 1, :p],
+            polyline_mask=self.polyline_mask[b : b + 1, :p],
+            num_agents=self.num_agents[b : b + 1],
+            frames=(self.frames[b],),
+            target_ids=(self.target_ids[b],),
+        )
+
+
+def stack_rows(rows: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pad per-target (P_b, V, F) vectors and (P_b, V) masks to one (B, P, V, F) batch plus polyline mask."""
+    p_max = max(1, max(v.shape[0] for v, _ in rows))
+    v_dim, f_dim = rows[0][0].shape[1:]
+    vectors = np.zeros((len(rows), p_max, v_dim, f_dim), dtype=np.float32)
+    vmask = np.zeros((len(rows), p_max, v_dim), dtype=bool)
+    for b, (v, m) in enumerate(rows):
+        vectors[b, : len(v)] = v
+        vmask[b, : len(m)] = m
+    return vectors, vmask, vmask.any(axis=2)

@@ -1,0 +1,52 @@
+"""Vectoriser configuration (stored in every checkpoint and in ``model.json``)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from densetnt_rt.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class VectoriserConfig:
+    """How a scene becomes polylines in the target frame.
+
+    The submap is the circle of ``radius_m`` centred ``center_ahead_m`` in front of the target (paper: 80 m at
+    (0, 30 m)). Lanes and other map polylines are resampled every ``point_spacing_m`` and cut into segments of
+    ``points_per_segment`` points that share their end points, so a segment has ``points_per_segment - 1``
+    vectors. Agents keep their last ``history_steps`` observed states.
+    """
+
+    radius_m: float = 80.0
+    center_ahead_m: float = 30.0
+    history_steps: int = 11
+    point_spacing_m: float = 1.0
+    points_per_segment: int = 10
+    include_road_edges: bool = True
+    include_road_lines: bool = True
+    include_crosswalks: bool = True
+
+    def __post_init__(self) -> None:
+        if self.radius_m <= 0 or self.point_spacing_m <= 0:
+            raise ConfigError("vectoriser: radius_m and point_spacing_m must be positive")
+        if self.history_steps < 1:
+            raise ConfigError("vectoriser: history_steps must be >= 1")
+        if self.points_per_segment < 2:
+            raise ConfigError("vectoriser: points_per_segment must be >= 2")
+
+    @property
+    def max_vectors(self) -> int:
+        """V: vectors per polyline (an agent has history_steps - 1, a map segment points_per_segment - 1)."""
+        return max(self.history_steps - 1, self.points_per_segment - 1, 1)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "VectoriserConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ConfigError(f"vectoriser: unknown keys {sorted(unknown)}")
+        return cls(**d)

@@ -1,0 +1,37 @@
+"""The target-centric frame: origin at the target's current position, its heading along +y."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TargetFrame:
+    """origin: (2,) float64 world position; heading_rad: the target's heading in the world frame."""
+
+    origin: np.ndarray
+    heading_rad: float
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(2, 2) float64 R with local = R @ (world - origin); R rotates the heading onto +y."""
+        a = np.pi / 2 - self.heading_rad
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s], [s, c]])
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        """(..., 2) world points -> (..., 2) float64 local points."""
+        return (np.asarray(points, dtype=np.float64) - self.origin) @ self.rotation.T
+
+    def dir_to_local(self, vectors: np.ndarray) -> np.ndarray:
+        """(..., 2) world directions (velocities) -> (..., 2) local directions."""
+        return np.asarray(vectors, dtype=np.float64) @ self.rotation.T
+
+    def to_world(self, points: np.ndarray) -> np.ndarray:
+        """(..., 2) local points -> (..., 2) float64 world points."""
+        return np.asarray(points, dtype=np.float64) @ self.rotation + self.origin
+
+    def heading_to_local(self, heading_rad: np.ndarray) -> np.ndarray:
+        return np.asarray(heading_rad) + (np.pi / 2 - self.heading_rad)

@@ -1,0 +1,123 @@
+"""Scene-level work shared by every target of a scene: map resampling, segmenting, attributes, histories."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from densetnt_rt.scene.model import AGENT_TYPES, LANE_TYPES, Scene
+from densetnt_rt.vectorise import features as F
+from densetnt_rt.vectorise.config import VectoriserConfig
+from densetnt_rt.vectorise.polylines import cut_segments, resample_polylines
+
+DEFAULT_LANE_WIDTH_M = {"vehicle": 3.7, "bus": 3.7, "bike": 1.8}
+
+
+@dataclass(frozen=True)
+class PreparedScene:
+    """World-frame arrays computed once per scene.
+
+    seg_points: (S, Q, 2) float64 map segment points (Q = points_per_segment), seg_mask: (S, Q) bool,
+    seg_attr: (S, F) float32 static features of each segment (kind, lane type, signal, ...),
+    lane_points: (M, 2) float64 every resampled lane centreline point, lane_owner: (M,) int64 lane index,
+    lane_width_m: (num_lanes,) float64, hist: (A, H, 6) float64 last H observed states of every agent,
+    agent_attr: (A, F) float32 static agent features, agent_ids: track ids of the A agents.
+    """
+
+    scene: Scene
+    config: VectoriserConfig
+    seg_points: np.ndarray
+    seg_mask: np.ndarray
+    seg_attr: np.ndarray
+    lane_points: np.ndarray
+    lane_owner: np.ndarray
+    lane_width_m: np.ndarray
+    hist: np.ndarray
+    agent_attr: np.ndarray
+    agent_ids: tuple[str, ...]
+
+
+def prepare_scene(scene: Scene, config: VectoriserConfig) -> PreparedScene:
+    """Do every target-independent step of vectorisation. Reads only observed states."""
+    lanes = scene.map.lanes
+    lane_pts, lane_owner = resample_polylines([l.centerline for l in lanes], config.point_spacing_m)
+    polys, attrs = [lane_pts], [_lane_attrs(scene)]
+    owners = [lane_owner]
+    for kind, items, closed in _other_polylines(scene, config):
+        pts, own = resample_polylines([_close(p) if closed else p for p in items], config.point_spacing_m)
+        a = np.zeros((len(items), F.NUM_FEATURES), dtype=np.float32)
+        a[:, F.KIND + F.KINDS.index(kind)] = 1.0
+        polys.append(pts)
+        owners.append(own + sum(len(x) for x in attrs))
+        attrs.append(a)
+    all_pts = np.concatenate(polys)
+    all_owner = np.concatenate(owners)
+    all_attr = np.concatenate(attrs)
+    idx, mask, seg_owner = cut_segments(all_owner, config.points_per_segment)
+    widths = np.array(
+        [l.width_m if l.width_m is not None else DEFAULT_LANE_WIDTH_M[l.type] for l in lanes], dtype=np.float64
+    )
+    hist, agent_attr, agent_ids = _agents(scene, config)
+    return PreparedScene(
+        scene=scene,
+        config=config,
+        seg_points=all_pts[idx],
+        seg_mask=mask,
+        seg_attr=all_attr[seg_owner],
+        lane_points=lane_pts,
+        lane_owner=lane_owner,
+        lane_width_m=widths,
+        hist=hist,
+        agent_attr=agent_attr,
+        agent_ids=agent_ids,
+    )
+
+
+def _close(points: np.ndarray) -> np.ndarray:
+    return np.concatenate([points, points[:1]])
+
+
+def _other_polylines(scene: Scene, config: VectoriserConfig):
+    m = scene.map
+    if config.include_road_edges:
+        yield "road_edge", [p.points for p in m.road_edges], False
+    if config.include_road_lines:
+        yield "road_line", [p.points for p in m.road_lines], False
+    if config.include_crosswalks:
+        yield "crosswalk", [p.points for p in m.crosswalks], True
+
+
+def _lane_attrs(scene: Scene) -> np.ndarray:
+    """(num_lanes, F) float32 static lane features."""
+    lanes = scene.map.lanes
+    a = np.zeros((len(lanes), F.NUM_FEATURES), dtype=np.float32)
+    a[:, F.KIND + F.KINDS.index("lane")] = 1.0
+    signal = {s.lane: F.SIGNAL_CLASS.get(s.state) for s in scene.signals}
+    stop = {lane_id for s in scene.map.stop_signs for lane_id in s.lanes}
+    for i, lane in enumerate(lanes):
+        a[i, F.LANE_TYPE + LANE_TYPES.index(lane.type)] = 1.0
+        a[i, F.IS_INTERSECTION] = float(lane.is_intersection)
+        cls = signal.get(lane.id)
+        if cls is not None:
+            a[i, F.SIGNAL + cls] = 1.0
+        a[i, F.STOP_SIGN] = float(lane.id in stop)
+    return a
+
+
+def _agents(scene: Scene, config: VectoriserConfig) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """Histories (A, H, 6) of the agents with at least one valid observed state, and their static features."""
+    h, c = config.history_steps, scene.current_index
+    lo = max(0, c - h + 1)
+    kept = [t for t in scene.tracks if t.valid[lo : c + 1].any()]
+    hist = np.zeros((len(kept), h, 6))
+    for i, t in enumerate(kept):
+        window = t.states[lo : c + 1]
+        hist[i, h - len(window) :] = window
+    attr = np.zeros((len(kept), F.NUM_FEATURES), dtype=np.float32)
+    attr[:, F.KIND + F.KINDS.index("agent")] = 1.0
+    for i, t in enumerate(kept):
+        attr[i, F.AGENT_TYPE + AGENT_TYPES.index(t.type)] = 1.0
+        attr[i, F.IS_SDC] = float(t.id == scene.sdc)
+        attr[i, F.SIZE] = (t.length_m, t.width_m)
+    return hist, attr, tuple(t.id for t in kept)

@@ -1,0 +1,111 @@
+"""Scene -> target-centric polylines: crop to the submap, rotate, emit vectors. One implementation, used by
+training, evaluation, export checks, benchmarks and the runtime."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from densetnt_rt.scene.model import HEADING, VALID, VX, Scene
+from densetnt_rt.vectorise import features as F
+from densetnt_rt.vectorise.batch import VectorBatch, stack_rows
+from densetnt_rt.vectorise.config import VectoriserConfig
+from densetnt_rt.vectorise.frame import TargetFrame
+from densetnt_rt.vectorise.prepared import PreparedScene, prepare_scene
+
+
+def vectorise_scene(
+    scene: Scene, config: VectoriserConfig, target_ids: Sequence[str] | None = None
+) -> tuple[VectorBatch, PreparedScene]:
+    """Vectorise several targets of one scene, sharing the scene-level work. Defaults to ``scene.targets``."""
+    prepared = prepare_scene(scene, config)
+    return vectorise_targets(prepared, scene.targets if target_ids is None else target_ids), prepared
+
+
+def target_frame(prepared: PreparedScene, target_id: str) -> TargetFrame:
+    i = prepared.agent_ids.index(target_id)
+    now = prepared.hist[i, -1]
+    if now[VALID] < 0.5:
+        raise ValueError(f"target {target_id!r} has no valid state at the current step")
+    return TargetFrame(origin=now[:2].copy(), heading_rad=float(now[HEADING]))
+
+
+def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> VectorBatch:
+    """(B, P, V, F) polylines for each target (see :class:`VectorBatch`)."""
+    rows, frames, n_agents = [], [], []
+    agent_vec, agent_vmask = None, None
+    for tid in target_ids:
+        frame = target_frame(prepared, tid)
+        av, am, keep = _agent_vectors(prepared, frame, tid)
+        sv, sm = _map_vectors(prepared, frame)
+        rows.append((np.concatenate([av, sv]), np.concatenate([am, sm])))
+        frames.append(frame)
+        n_agents.append(len(av))
+    vectors, vmask, pmask = stack_rows(rows)
+    return VectorBatch(vectors, vmask, pmask, np.array(n_agents, dtype=np.int64), tuple(frames), tuple(target_ids))
+
+
+def in_submap(local: np.ndarray, config: VectoriserConfig) -> np.ndarray:
+    """(..., 2) local points -> (...) bool, inside the submap circle."""
+    d = local - np.array([0.0, config.center_ahead_m])
+    return (d * d).sum(-1) <= config.radius_m**2
+
+
+def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
+    """(A_b, V, F) vectors and (A_b, V) mask of the agents inside the submap, the target first."""
+    cfg, hist = prepared.config, prepared.hist
+    a_count, h = hist.shape[:2]
+    v_dim = cfg.max_vectors
+    valid = hist[:, :, VALID] > 0.5
+    local = frame.to_local(hist[:, :, :2])  # (A, H, 2)
+    vel = frame.dir_to_local(hist[:, :, VX : VX + 2])
+    order = np.argsort(~valid, axis=1, kind="stable")  # valid steps first, in time order
+    count = valid.sum(1)
+    n_vec = max(h - 1, 1)
+    s_idx = order[:, :n_vec]
+    e_idx = order[:, 1 : n_vec + 1] if h > 1 else order[:, :1]
+    vmask = np.arange(n_vec)[None, :] < (count - 1)[:, None]
+    single = count == 1  # one observation: a zero-length vector at that point
+    e_idx = np.where(single[:, None] & (np.arange(n_vec) == 0)[None, :], s_idx, e_idx)
+    vmask[single, 0] = True
+    take = lambda arr, idx: np.take_along_axis(arr, idx[:, :, None], axis=1)  # noqa: E731
+    out = np.zeros((a_count, v_dim, F.NUM_FEATURES), dtype=np.float32)
+    out[:] = prepared.agent_attr[:, None, :]
+    out[:, :n_vec, F.START] = take(local, s_idx)
+    out[:, :n_vec, F.END] = take(local, e_idx)
+    t_s = (np.arange(h) - (h - 1)) * prepared.scene.dt_s
+    out[:, :n_vec, F.T_START] = t_s[s_idx]
+    out[:, :n_vec, F.T_END] = t_s[e_idx]
+    out[:, :n_vec, F.VEL] = take(vel, e_idx)
+    out[:, :, F.POSITION] = np.arange(v_dim) / v_dim
+    mask = np.zeros((a_count, v_dim), dtype=bool)
+    mask[:, :n_vec] = vmask
+    out[~mask] = 0.0
+    last = local[np.arange(a_count), np.where(count > 0, order[np.arange(a_count), count - 1], 0)]
+    ti = prepared.agent_ids.index(target_id)
+    keep = (count > 0) & in_submap(last, cfg)
+    keep[ti] = False
+    idx = np.concatenate([[ti], np.flatnonzero(keep)])
+    out = out[idx]
+    out[0, mask[ti], F.IS_TARGET] = 1.0
+    return out, mask[idx], idx
+
+
+def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
+    """(S_b, V, F) vectors and (S_b, V) mask of the map segments with a point inside the submap."""
+    cfg = prepared.config
+    local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
+    keep = (in_submap(local, cfg) & prepared.seg_mask).any(axis=1)
+    local, pmask, attr = local[keep], prepared.seg_mask[keep], prepared.seg_attr[keep]
+    q = local.shape[1]
+    v_dim = cfg.max_vectors
+    out = np.zeros((len(local), v_dim, F.NUM_FEATURES), dtype=np.float32)
+    out[:] = attr[:, None, :]
+    out[:, : q - 1, F.START] = local[:, :-1]
+    out[:, : q - 1, F.END] = local[:, 1:]
+    out[:, :, F.POSITION] = np.arange(v_dim) / v_dim
+    mask = np.zeros((len(local), v_dim), dtype=bool)
+    mask[:, : q - 1] = pmask[:, 1:]
+    out[~mask] = 0.0
+    return out, mask

@@ -5,25 +5,36 @@ from __future__ import annotations
 import numpy as np
 
 
+def _disk_offsets(r: float) -> np.ndarray:
+    """(W, 2) int64 integer offsets within radius ``r`` (in cells)."""
+    n = int(np.ceil(r))
+    o = np.stack(np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij"), -1).reshape(-1, 2)
+    return o[(o * o).sum(1) <= r * r]
+
+
 def grid_near_segments(a: np.ndarray, b: np.ndarray, reach_m: np.ndarray, spacing_m: float) -> np.ndarray:
     """Grid cells (multiples of ``spacing_m``) within ``reach_m`` of at least one segment a->b.
 
     a, b: (S, 2) float64 segment ends; reach_m: (S,) float64. Returns (N, 2) int64 cell indices, not unique.
+    Each segment tests only the cells of a disk around its midpoint that can reach it.
     """
     if len(a) == 0:
         return np.zeros((0, 2), dtype=np.int64)
     half = 0.5 * np.linalg.norm(b - a, axis=1)
-    r = int(np.ceil((reach_m.max() + half.max()) / spacing_m)) + 1
-    offsets = np.stack(np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij"), -1).reshape(-1, 2)
+    offsets = _disk_offsets((reach_m.max() + half.max()) / spacing_m + np.sqrt(0.5))
     centre = np.round(0.5 * (a + b) / spacing_m).astype(np.int64)  # (S, 2)
-    cells = centre[:, None, :] + offsets[None, :, :]  # (S, W, 2)
-    p = cells * spacing_m
-    ab = b - a
-    denom = np.maximum((ab * ab).sum(1), 1e-12)
-    t = np.clip(((p - a[:, None]) * ab[:, None]).sum(-1) / denom[:, None], 0.0, 1.0)
-    d = p - (a[:, None] + t[..., None] * ab[:, None])
-    near = (d * d).sum(-1) <= (reach_m**2)[:, None]
-    return cells[near]
+    cx = centre[:, 0:1] + offsets[None, :, 0]  # (S, W)
+    cy = centre[:, 1:2] + offsets[None, :, 1]
+    f32 = np.float32
+    ax, ay = a[:, 0:1].astype(f32), a[:, 1:2].astype(f32)
+    abx, aby = (b[:, 0:1] - a[:, 0:1]).astype(f32), (b[:, 1:2] - a[:, 1:2]).astype(f32)
+    rx = cx.astype(f32) * f32(spacing_m) - ax
+    ry = cy.astype(f32) * f32(spacing_m) - ay
+    denom = np.maximum(abx * abx + aby * aby, f32(1e-12))
+    t = np.clip((rx * abx + ry * aby) / denom, 0.0, 1.0)
+    dx, dy = rx - t * abx, ry - t * aby
+    near = dx * dx + dy * dy <= (reach_m.astype(f32) ** 2)[:, None]
+    return np.stack([cx[near], cy[near]], 1)
 
 
 def grid_in_polygon(polygon: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -52,7 +63,10 @@ def unique_cells(cells: np.ndarray) -> np.ndarray:
     """Deduplicate (N, 2) int64 cells; sorted by (y, x) so the order is deterministic."""
     if len(cells) == 0:
         return cells.reshape(0, 2)
-    order = np.lexsort((cells[:, 0], cells[:, 1]))
-    c = cells[order]
-    keep = np.concatenate([[True], (np.diff(c, axis=0) != 0).any(1)])
-    return c[keep]
+    lo = cells.min(0)
+    size = cells.max(0) - lo + 1
+    flat = (cells[:, 1] - lo[1]) * size[0] + (cells[:, 0] - lo[0])
+    raster = np.zeros(int(size[0] * size[1]), dtype=bool)
+    raster[flat] = True
+    idx = np.flatnonzero(raster)
+    return np.stack([idx % size[0] + lo[0], idx // size[0] + lo[1]], 1)

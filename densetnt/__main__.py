@@ -1,0 +1,3 @@
+from densetnt.cli import main
+
+main()

@@ -1,0 +1,59 @@
+"""The three graph calls the pipeline makes. onnxruntime implements them in deployment; the training package
+implements the same calls with eager torch modules (the "torch backend") for evaluation and benchmarks.
+
+Shapes: B targets, P polylines, V vectors, F features, S = 3 stages (3 s, 5 s, 8 s branches), H hidden,
+G goal candidates, M prefixes, C = 2 conditioning slots, Z goal sets, T future steps. All float arrays are
+float32, masks bool, ``stage`` is an int64 array of shape (1,) holding 0, 1 or 2.
+
+encode(vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P))
+    -> element_features (B, S, P, H), target_context (B, S, H)
+    Sub-graph shared by the branches, then one global interaction graph per branch. Padding never changes a
+    result. target_context[:, s] is branch s's feature of polyline 0 (the target).
+
+score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, P, H) of that branch,
+            polyline_mask (B, P), target_context (B, H) of that branch,
+            prefixes (B, M, C, 2), prefix_mask (B, M, C))
+    -> log_probs (B, M, G): log-softmax over the G real candidates (padded ones get a large negative).
+    Stage 0 uses M = 1 with an all-False prefix_mask; stage 1 conditions on slot 0 (the 3 s goal); stage 2 on
+    slots 0 and 1 (3 s and 5 s goals). The goal features and goal-to-map attention are computed once per call
+    and shared by all M prefixes.
+
+complete(goal_sets (B, Z, S, 2), element_features (B, S, P, H), polyline_mask (B, P), target_context (B, S, H))
+    -> trajectories (B, Z, T, 2) in the target frame, T future steps at the scene's dt starting one step after
+    the current one.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+NUM_STAGES = 3
+NUM_SLOTS = 2
+
+
+class Backend(Protocol):
+    def encode(
+        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def score_goals(
+        self,
+        stage: np.ndarray,
+        goals: np.ndarray,
+        goal_mask: np.ndarray,
+        element_features: np.ndarray,
+        polyline_mask: np.ndarray,
+        target_context: np.ndarray,
+        prefixes: np.ndarray,
+        prefix_mask: np.ndarray,
+    ) -> np.ndarray: ...
+
+    def complete(
+        self,
+        goal_sets: np.ndarray,
+        element_features: np.ndarray,
+        polyline_mask: np.ndarray,
+        target_context: np.ndarray,
+    ) -> np.ndarray: ...

@@ -1,0 +1,64 @@
+"""Decoding configuration: goals per stage, NMS radii, K, goal-set suppression (stored in ``model.json``)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from densetnt_rt.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class DecodeConfig:
+    """How scores become K trajectories.
+
+    ``goals_per_stage`` N goals survive NMS at each of the 3 s, 5 s and 8 s stages (N^3 goal sets).
+    ``nms_radius_m`` per stage is scaled by the target's current speed like Waymo's miss thresholds
+    (x0.5 at <= ``slow_speed_mps``, x1.0 at >= ``fast_speed_mps``, linear between).
+    A selected goal scores the probability mass it suppresses (``goal_score="mass"``) or its own
+    probability (``"point"``). Goal sets whose 8 s goals lie within ``set_nms_radius_m`` (speed-scaled; 0
+    disables) of a better set's are skipped while ranking. ``snap_final_to_goal`` replaces the last
+    trajectory point by the 8 s goal (as the official implementation does).
+    """
+
+    goals_per_stage: int = 6
+    k: int = 6
+    nms_radius_m: tuple[float, float, float] = (2.0, 3.6, 6.0)
+    slow_speed_mps: float = 1.4
+    fast_speed_mps: float = 11.0
+    goal_score: str = "mass"
+    set_nms_radius_m: float = 3.0
+    snap_final_to_goal: bool = True
+
+    def __post_init__(self) -> None:
+        if self.goals_per_stage < 1 or self.k < 1:
+            raise ConfigError("decode: goals_per_stage and k must be >= 1")
+        if self.k > self.goals_per_stage**3:
+            raise ConfigError(f"decode: k={self.k} exceeds goals_per_stage^3={self.goals_per_stage ** 3}")
+        if len(self.nms_radius_m) != 3 or min(self.nms_radius_m) < 0:
+            raise ConfigError("decode: nms_radius_m needs 3 non-negative radii")
+        if self.goal_score not in ("mass", "point"):
+            raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
+        object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))
+
+    def speed_scale(self, speed_mps):
+        """Waymo's speed scaling of thresholds: 0.5 slow, 1.0 fast, linear between. Works on arrays."""
+        import numpy as np
+
+        lo, hi = self.slow_speed_mps, self.fast_speed_mps
+        return np.clip(0.5 + 0.5 * (np.asarray(speed_mps, dtype=np.float64) - lo) / (hi - lo), 0.5, 1.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["nms_radius_m"] = list(self.nms_radius_m)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "DecodeConfig":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ConfigError(f"decode: unknown keys {sorted(unknown)}")
+        d = dict(d)
+        if "nms_radius_m" in d:
+            d["nms_radius_m"] = tuple(d["nms_radius_m"])
+        return cls(**d)

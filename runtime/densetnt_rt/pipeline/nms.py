@@ -1,0 +1,46 @@
+"""Non-maximum suppression of dense goal candidates, vectorised over many score rows at once."""
+
+from __future__ import annotations
+
+import numpy as np
+
+NEG = np.float64(-1e30)
+
+
+def nms_goals(
+    log_probs: np.ndarray, points: np.ndarray, mask: np.ndarray, n: int, radius_m: np.ndarray, score: str = "mass"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Select ``n`` goals per row: take the best, suppress candidates within ``radius_m`` of it, repeat.
+
+    log_probs: (R, G) float log-probabilities; points: (R, G, 2) candidates; mask: (R, G) bool real candidates;
+    radius_m: (R,) suppression radius per row.
+    Returns idx (R, n) int64 indices of the selected goals and log_score (R, n) float64: with ``score="mass"``
+    the log of the probability mass the pick suppresses (itself included), with ``"point"`` its own
+    log-probability. When every real candidate is suppressed, the best unselected one is still taken (scored by
+    its own probability); a row with fewer than ``n`` real candidates gets log_score -inf for the missing picks.
+    """
+    r, g = log_probs.shape
+    lp = np.where(mask, log_probs.astype(np.float64), -np.inf)
+    prob = np.exp(lp)
+    free = mask.copy()  # not yet suppressed
+    taken = ~mask  # selected or padding
+    idx = np.zeros((r, n), dtype=np.int64)
+    out = np.full((r, n), -np.inf)
+    rows = np.arange(r)
+    for k in range(n):
+        key = np.where(taken, -np.inf, np.where(free, lp, lp + NEG))
+        pick = np.argmax(key, axis=1)
+        ok = np.isfinite(key[rows, pick])
+        idx[:, k] = pick
+        d = points - points[rows, pick][:, None, :]
+        near = (d * d).sum(-1) <= (radius_m**2)[:, None]
+        absorbed = near & free
+        absorbed[rows, pick] = True
+        if score == "mass":
+            mass = (prob * absorbed).sum(1)
+            out[:, k] = np.where(ok, np.log(np.maximum(mass, 1e-300)), -np.inf)
+        else:
+            out[:, k] = np.where(ok, lp[rows, pick], -np.inf)
+        free &= ~near
+        taken[rows, pick] = True
+    return idx, out

@@ -1,0 +1,108 @@
+"""The three-stage DenseTNT decoding around the graphs: score at 3 s, NMS, score all N prefixes at 5 s,
+NMS, score all N^2 prefixes at 8 s, NMS, rank the N^3 goal sets, complete the top K, back to the world."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from densetnt_rt.backend import NUM_SLOTS, Backend
+from densetnt_rt.goals import GoalBatch
+from densetnt_rt.pipeline.config import DecodeConfig
+from densetnt_rt.pipeline.nms import nms_goals
+from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
+from densetnt_rt.vectorise import VectorBatch
+
+
+@dataclass(frozen=True)
+class Decoded:
+    """Per-batch result in the target frames.
+
+    trajectories: (B, K, T, 2) float32 local; probabilities: (B, K) float64; goal_sets: (B, K, 3, 2) local;
+    log_scores: (B, K) joint log-scores; heatmap: (B, G) float64 marginal probability of each candidate at 8 s
+    over the N^2 kept prefixes (for pictures); stage_goals: three arrays (B, N), (B, N, N), (B, N, N, N) of
+    candidate indices selected at each stage.
+    """
+
+    trajectories: np.ndarray
+    probabilities: np.ndarray
+    goal_sets: np.ndarray
+    log_scores: np.ndarray
+    heatmap: np.ndarray
+    stage_goals: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
+    return backend.score_goals(
+        np.array([stage], dtype=np.int64), goals.points, goals.mask, feats[:, stage], pmask, ctx[:, stage],
+        prefixes.astype(np.float32), pmask_prefix,
+    )
+
+
+def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig) -> Decoded:
+    """Run the whole algorithm for the B targets of ``vectors`` / ``goals`` (one encoder call, three scorer
+    calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii."""
+    b, n = vectors.size, cfg.goals_per_stage
+    pts = goals.points.astype(np.float64)  # (B, G, 2)
+    scale = cfg.speed_scale(speed_mps)  # (B,)
+    feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask)
+    pmask = vectors.polyline_mask
+
+    prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
+    lp0 = _score(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool))  # (B, 1, G)
+    sel0, s0 = _nms(lp0, pts, goals.mask, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
+    sel0, s0 = sel0[:, 0], s0[:, 0]  # (B, N)
+
+    g0 = np.take_along_axis(pts, sel0[..., None], axis=1)  # (B, N, 2)
+    prefixes = np.zeros((b, n, NUM_SLOTS, 2))
+    prefixes[:, :, 0] = g0
+    slot = np.zeros((b, n, NUM_SLOTS), bool)
+    slot[:, :, 0] = True
+    lp1 = _score(backend, 1, goals, feats, pmask, ctx, prefixes, slot)  # (B, N, G)
+    sel1, s1 = _nms(lp1, pts, goals.mask, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
+
+    g1 = np.take_along_axis(pts, sel1.reshape(b, n * n)[..., None], axis=1).reshape(b, n, n, 2)
+    prefixes = np.zeros((b, n * n, NUM_SLOTS, 2))
+    prefixes[:, :, 0] = np.repeat(g0, n, axis=1)
+    prefixes[:, :, 1] = g1.reshape(b, n * n, 2)
+    slot = np.ones((b, n * n, NUM_SLOTS), bool)
+    lp2 = _score(backend, 2, goals, feats, pmask, ctx, prefixes, slot)  # (B, N^2, G)
+    sel2, s2 = _nms(lp2, pts, goals.mask, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
+
+    joint = joint_log_scores(s0, s1, s2.reshape(b, n, n, n)).reshape(b, n**3)
+    g2 = np.take_along_axis(pts, sel2.reshape(b, n**3)[..., None], axis=1)  # (B, N^3, 2)
+    chosen, log_scores = top_k_sets(joint, g2, cfg.k, cfg.set_nms_radius_m * scale)
+    i, j = chosen // (n * n), (chosen // n) % n
+    sets = np.stack(
+        [
+            np.take_along_axis(g0, i[..., None], axis=1),
+            g1.reshape(b, n * n, 2)[np.arange(b)[:, None], i * n + j],
+            np.take_along_axis(g2, chosen[..., None], axis=1),
+        ],
+        axis=2,
+    )  # (B, K, 3, 2)
+    traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
+    if cfg.snap_final_to_goal:
+        traj = traj.copy()
+        traj[:, :, -1] = sets[:, :, 2]
+    heat = _marginal_8s(s0, s1, lp2, goals.mask)
+    return Decoded(traj, mode_probabilities(log_scores), sets, log_scores, heat, (sel0, sel1, sel2))
+
+
+def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):
+    """NMS for every (target, prefix) row at once: lp (B, M, G) -> idx (B, M, n), scores (B, M, n)."""
+    b, m, g = lp.shape
+    rows_pts = np.broadcast_to(pts[:, None], (b, m, g, 2)).reshape(b * m, g, 2)
+    rows_mask = np.broadcast_to(mask[:, None], (b, m, g)).reshape(b * m, g)
+    idx, score = nms_goals(lp.reshape(b * m, g), rows_pts, rows_mask, n, np.repeat(radius, m), cfg.goal_score)
+    return idx.reshape(b, m, n), score.reshape(b, m, n)
+
+
+def _marginal_8s(s0: np.ndarray, s1: np.ndarray, lp2: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(B, G) sum over the kept prefixes of p(prefix) * p(goal | prefix), renormalised over the prefixes."""
+    b = s0.shape[0]
+    w = joint_log_scores(s0, s1, np.zeros(s1.shape + (1,)))[..., 0].reshape(b, -1)  # (B, N^2)
+    w = np.exp(w - w.max(1, keepdims=True))
+    w = w / w.sum(1, keepdims=True)
+    return np.where(mask, (w[:, :, None] * np.exp(lp2)).sum(1), 0.0)

@@ -43,14 +43,19 @@ class AgentBoxes:
     def __post_init__(self) -> None:
         xy = as_float("AgentBoxes.xy", self.xy, 3, 2)
         n, t = xy.shape[:2]
-        same_shape("AgentBoxes.heading", as_float("AgentBoxes.heading", self.heading, 2), (n, t))
-        same_shape("AgentBoxes.length_m", as_float("AgentBoxes.length_m", self.length_m, 1), (n,))
-        same_shape("AgentBoxes.width_m", as_float("AgentBoxes.width_m", self.width_m, 1), (n,))
-        as_bool("AgentBoxes.valid", self.valid, (n, t))
+        checked = {
+            "xy": xy,
+            "heading": same_shape("AgentBoxes.heading", as_float("AgentBoxes.heading", self.heading, 2), (n, t)),
+            "length_m": same_shape("AgentBoxes.length_m", as_float("AgentBoxes.length_m", self.length_m, 1), (n,)),
+            "width_m": same_shape("AgentBoxes.width_m", as_float("AgentBoxes.width_m", self.width_m, 1), (n,)),
+            "valid": as_bool("AgentBoxes.valid", self.valid, (n, t)),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
 
     @property
     def num_steps(self) -> int:
-        return int(np.shape(self.xy)[1])
+        return int(self.xy.shape[1])
 
 
 @dataclass(frozen=True)
@@ -64,8 +69,8 @@ class TargetBox:
 
     def __post_init__(self) -> None:
         if self.length_m <= 0 or self.width_m <= 0:
-            raise ValueError(f"TargetBox: length_m and width_m must be positive, got {self.length_m}, {self.width_m}")
-        as_float("TargetBox.current_xy", self.current_xy, 1, 2)
+            raise ValueError(f"TargetBox: length_m and width_m must be positive, got {self.length_m, self.width_m}")
+        object.__setattr__(self, "current_xy", as_float("TargetBox.current_xy", self.current_xy, 1, 2))
 
 
 def trajectory_headings(
@@ -161,7 +166,7 @@ def has_overlap(
     hit = boxes_overlap(
         tr[None, :end], heading[None], size_a, others.xy[:, :end], others.heading[:, :end], size_b
     )  # (N, S)
-    return bool(np.any(hit & np.asarray(others.valid)[:, :end]))
+    return bool(np.any(hit & others.valid[:, :end]))
 
 
 def most_likely_overlap(

@@ -66,3 +66,43 @@ def summary(scenes: tuple[str, ...]) -> None:
     )
     if failed:
         sys.exit(1)
+
+
+@main.command()
+@click.argument("scenes", nargs=-1, required=True, type=click.Path(exists=True))
+@click.option("--model", "model", type=click.Path(exists=True), help="A bundle or pack (default: the installed pack).")
+@click.option("-o", "--out", "out", required=True, type=click.Path(dir_okay=False), help="Output .jsonl file.")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), help="Write a PNG per target here.")
+@click.option("--threads", default=2, show_default=True, type=click.IntRange(1, 256), help="onnxruntime threads.")
+@click.option("--k", "k", type=click.IntRange(1, 64), help="Modes per target (default: the model's K).")
+def predict(scenes, model, out, plot_dir, threads, k) -> None:
+    """Predict K trajectories for every target of SCENES (files or folders)."""
+    from densetnt_rt.predict_command import run_predict
+
+    files = find_scene_files(scenes)
+    if not files:
+        raise click.ClickException(f"no scene files (*.json, *.json.gz) in {', '.join(scenes)}")
+    try:
+        failed = run_predict(files, model, Path(out), Path(plot_dir) if plot_dir else None, threads, k)
+    except DenseTNTError as e:
+        raise click.ClickException(str(e)) from None
+    if failed:
+        sys.exit(1)
+
+
+@main.command()
+@click.option("--model", "model", type=click.Path(exists=True), help="A bundle or pack (default: the installed pack).")
+def models(model) -> None:
+    """List the installed model bundles (or those of --model)."""
+    from densetnt_rt.model.pack import default_pack, find_manifests
+
+    try:
+        manifests = find_manifests(Path(model) if model else default_pack())
+    except DenseTNTError as e:
+        raise click.ClickException(str(e)) from None
+    for m in manifests:
+        d = m.decode
+        click.echo(
+            f"{m.agent_type:<10} {m.folder}  horizons {list(m.horizons_s)} s, {m.future_steps} steps at {m.dt_s} s, "
+            f"K={d.k}, N={d.goals_per_stage}, goals {m.goals.mode} every {m.goals.spacing_m} m"
+        )

@@ -1,0 +1,72 @@
+"""The onnxruntime implementation of :class:`densetnt_rt.backend.Backend` for one bundle."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from densetnt_rt.errors import ModelError
+from densetnt_rt.model.manifest import Manifest
+
+_ORT_TYPES = {"tensor(float)": "float32", "tensor(bool)": "bool", "tensor(int64)": "int64"}
+
+
+def session_options(threads: int):
+    import onnxruntime as ort
+
+    so = ort.SessionOptions()
+    so.intra_op_num_threads = threads
+    so.inter_op_num_threads = 1
+    so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    so.log_severity_level = 3
+    return so
+
+
+class OrtBackend:
+    """Three onnxruntime sessions whose signatures were checked against ``model.json``."""
+
+    def __init__(self, manifest: Manifest, threads: int = 2) -> None:
+        import onnxruntime as ort
+
+        self.manifest = manifest
+        opts = session_options(threads)
+        self.sessions = {}
+        for name, spec in manifest.graphs.items():
+            path = Path(manifest.folder) / spec.file
+            try:
+                sess = ort.InferenceSession(str(path), sess_options=opts, providers=["CPUExecutionProvider"])
+            except Exception as e:  # noqa: BLE001 - onnxruntime raises its own exception types
+                raise ModelError(f"{path}: onnxruntime cannot load the graph ({str(e).splitlines()[0]})") from None
+            _check_signature(path, sess, spec)
+            self.sessions[name] = sess
+        self._names = {n: [i.name for i in s.get_inputs()] for n, s in self.sessions.items()}
+
+    def _run(self, graph: str, *arrays: np.ndarray) -> list[np.ndarray]:
+        return self.sessions[graph].run(None, dict(zip(self._names[graph], arrays)))
+
+    def encode(self, vectors, vector_mask, polyline_mask):
+        feats, ctx = self._run("encoder", vectors, vector_mask, polyline_mask)
+        return feats, ctx
+
+    def score_goals(self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask):
+        (lp,) = self._run(
+            "goal_scorer", stage, goals, goal_mask, np.ascontiguousarray(element_features), polyline_mask,
+            np.ascontiguousarray(target_context), prefixes, prefix_mask,
+        )
+        return lp
+
+    def complete(self, goal_sets, element_features, polyline_mask, target_context):
+        (traj,) = self._run("completer", goal_sets, element_features, polyline_mask, target_context)
+        return traj
+
+
+def _check_signature(path: Path, sess, spec) -> None:
+    got_in = tuple((i.name, _ORT_TYPES.get(i.type, i.type)) for i in sess.get_inputs())
+    got_out = tuple((o.name, _ORT_TYPES.get(o.type, o.type)) for o in sess.get_outputs())
+    if got_in != spec.inputs or got_out != spec.outputs:
+        raise ModelError(
+            f"{path}: graph signature {list(got_in)} -> {list(got_out)} differs from model.json "
+            f"{list(spec.inputs)} -> {list(spec.outputs)}"
+        )

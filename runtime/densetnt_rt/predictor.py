@@ -1,0 +1,136 @@
+"""``Predictor``: scene in, K world-frame trajectories per target out. Vectorise, sample goals, run the graphs
+with the three-stage decoding, transform back. Targets are routed to the bundle of their agent type and the
+targets of one type are batched into one call per graph."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from densetnt_rt.backend import Backend
+from densetnt_rt.errors import InputError, ModelError
+from densetnt_rt.goals import GoalConfig, sample_goals
+from densetnt_rt.pipeline import DecodeConfig, decode
+from densetnt_rt.scene import Scene
+from densetnt_rt.scene.model import VX
+from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
+
+FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """One agent type's model: a backend plus the configs the graphs were trained with."""
+
+    agent_type: str
+    backend: Backend
+    vectoriser: VectoriserConfig
+    goals: GoalConfig
+    decode: DecodeConfig
+    dt_s: float
+    future_steps: int
+    info: Mapping
+
+
+@dataclass(frozen=True)
+class TargetPrediction:
+    """probabilities: (K,) float64; trajectories: (K, T, 2) float64 world; goals: (K, 3, 2) float64 world (the
+    3 s, 5 s and 8 s goals of each mode); candidates: (G, 2) float64 world dense goals and heatmap (G,) their
+    marginal 8 s probability; model: the agent type of the bundle used; fallback: no map goal was found."""
+
+    track_id: str
+    agent_type: str
+    model: str
+    probabilities: np.ndarray
+    trajectories: np.ndarray
+    goals: np.ndarray
+    candidates: np.ndarray
+    heatmap: np.ndarray
+    fallback: bool
+
+
+class Predictor:
+    def __init__(self, models: Mapping[str, ModelSpec], k: int | None = None) -> None:
+        if not models:
+            raise ModelError("no model given")
+        self.models = dict(models)
+        self.k = k
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, threads: int = 2, k: int | None = None) -> "Predictor":
+        """Load a bundle or a pack (default: the pack shipped with the runtime), checking every manifest."""
+        from densetnt_rt.model.ort_backend import OrtBackend
+        from densetnt_rt.model.pack import default_pack, find_manifests
+
+        models = {}
+        for m in find_manifests(Path(path) if path is not None else default_pack()):
+            models[m.agent_type] = ModelSpec(
+                m.agent_type, OrtBackend(m, threads), m.vectoriser, m.goals, m.decode, m.dt_s, m.future_steps, m.raw
+            )
+        return cls(models, k=k)
+
+    def route(self, agent_type: str) -> ModelSpec:
+        if agent_type in self.models:
+            return self.models[agent_type]
+        alt = FALLBACK_ROUTE.get(agent_type)
+        if alt in self.models:
+            return self.models[alt]
+        return next(iter(self.models.values()))
+
+    def predict(self, scene: Scene, name: str = "<scene>") -> list[TargetPrediction]:
+        """Predict every target of ``scene`` (future states, if any, are never read)."""
+        observed = scene.observed()
+        groups: dict[str, list[str]] = {}
+        for tid in observed.targets:
+            groups.setdefault(self.route(observed.track(tid).type).agent_type, []).append(tid)
+        out: dict[str, TargetPrediction] = {}
+        for model_type, ids in groups.items():
+            spec = self.models[model_type]
+            _check_time_layout(observed, spec, name)
+            for p in self._predict_group(observed, spec, ids):
+                out[p.track_id] = p
+        return [out[t] for t in observed.targets]
+
+    def _predict_group(self, scene: Scene, spec: ModelSpec, ids: list[str]) -> list[TargetPrediction]:
+        prepared = prepare_scene(scene, spec.vectoriser)
+        vb = vectorise_targets(prepared, ids)
+        gb = sample_goals(prepared, ids, spec.goals)
+        rows = [prepared.agent_ids.index(t) for t in ids]
+        speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
+        cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
+        dec = decode(spec.backend, vb, gb, speed, cfg)
+        preds = []
+        for b, tid in enumerate(ids):
+            frame = vb.frames[b]
+            cand = gb.row(b).astype(np.float64)
+            preds.append(
+                TargetPrediction(
+                    track_id=tid,
+                    agent_type=scene.track(tid).type,
+                    model=spec.agent_type,
+                    probabilities=dec.probabilities[b],
+                    trajectories=frame.to_world(dec.trajectories[b].astype(np.float64)),
+                    goals=frame.to_world(dec.goal_sets[b]),
+                    candidates=frame.to_world(cand),
+                    heatmap=dec.heatmap[b, gb.mask[b]],
+                    fallback=bool(gb.fallback[b]),
+                )
+            )
+        return preds
+
+
+def _with_k(cfg: DecodeConfig, k: int) -> DecodeConfig:
+    from dataclasses import replace
+
+    return replace(cfg, k=k)
+
+
+def _check_time_layout(scene: Scene, spec: ModelSpec, name: str) -> None:
+    if abs(scene.dt_s - spec.dt_s) > 1e-6:
+        raise InputError(
+            name, "dt_s", f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s; "
+            "resample the scene to the model's rate"
+        )

@@ -36,6 +36,8 @@ def convert(kind: str, inputs: tuple[str, ...], out_dir: str, workers: int, gzip
     errors: list[str] = []
 
     def on_file(res) -> None:
+        for note in res.notes:
+            click.echo(f"note: {note}", err=True)
         if res.error:
             errors.append(res.error)
             click.echo(f"error: {res.error}", err=True)

@@ -40,8 +40,14 @@ def _reader(kind: str):
 def convert_file(kind: str, path: Path, out_dir: Path, suffix: str) -> FileResult:
     """Convert every scenario of one input; a bad record stops this file only, keeping what was written."""
     res = FileResult(source=str(path))
+    dropped = None
+    if kind == "waymo":
+        from densetnt.readers.waymo.dropped import Dropped
+
+        dropped = Dropped()
+    scenes = _reader(kind).read_file(path, dropped) if dropped is not None else _reader(kind).read_file(path)
     try:
-        for scene in _reader(kind).read_file(path):
+        for scene in scenes:
             out = out_dir / f"{scene.scenario_id}{suffix}"
             save_scene(scene, out)
             res.written.append(str(out))
@@ -51,6 +57,8 @@ def convert_file(kind: str, path: Path, out_dir: Path, suffix: str) -> FileResul
         res.error = str(e)
     except (OSError, ValueError) as e:  # a reader that met something its checks did not anticipate
         res.error = f"{path}: {type(e).__name__}: {e}"
+    if dropped is not None and dropped.total():
+        res.notes.append(f"{path}: left out {dropped.describe()}")
     return res
 
 

@@ -95,7 +95,7 @@ class Predictor:
         return [out[t] for t in observed.targets]
 
     def _predict_group(self, scene: Scene, spec: ModelSpec, ids: list[str]) -> list[TargetPrediction]:
-        prepared = prepare_scene(scene, spec.vectoriser)
+        prepared = prepare_scene(scene, spec.vectoriser, ids)
         vb = vectorise_targets(prepared, ids)
         gb = sample_goals(prepared, ids, spec.goals)
         rows = [prepared.agent_ids.index(t) for t in ids]

@@ -12,7 +12,8 @@ import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from densetnt.readers.av2.scenario import PARQUET_PREFIX, Av2Conversion, convert_scenario
+from densetnt.readers.av2.scenario import PARQUET_PREFIX, Av2Conversion, convert_scenario, scenario_files
+from densetnt_rt.scene.check import check_scene_values
 from densetnt_rt.errors import InputError
 from densetnt_rt.scene.model import Scene
 
@@ -60,4 +61,5 @@ def read_file(path: str | os.PathLike[str]) -> Iterator[Scene]:
             conversion.scene.current_index,
             ", ".join(conversion.excluded_scored),
         )
+    check_scene_values(conversion.scene, str(scenario_files(folder)[0]))  # parquet: track values
     yield conversion.scene

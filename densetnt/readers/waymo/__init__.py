@@ -11,6 +11,7 @@ import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from densetnt_rt.scene.check import check_scene_values
 from densetnt_rt.errors import InputError
 from densetnt_rt.scene.model import Scene
 
@@ -52,6 +53,7 @@ def read_file(path: str | os.PathLike[str], dropped: Dropped | None = None) -> I
     name = str(path)
     for index, data in enumerate(iter_records(path)):
         scene, left_out = scenario_to_scene(parse_scenario(data, name, index), name, index)
+        check_scene_values(scene, name, f"record {index}")
         if dropped is not None:
             dropped.add(left_out)
         yield scene

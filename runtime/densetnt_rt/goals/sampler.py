@@ -15,6 +15,9 @@ from densetnt_rt.vectorise.prepared import PreparedScene
 from densetnt_rt.vectorise.vectoriser import in_submap, target_frame
 
 
+MAX_HALF_WIDTH_M = 10.0  # wider "lanes" are map errors; the vectoriser's region margin covers this reach
+
+
 @dataclass(frozen=True)
 class GoalBatch:
     """points: (B, G, 2) float32 local candidates, mask: (B, G) bool, fallback: (B,) bool (no map goals)."""
@@ -62,10 +65,11 @@ def _dense(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> n
     cells = []
     if len(prepared.lane_points):
         pts = frame.to_local(prepared.lane_points)
-        owner = prepared.lane_owner
-        same = owner[1:] == owner[:-1]
+        owner, k = prepared.lane_owner, prepared.lane_k
+        same = (owner[1:] == owner[:-1]) & (k[1:] == k[:-1] + 1)
         a, b = pts[:-1][same], pts[1:][same]
-        reach = 0.5 * prepared.lane_width_m[owner[:-1][same]] + margin
+        half_width = np.minimum(0.5 * prepared.lane_width_m[owner[:-1][same]], MAX_HALF_WIDTH_M)
+        reach = half_width + margin
         near = np.linalg.norm(0.5 * (a + b) - centre, axis=1) <= vcfg.radius_m + reach + s
         cells.append(grid_near_segments(a[near], b[near], reach[near], s))
     polygons = []
@@ -86,11 +90,8 @@ def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> 
     """Lane-centreline anchors every ``sparse_spacing_m`` (TNT)."""
     if len(prepared.lane_points) == 0:
         return np.zeros((0, 2), dtype=np.float32)
-    owner = prepared.lane_owner
     step = max(1, int(round(config.sparse_spacing_m / prepared.config.point_spacing_m)))
-    first = np.concatenate([[0], np.flatnonzero(owner[1:] != owner[:-1]) + 1])
-    local_idx = np.arange(len(owner)) - np.repeat(first, np.diff(np.concatenate([first, [len(owner)]])))
-    pts = frame.to_local(prepared.lane_points[local_idx % step == 0])
+    pts = frame.to_local(prepared.lane_points[prepared.lane_k % step == 0])
     pts = pts[in_submap(pts, prepared.config)]
     q = np.round(pts / 0.1).astype(np.int64)  # dedupe anchors of overlapping lanes at 10 cm
     _, keep = np.unique(q, axis=0, return_index=True)

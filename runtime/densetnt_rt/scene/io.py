@@ -30,7 +30,7 @@ from densetnt_rt.scene.model import (
     StopSign,
     Track,
 )
-from densetnt_rt.scene.validate import Fields
+from densetnt_rt.scene.validate import COORD_LIMIT_M, HEADING_LIMIT_RAD, SIZE_LIMIT_M, SPEED_LIMIT_MPS, Fields
 
 GZIP_MAGIC = b"\x1f\x8b"
 
@@ -72,7 +72,7 @@ def scene_from_dict(doc: Any, name: str = "<scene>") -> Scene:
     fmt = f.str("format")
     if fmt != SCENE_FORMAT:
         f.fail("format", f"expected {SCENE_FORMAT!r}, got {fmt!r}")
-    dt_s = f.number("dt_s", positive=True)
+    dt_s = f.number("dt_s", positive=True, maximum=60.0)
     current = f.integer("current_index", minimum=0)
     tracks = tuple(_track(t, current) for t in f.list("tracks"))
     num_steps = {t.states.shape[0] for t in tracks}
@@ -117,7 +117,9 @@ def _track(f: Fields, current: int) -> Track:
     track_type = f.str("type")
     if track_type not in AGENT_TYPES:
         f.fail("type", f"unknown agent type {track_type!r} (expected one of {', '.join(AGENT_TYPES)})")
-    states = f.matrix("states", columns=6)
+    states = f.matrix(
+        "states", columns=6, limits=(COORD_LIMIT_M, COORD_LIMIT_M, HEADING_LIMIT_RAD, SPEED_LIMIT_MPS, SPEED_LIMIT_MPS, float("inf"))
+    )
     if states.shape[0] <= current:
         f.fail("states", f"{states.shape[0]} states but current_index is {current}")
     bad = ~np.isin(states[:, 5], (0.0, 1.0))
@@ -126,8 +128,8 @@ def _track(f: Fields, current: int) -> Track:
     return Track(
         id=f.str("id"),
         type=track_type,
-        length_m=f.number("length_m", positive=True),
-        width_m=f.number("width_m", positive=True),
+        length_m=f.number("length_m", positive=True, maximum=SIZE_LIMIT_M),
+        width_m=f.number("width_m", positive=True, maximum=SIZE_LIMIT_M),
         states=states,
     )
 
@@ -157,8 +159,8 @@ def _lane(f: Fields) -> Lane:
         left_neighbors=tuple(f.str_list("left_neighbors", default=[])),
         right_neighbors=tuple(f.str_list("right_neighbors", default=[])),
         is_intersection=f.bool("is_intersection", default=False),
-        width_m=f.optional_number("width_m", positive=True),
-        speed_limit_mps=f.optional_number("speed_limit_mps", positive=True),
+        width_m=f.optional_number("width_m", positive=True, maximum=SIZE_LIMIT_M),
+        speed_limit_mps=f.optional_number("speed_limit_mps", positive=True, maximum=SPEED_LIMIT_MPS),
     )
 
 

@@ -11,6 +11,10 @@ import numpy as np
 from densetnt_rt.errors import InputError
 
 _MISSING = object()
+COORD_LIMIT_M = 1e8  # world coordinates beyond this (2.5x the Earth's circumference) are corrupt data
+SPEED_LIMIT_MPS = 1e3
+HEADING_LIMIT_RAD = 1e4
+SIZE_LIMIT_M = 1e3  # agent boxes and lane widths
 
 
 def _kind(v: Any) -> str:
@@ -91,7 +95,9 @@ class Fields:
             self.fail(key, f"expected true or false, got {_kind(v)}")
         return v
 
-    def number(self, key: str, default: Any = _MISSING, *, positive: bool = False) -> float:
+    def number(
+        self, key: str, default: Any = _MISSING, *, positive: bool = False, maximum: float | None = None
+    ) -> float:
         v = self.raw(key, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             self.fail(key, f"expected a number, got {_kind(v)}")
@@ -99,12 +105,14 @@ class Fields:
             self.fail(key, f"expected a finite number, got {v}")
         if positive and v <= 0:
             self.fail(key, f"expected a positive number, got {v}")
+        if maximum is not None and v > maximum:
+            self.fail(key, f"{v:g} is larger than the plausible maximum {maximum:g}")
         return float(v)
 
-    def optional_number(self, key: str, *, positive: bool = False) -> float | None:
+    def optional_number(self, key: str, *, positive: bool = False, maximum: float | None = None) -> float | None:
         if self.raw(key, None) is None:
             return None
-        return self.number(key, positive=positive)
+        return self.number(key, positive=positive, maximum=maximum)
 
     def integer(self, key: str, *, minimum: int | None = None) -> int:
         v = self.raw(key)
@@ -114,8 +122,12 @@ class Fields:
             self.fail(key, f"expected an integer >= {minimum}, got {v}")
         return v
 
-    def matrix(self, key: str, *, columns: int, min_rows: int = 0, vector: bool = False) -> np.ndarray:
-        """A list of rows of ``columns`` finite numbers as (R, columns) float64, or one row as (columns,)."""
+    def matrix(
+        self, key: str, *, columns: int, min_rows: int = 0, vector: bool = False, limits: tuple[float, ...] | None = None
+    ) -> np.ndarray:
+        """A list of rows of ``columns`` finite numbers as (R, columns) float64, or one row as (columns,).
+
+        ``limits`` gives the largest magnitude allowed per column (default: ``COORD_LIMIT_M`` for every column)."""
         v = self.raw(key)
         rows = [v] if vector else v
         if not isinstance(rows, list):
@@ -136,6 +148,12 @@ class Fields:
             r, c = np.argwhere(~finite)[0]
             where = f"{key}[{c}]" if vector else f"{key}[{r}][{c}]"
             self.fail(where, f"expected a finite number, got {arr[r, c]}")
+        lim = np.array(limits if limits is not None else (COORD_LIMIT_M,) * columns)
+        over = np.abs(arr) > lim
+        if over.any():
+            r, c = np.argwhere(over)[0]
+            where = f"{key}[{c}]" if vector else f"{key}[{r}][{c}]"
+            self.fail(where, f"{arr[r, c]:g} is outside the plausible range +-{lim[c]:g}")
         return arr[0] if vector else arr
 
     def _find_bad_row(self, key: str, rows: Any, columns: int, vector: bool) -> NoReturn:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +13,7 @@ from densetnt_rt.vectorise.config import VectoriserConfig
 from densetnt_rt.vectorise.polylines import cut_segments, resample_polylines
 
 DEFAULT_LANE_WIDTH_M = {"vehicle": 3.7, "bus": 3.7, "bike": 1.8}
+REGION_MARGIN_M = 20.0
 
 
 @dataclass(frozen=True)
@@ -20,8 +22,8 @@ class PreparedScene:
 
     seg_points: (S, Q, 2) float64 map segment points (Q = points_per_segment), seg_mask: (S, Q) bool,
     seg_attr: (S, F) float32 static features of each segment (kind, lane type, signal, ...),
-    lane_points: (M, 2) float64 every resampled lane centreline point, lane_owner: (M,) int64 lane index,
-    lane_width_m: (num_lanes,) float64, hist: (A, H, 6) float64 last H observed states of every agent,
+    lane_points: (M, 2) float64 the resampled lane centreline points near the targets, lane_owner: (M,) int64
+    lane index, lane_k: (M,) int64 index of the point along its lane, lane_width_m: (num_lanes,) float64, hist: (A, H, 6) float64 last H observed states of every agent,
     agent_attr: (A, F) float32 static agent features, agent_ids: track ids of the A agents.
     """
 
@@ -32,29 +34,50 @@ class PreparedScene:
     seg_attr: np.ndarray
     lane_points: np.ndarray
     lane_owner: np.ndarray
+    lane_k: np.ndarray
     lane_width_m: np.ndarray
     hist: np.ndarray
     agent_attr: np.ndarray
     agent_ids: tuple[str, ...]
+    target_ids: tuple[str, ...]
 
 
-def prepare_scene(scene: Scene, config: VectoriserConfig) -> PreparedScene:
-    """Do every target-independent step of vectorisation. Reads only observed states."""
+def region_boxes(scene: Scene, target_ids: Sequence[str], config: VectoriserConfig) -> np.ndarray:
+    """(R, 4) float64 world boxes (xmin, ymin, xmax, ymax) around each target's submap circle, grown by
+    ``REGION_MARGIN_M`` so that goal sampling near the circle sees every lane point it needs."""
+    c = scene.current_index
+    boxes = []
+    for tid in target_ids:
+        x, y, heading = scene.track(tid).states[c, :3]
+        cx, cy = x + config.center_ahead_m * np.cos(heading), y + config.center_ahead_m * np.sin(heading)
+        r = config.radius_m + REGION_MARGIN_M
+        boxes.append([cx - r, cy - r, cx + r, cy + r])
+    return np.array(boxes, dtype=np.float64).reshape(-1, 4)
+
+
+def prepare_scene(scene: Scene, config: VectoriserConfig, target_ids: Sequence[str] | None = None) -> PreparedScene:
+    """Do every target-independent step of vectorisation for ``target_ids`` (default: the scene's targets),
+    resampling only the map near them. Reads only observed states."""
+    target_ids = tuple(scene.targets if target_ids is None else target_ids)
+    boxes = region_boxes(scene, target_ids, config)
+    chunk = config.points_per_segment - 1
     lanes = scene.map.lanes
-    lane_pts, lane_owner = resample_polylines([l.centerline for l in lanes], config.point_spacing_m)
-    polys, attrs = [lane_pts], [_lane_attrs(scene)]
-    owners = [lane_owner]
+    lane_pts, lane_owner, lane_k = resample_polylines(
+        [l.centerline for l in lanes], config.point_spacing_m, boxes, chunk
+    )
+    polys, attrs, owners, ks = [lane_pts], [_lane_attrs(scene)], [lane_owner], [lane_k]
     for kind, items, closed in _other_polylines(scene, config):
-        pts, own = resample_polylines([_close(p) if closed else p for p in items], config.point_spacing_m)
+        pts, own, k = resample_polylines([_close(p) if closed else p for p in items], config.point_spacing_m, boxes, chunk)
         a = np.zeros((len(items), F.NUM_FEATURES), dtype=np.float32)
         a[:, F.KIND + F.KINDS.index(kind)] = 1.0
         polys.append(pts)
         owners.append(own + sum(len(x) for x in attrs))
+        ks.append(k)
         attrs.append(a)
     all_pts = np.concatenate(polys)
     all_owner = np.concatenate(owners)
     all_attr = np.concatenate(attrs)
-    idx, mask, seg_owner = cut_segments(all_owner, config.points_per_segment)
+    idx, mask, seg_owner = cut_segments(all_owner, np.concatenate(ks), config.points_per_segment)
     widths = np.array(
         [l.width_m if l.width_m is not None else DEFAULT_LANE_WIDTH_M[l.type] for l in lanes], dtype=np.float64
     )
@@ -67,10 +90,12 @@ def prepare_scene(scene: Scene, config: VectoriserConfig) -> PreparedScene:
         seg_attr=all_attr[seg_owner],
         lane_points=lane_pts,
         lane_owner=lane_owner,
+        lane_k=lane_k,
         lane_width_m=widths,
         hist=hist,
         agent_attr=agent_attr,
         agent_ids=agent_ids,
+        target_ids=target_ids,
     )
 
 

@@ -19,11 +19,13 @@ def vectorise_scene(
     scene: Scene, config: VectoriserConfig, target_ids: Sequence[str] | None = None
 ) -> tuple[VectorBatch, PreparedScene]:
     """Vectorise several targets of one scene, sharing the scene-level work. Defaults to ``scene.targets``."""
-    prepared = prepare_scene(scene, config)
-    return vectorise_targets(prepared, scene.targets if target_ids is None else target_ids), prepared
+    prepared = prepare_scene(scene, config, target_ids)
+    return vectorise_targets(prepared, prepared.target_ids), prepared
 
 
 def target_frame(prepared: PreparedScene, target_id: str) -> TargetFrame:
+    if target_id not in prepared.target_ids:
+        raise ValueError(f"{target_id!r} was not among the target_ids the scene was prepared for")
     i = prepared.agent_ids.index(target_id)
     now = prepared.hist[i, -1]
     if now[VALID] < 0.5:
@@ -34,10 +36,9 @@ def target_frame(prepared: PreparedScene, target_id: str) -> TargetFrame:
 def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> VectorBatch:
     """(B, P, V, F) polylines for each target (see :class:`VectorBatch`)."""
     rows, frames, n_agents = [], [], []
-    agent_vec, agent_vmask = None, None
     for tid in target_ids:
         frame = target_frame(prepared, tid)
-        av, am, keep = _agent_vectors(prepared, frame, tid)
+        av, am = _agent_vectors(prepared, frame, tid)
         sv, sm = _map_vectors(prepared, frame)
         rows.append((np.concatenate([av, sv]), np.concatenate([am, sm])))
         frames.append(frame)
@@ -89,7 +90,7 @@ def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
     idx = np.concatenate([[ti], np.flatnonzero(keep)])
     out = out[idx]
     out[0, mask[ti], F.IS_TARGET] = 1.0
-    return out, mask[idx], idx
+    return out, mask[idx]
 
 
 def _map_vectors(prepared: PreparedScene, frame: TargetFrame):

@@ -1,0 +1,52 @@
+"""A backend wrapper that records every graph call the decoding pipeline makes, to replay it elsewhere."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from densetnt_rt.backend import Backend
+
+CALLS = {"encoder": "encode", "goal_scorer": "score_goals", "completer": "complete"}
+"""Graph name -> :class:`~densetnt_rt.backend.Backend` method name."""
+
+
+@dataclass(frozen=True)
+class GraphCall:
+    """One call: graph name, its inputs (in signature order) and the outputs the recorded backend returned."""
+
+    graph: str
+    inputs: tuple[np.ndarray, ...]
+    outputs: tuple[np.ndarray, ...]
+
+
+class RecordingBackend:
+    """Forwards to ``inner`` and appends a :class:`GraphCall` (with copies of the arrays) per call."""
+
+    def __init__(self, inner: Backend) -> None:
+        self.inner = inner
+        self.calls: list[GraphCall] = []
+
+    def _record(self, graph: str, args: tuple[np.ndarray, ...]):
+        out = getattr(self.inner, CALLS[graph])(*args)
+        outs = out if isinstance(out, tuple) else (out,)
+        self.calls.append(GraphCall(graph, tuple(np.array(a) for a in args), tuple(np.array(o) for o in outs)))
+        return out
+
+    def encode(self, vectors, vector_mask, polyline_mask):
+        return self._record("encoder", (vectors, vector_mask, polyline_mask))
+
+    def score_goals(self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes,
+                    prefix_mask):
+        return self._record("goal_scorer", (stage, goals, goal_mask, element_features, polyline_mask,
+                                            target_context, prefixes, prefix_mask))
+
+    def complete(self, goal_sets, element_features, polyline_mask, target_context):
+        return self._record("completer", (goal_sets, element_features, polyline_mask, target_context))
+
+
+def run_call(backend: Backend, graph: str, inputs: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """Call ``backend``'s method for ``graph`` on ``inputs``; the outputs as a tuple."""
+    out = getattr(backend, CALLS[graph])(*inputs)
+    return out if isinstance(out, tuple) else (out,)

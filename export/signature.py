@@ -1,0 +1,87 @@
+"""The exact input/output signature of the three exported graphs, taken from :mod:`densetnt_rt.backend`.
+
+One table drives everything that must agree: the wrappers' argument order, the exporter's names and dynamic
+axes, the synthetic parity inputs and the ``inputs``/``outputs`` entries of ``model.json``. A dimension is an
+int (fixed by the model config) or one of the symbolic names B, P, V, G, M, Z (dynamic axes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+from densetnt_rt.backend import NUM_SLOTS, NUM_STAGES
+
+from densetnt.model.config import ModelConfig
+
+DYNAMIC_DIMS: Final = ("B", "P", "V", "G", "M", "Z")
+Dim = int | str
+
+
+@dataclass(frozen=True)
+class TensorSpec:
+    """One graph input or output: name, dtype ("float32", "bool" or "int64") and shape."""
+
+    name: str
+    dtype: str
+    shape: tuple[Dim, ...]
+
+    def to_dict(self) -> dict[str, object]:
+        return {"name": self.name, "dtype": self.dtype, "shape": list(self.shape)}
+
+    def concrete(self, sizes: dict[str, int]) -> tuple[int, ...]:
+        """The shape with every symbolic dimension replaced by ``sizes[name]``."""
+        return tuple(sizes[d] if isinstance(d, str) else d for d in self.shape)
+
+
+@dataclass(frozen=True)
+class GraphSignature:
+    name: str
+    inputs: tuple[TensorSpec, ...]
+    outputs: tuple[TensorSpec, ...]
+
+    @property
+    def input_names(self) -> list[str]:
+        return [t.name for t in self.inputs]
+
+    @property
+    def output_names(self) -> list[str]:
+        return [t.name for t in self.outputs]
+
+    @property
+    def dynamic_dims(self) -> tuple[str, ...]:
+        """Symbolic dimensions of the inputs, in first-use order."""
+        seen: list[str] = []
+        for t in self.inputs:
+            seen += [d for d in t.shape if isinstance(d, str) and d not in seen]
+        return tuple(seen)
+
+
+def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
+    """The signature of the encoder, goal scorer and completer (the keys, in the order of
+    :data:`densetnt_rt.model.manifest.GRAPHS`) for a model of ``config``."""
+    s, c, h, f, t = NUM_STAGES, NUM_SLOTS, config.hidden_size, config.num_features, config.future_steps
+    ts = TensorSpec
+    sigs = {
+        "encoder": GraphSignature(
+            "encoder",
+            (ts("vectors", "float32", ("B", "P", "V", f)), ts("vector_mask", "bool", ("B", "P", "V")),
+             ts("polyline_mask", "bool", ("B", "P"))),
+            (ts("element_features", "float32", ("B", s, "P", h)), ts("target_context", "float32", ("B", s, h))),
+        ),
+        "goal_scorer": GraphSignature(
+            "goal_scorer",
+            (ts("stage", "int64", (1,)), ts("goals", "float32", ("B", "G", 2)), ts("goal_mask", "bool", ("B", "G")),
+             ts("element_features", "float32", ("B", "P", h)), ts("polyline_mask", "bool", ("B", "P")),
+             ts("target_context", "float32", ("B", h)), ts("prefixes", "float32", ("B", "M", c, 2)),
+             ts("prefix_mask", "bool", ("B", "M", c))),
+            (ts("log_probs", "float32", ("B", "M", "G")),),
+        ),
+        "completer": GraphSignature(
+            "completer",
+            (ts("goal_sets", "float32", ("B", "Z", s, 2)), ts("element_features", "float32", ("B", s, "P", h)),
+             ts("polyline_mask", "bool", ("B", "P")), ts("target_context", "float32", ("B", s, h))),
+            (ts("trajectories", "float32", ("B", "Z", t, 2)),),
+        ),
+    }
+    return sigs

@@ -1,0 +1,76 @@
+"""One ``nn.Module`` per exported graph, with the explicit, named tensor arguments of :mod:`densetnt_rt.backend`.
+
+The argument names are the ONNX graph's input names (see :mod:`densetnt_export.signature`); each wrapper only
+forwards to the corresponding call of :class:`~densetnt.model.DenseTNT`, so the exported graph computes exactly
+what the torch backend computes.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from densetnt.model import DenseTNT
+
+
+class EncoderGraph(nn.Module):
+    """vectors (B, P, V, F) float32, vector_mask (B, P, V) bool, polyline_mask (B, P) bool
+    -> element_features (B, S, P, H), target_context (B, S, H)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        element_features, target_context = self.model.encode(vectors, vector_mask, polyline_mask)
+        return element_features, target_context
+
+
+class GoalScorerGraph(nn.Module):
+    """stage (1,) int64, goals (B, G, 2), goal_mask (B, G), element_features (B, P, H), polyline_mask (B, P),
+    target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C) -> log_probs (B, M, G)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self,
+        stage: torch.Tensor,
+        goals: torch.Tensor,
+        goal_mask: torch.Tensor,
+        element_features: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        target_context: torch.Tensor,
+        prefixes: torch.Tensor,
+        prefix_mask: torch.Tensor,
+    ) -> torch.Tensor:
+        return self.model.score_goals(
+            stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask
+        )
+
+
+class CompleterGraph(nn.Module):
+    """goal_sets (B, Z, S, 2), element_features (B, S, P, H), polyline_mask (B, P), target_context (B, S, H)
+    -> trajectories (B, Z, T, 2)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self,
+        goal_sets: torch.Tensor,
+        element_features: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        target_context: torch.Tensor,
+    ) -> torch.Tensor:
+        return self.model.complete(goal_sets, element_features, polyline_mask, target_context)
+
+
+def graph_modules(model: DenseTNT) -> dict[str, nn.Module]:
+    """The three wrappers of ``model`` (in eval mode), keyed by graph name."""
+    model.eval()
+    return {"encoder": EncoderGraph(model), "goal_scorer": GoalScorerGraph(model), "completer": CompleterGraph(model)}

@@ -1,0 +1,60 @@
+"""Masked multi-head attention that export and padding both survive.
+
+Padded keys get a large negative logit (never -inf) and a query whose keys are all padding is multiplied by
+zero, so it gets exactly zero instead of NaN, in eager torch and after ONNX export (no reliance on SDPA).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+
+MASKED_LOGIT = -1.0e9  # added to the logit of a padded key: exp() of it underflows to exactly 0
+
+
+def masked_attention(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, key_mask: torch.Tensor) -> torch.Tensor:
+    """softmax(q k^T / sqrt(d)) v over the keys where ``key_mask`` is True.
+
+    q: (..., Nq, D); k, v: (..., Nk, D) with the same leading dims; key_mask: (..., Nk) bool, broadcast over the
+    query rows and over leading dims of size 1. Returns (..., Nq, D); a row with no real key is zero.
+
+    The mask enters as an additive bias fused into the q k^T product (one pass over the (Nq, Nk) scores); the
+    softmax weights of padded keys are then exactly zero, and the guard zeroes the rows with no real key.
+    """
+    lead, nq, nk, d = q.shape[:-2], q.shape[-2], k.shape[-2], q.shape[-1]
+    bias = torch.zeros(key_mask.shape, dtype=q.dtype, device=q.device).masked_fill(~key_mask, MASKED_LOGIT)
+    bias = bias.unsqueeze(-2).expand(*lead, 1, nk).reshape(-1, 1, nk)  # (N, 1, Nk)
+    q3 = (q * (1.0 / math.sqrt(d))).reshape(-1, nq, d)
+    scores = torch.baddbmm(bias, q3, k.reshape(-1, nk, d).transpose(1, 2))  # (N, Nq, Nk)
+    out = torch.bmm(torch.softmax(scores, dim=-1), v.reshape(-1, nk, v.shape[-1]))  # (N, Nq, Dv)
+    has_key = key_mask.any(dim=-1, keepdim=True).unsqueeze(-1).expand(*lead, 1, 1).reshape(-1, 1, 1)
+    return (out * has_key.to(out.dtype)).reshape(*lead, nq, v.shape[-1])
+
+
+def split_heads(x: torch.Tensor, heads: int) -> torch.Tensor:
+    """(..., N, H) -> (..., heads, N, H / heads)."""
+    *lead, n, h = x.shape
+    return x.reshape(*lead, n, heads, h // heads).transpose(-2, -3)
+
+
+def merge_heads(x: torch.Tensor) -> torch.Tensor:
+    """(..., heads, N, D) -> (..., N, heads * D)."""
+    x = x.transpose(-2, -3)
+    return x.reshape(*x.shape[:-2], x.shape[-2] * x.shape[-1])
+
+
+class SelfAttention(nn.Module):
+    """Multi-head self-attention with padding: (..., N, H), mask (..., N) -> (..., N, H)."""
+
+    def __init__(self, hidden_size: int, heads: int) -> None:
+        super().__init__()
+        self.heads = heads
+        self.qkv = nn.Linear(hidden_size, 3 * hidden_size)
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        q, k, v = (split_heads(t, self.heads) for t in self.qkv(x).chunk(3, dim=-1))  # (..., nh, N, hs)
+        out = masked_attention(q, k, v, mask.unsqueeze(-2))  # (..., nh, N, hs)
+        return merge_heads(out)

@@ -1,0 +1,77 @@
+"""The model's own configuration: stored in every checkpoint (and by the exporter in ``model.json``)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from densetnt_rt.backend import NUM_SLOTS, NUM_STAGES
+from densetnt_rt.errors import ConfigError
+from densetnt_rt.vectorise import features as F
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Sizes of the DenseTNT network.
+
+    hidden_size: H everywhere. subgraph_depth blocks of subgraph_heads-head self-attention over the vectors of
+    a polyline; global_heads-head attention over polylines per branch; goal_heads-head goal-to-map attention.
+    horizons_s: the three auto-regressive goal horizons (s); future_steps: T trajectory steps of dt_s seconds,
+    step 0 is one dt after the current step, so horizon h is step round(h / dt_s) - 1.
+    coord_scale: metres are multiplied by it before entering a network (keeps LayerNorm inputs O(1)).
+    """
+
+    hidden_size: int = 128
+    num_features: int = F.NUM_FEATURES
+    subgraph_depth: int = 3
+    subgraph_heads: int = 2
+    global_heads: int = 1
+    goal_heads: int = 1
+    future_steps: int = 80
+    dt_s: float = 0.1
+    horizons_s: tuple[float, ...] = (3.0, 5.0, 8.0)
+    coord_scale: float = 0.1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
+        if len(self.horizons_s) != NUM_STAGES:
+            raise ConfigError(f"model: horizons_s needs {NUM_STAGES} values, got {len(self.horizons_s)}")
+        steps = self.horizon_steps
+        if any(b <= a for a, b in zip(steps, steps[1:])) or steps[0] < 0:
+            raise ConfigError(f"model: horizons_s must increase and be >= dt_s, got {self.horizons_s}")
+        if steps[-1] >= self.future_steps:
+            raise ConfigError(f"model: horizon {self.horizons_s[-1]} s is past future_steps * dt_s")
+        for name in ("hidden_size", "subgraph_depth", "future_steps"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"model: {name} must be >= 1")
+        for name in ("subgraph_heads", "global_heads", "goal_heads"):
+            heads = getattr(self, name)
+            if heads < 1 or self.hidden_size % heads:
+                raise ConfigError(f"model: {name}={heads} must divide hidden_size={self.hidden_size}")
+        if self.dt_s <= 0 or self.coord_scale <= 0:
+            raise ConfigError("model: dt_s and coord_scale must be positive")
+
+    @property
+    def horizon_steps(self) -> tuple[int, ...]:
+        """Index into the T future steps of each horizon (29, 49, 79 for 3/5/8 s at 10 Hz)."""
+        return tuple(int(round(h / self.dt_s)) - 1 for h in self.horizons_s)
+
+    @property
+    def num_stages(self) -> int:
+        return NUM_STAGES
+
+    @property
+    def num_slots(self) -> int:
+        return NUM_SLOTS
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["horizons_s"] = list(self.horizons_s)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "ModelConfig":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ConfigError(f"model: unknown keys {sorted(unknown)}")
+        return cls(**d)

@@ -1,0 +1,132 @@
+"""DenseTNT: the encoder, the dense goal scorer and the completer behind the three graph calls of
+:mod:`densetnt_rt.backend`, plus the teacher-forced training forward that uses exactly those calls."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from densetnt.model.completer import Completer
+from densetnt.model.config import ModelConfig
+from densetnt.model.global_graph import GlobalGraph
+from densetnt.model.goal_encoder import GoalEncoder
+from densetnt.model.goal_scorer import GoalScorer
+from densetnt.model.subgraph import SubGraph
+
+
+class DenseTNT(nn.Module):
+    """Shapes: B targets, P polylines, V vectors, F features, S = 3 branches, H hidden, G candidates, M prefixes,
+    C = 2 slots, Z goal sets, T future steps (see :mod:`densetnt_rt.backend`)."""
+
+    def __init__(self, config: ModelConfig) -> None:
+        super().__init__()
+        c, s, h = config, config.num_stages, config.hidden_size
+        self.config = config
+        self.subgraph = SubGraph(c.num_features, h, c.subgraph_depth, c.subgraph_heads, c.coord_scale)
+        self.global_graph = GlobalGraph(s, h, c.global_heads)
+        self.goal_encoder = GoalEncoder(s, h, c.goal_heads, c.coord_scale)
+        self.scorer = GoalScorer(s, c.num_slots, h, c.coord_scale)
+        self.completer = Completer(s, h, c.horizon_steps, c.future_steps, c.coord_scale)
+        slot_stage = torch.arange(c.num_slots)[None, :] < torch.arange(s)[:, None]  # (S, C) slot c feeds stage s
+        self.register_buffer("slot_used", slot_stage, persistent=False)
+
+    def encode(
+        self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """-> element_features (B, S, P, H), target_context (B, S, H) (branch s's feature of polyline 0)."""
+        x = self.subgraph(vectors, vector_mask & polyline_mask.unsqueeze(-1))  # (B, P, H)
+        elements = self.global_graph(x, polyline_mask)  # (B, S, P, H)
+        return elements, elements[:, :, 0]
+
+    def score_goals(
+        self,
+        stage: torch.Tensor,
+        goals: torch.Tensor,
+        goal_mask: torch.Tensor,
+        element_features: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        target_context: torch.Tensor,
+        prefixes: torch.Tensor,
+        prefix_mask: torch.Tensor,
+    ) -> torch.Tensor:
+        """-> log_probs (B, M, G); element_features (B, P, H) and target_context (B, H) of branch ``stage``."""
+        f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
+        return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
+
+    def complete(
+        self,
+        goal_sets: torch.Tensor,
+        element_features: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        target_context: torch.Tensor,
+    ) -> torch.Tensor:
+        """-> trajectories (B, Z, T, 2) in the target frame."""
+        f, a = self.goal_encoder.every(goal_sets.transpose(1, 2), element_features, polyline_mask)  # (B, S, Z, H)
+        return self.completer(goal_sets, f, a, target_context)
+
+    def forward(
+        self,
+        vectors: torch.Tensor,
+        vector_mask: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        goals: torch.Tensor,
+        goal_mask: torch.Tensor,
+        true_goals: torch.Tensor,
+        true_goal_valid: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Teacher-forced training pass: stage s is conditioned on the true positions of the earlier horizons,
+        the completer on the true positions of all three.
+
+        true_goals: (B, S, 2) true positions at the horizons (gaps already filled); true_goal_valid: (B, S) bool.
+        Returns log_probs (B, S, G) and trajectories (B, T, 2).
+        """
+        elements, context = self.encode(vectors, vector_mask, polyline_mask)
+        slots = self.config.num_slots
+        prefixes = true_goals[:, None, :slots]  # (B, 1, C, 2)
+        stages = []
+        for s in range(self.config.num_stages):
+            stage = torch.full((1,), s, dtype=torch.long, device=vectors.device)
+            prefix_mask = (true_goal_valid[:, :slots] & self.slot_used[s]).unsqueeze(1)  # (B, 1, C)
+            lp = self.score_goals(stage, goals, goal_mask, elements[:, s], polyline_mask, context[:, s], prefixes,
+                                  prefix_mask)
+            stages.append(lp[:, 0])
+        traj = self.complete(true_goals.unsqueeze(1), elements, polyline_mask, context)  # (B, 1, T, 2)
+        return torch.stack(stages, dim=1), traj[:, 0]
+
+
+class EncodeGraph(nn.Module):
+    """The ``encode`` call as its own module (what the exporter traces)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor
+                ) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.model.encode(vectors, vector_mask, polyline_mask)
+
+
+class ScoreGoalsGraph(nn.Module):
+    """The ``score_goals`` call as its own module."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, stage: torch.Tensor, goals: torch.Tensor, goal_mask: torch.Tensor,
+                element_features: torch.Tensor, polyline_mask: torch.Tensor, target_context: torch.Tensor,
+                prefixes: torch.Tensor, prefix_mask: torch.Tensor) -> torch.Tensor:
+        return self.model.score_goals(stage, goals, goal_mask, element_features, polyline_mask, target_context,
+                                      prefixes, prefix_mask)
+
+
+class CompleteGraph(nn.Module):
+    """The ``complete`` call as its own module."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, goal_sets: torch.Tensor, element_features: torch.Tensor, polyline_mask: torch.Tensor,
+                target_context: torch.Tensor) -> torch.Tensor:
+        return self.model.complete(goal_sets, element_features, polyline_mask, target_context)

@@ -1,0 +1,57 @@
+"""Per-branch dense goal scorer, auto-regressively conditioned on prefix goals at no per-prefix goal cost.
+
+score(goal i | prefix m) = w2 . ReLU(W_f F_i + W_a A_i + W_c c + b1 + W_p E_m) + b2, the 2-layer MLP over
+[goal feature F_i, goal-to-map attention A_i, target context c, prefix embedding E_m]. Its first layer is
+linear, so the goal part (B, G, H) is computed once per call and the prefix part (B, M, H) is added inside it.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from densetnt.model.branch import BranchLinear, BranchMLP
+
+PADDED_LOG_PROB = -1.0e9
+
+
+class GoalScorer(nn.Module):
+    """(F, A) of the goals from :class:`~densetnt.model.goal_encoder.GoalEncoder` -> log_probs (B, M, G) over
+    the real candidates, in the branch picked by ``stage``."""
+
+    def __init__(self, branches: int, slots: int, hidden_size: int, coord_scale: float) -> None:
+        super().__init__()
+        self.coord_scale = coord_scale
+        self.goal_in = BranchLinear(branches, hidden_size, hidden_size)
+        self.attn_in = BranchLinear(branches, hidden_size, hidden_size, bias=False)
+        self.context_in = BranchLinear(branches, hidden_size, hidden_size, bias=False)
+        self.prefix_mlp = BranchMLP(branches, 3 * slots, hidden_size, norm=False)
+        self.prefix_in = BranchLinear(branches, hidden_size, hidden_size, bias=False)
+        self.out = BranchLinear(branches, hidden_size, 1)
+
+    def prefix_features(self, prefixes: torch.Tensor, prefix_mask: torch.Tensor) -> torch.Tensor:
+        """prefixes (B, M, C, 2), prefix_mask (B, M, C) -> (B, M, 3C): per slot (x, y, 1) when real, else zeros."""
+        m = prefix_mask.to(prefixes.dtype).unsqueeze(-1)  # (B, M, C, 1)
+        slot = torch.cat([prefixes * self.coord_scale, torch.ones_like(m)], dim=-1) * m  # (B, M, C, 3)
+        return slot.flatten(-2)
+
+    def forward(
+        self,
+        stage: torch.Tensor,
+        f: torch.Tensor,
+        a: torch.Tensor,
+        goal_mask: torch.Tensor,
+        target_context: torch.Tensor,
+        prefixes: torch.Tensor,
+        prefix_mask: torch.Tensor,
+    ) -> torch.Tensor:
+        """f, a: (B, G, H); goal_mask (B, G); target_context (B, H); prefixes (B, M, C, 2); prefix_mask (B, M, C)."""
+        goal_part = self.goal_in.select(f, stage) + self.attn_in.select(a, stage)  # (B, G, H)
+        goal_part = goal_part + self.context_in.select(target_context, stage).unsqueeze(1)
+        e = self.prefix_mlp.select(self.prefix_features(prefixes, prefix_mask), stage)  # (B, M, H)
+        prefix_part = self.prefix_in.select(e, stage)  # (B, M, H)
+        hidden = torch.relu(goal_part.unsqueeze(1) + prefix_part.unsqueeze(2))  # (B, M, G, H)
+        logits = self.out.select(hidden, stage).squeeze(-1)  # (B, M, G)
+        real = goal_mask.unsqueeze(1)  # (B, 1, G)
+        logits = logits.masked_fill(~real, torch.finfo(logits.dtype).min)
+        return torch.log_softmax(logits, dim=-1).masked_fill(~real, PADDED_LOG_PROB)

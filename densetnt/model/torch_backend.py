@@ -1,0 +1,70 @@
+"""The :class:`densetnt_rt.backend.Backend` protocol on numpy arrays, run by the eager torch modules (no grad).
+
+Evaluation and benchmarks use it to run the runtime pipeline on a training checkpoint, before any export.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from densetnt.model.densetnt import DenseTNT
+
+
+class TorchBackend:
+    """``TorchBackend(model)``: numpy in, numpy out (float32 / bool / int64 as in the backend contract)."""
+
+    def __init__(self, model: DenseTNT, device: str | torch.device = "cpu") -> None:
+        self.device = torch.device(device)
+        self.model = model.to(self.device).eval()
+
+    def _t(self, x: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(np.ascontiguousarray(x)).to(self.device)
+
+    @staticmethod
+    def _np(x: torch.Tensor) -> np.ndarray:
+        return x.detach().to("cpu", torch.float32).numpy()
+
+    @torch.no_grad()
+    def encode(
+        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        elements, context = self.model.encode(self._t(vectors), self._t(vector_mask), self._t(polyline_mask))
+        return self._np(elements), self._np(context)
+
+    @torch.no_grad()
+    def score_goals(
+        self,
+        stage: np.ndarray,
+        goals: np.ndarray,
+        goal_mask: np.ndarray,
+        element_features: np.ndarray,
+        polyline_mask: np.ndarray,
+        target_context: np.ndarray,
+        prefixes: np.ndarray,
+        prefix_mask: np.ndarray,
+    ) -> np.ndarray:
+        out = self.model.score_goals(
+            self._t(np.asarray(stage, dtype=np.int64).reshape(1)),
+            self._t(goals),
+            self._t(goal_mask),
+            self._t(element_features),
+            self._t(polyline_mask),
+            self._t(target_context),
+            self._t(prefixes),
+            self._t(prefix_mask),
+        )
+        return self._np(out)
+
+    @torch.no_grad()
+    def complete(
+        self,
+        goal_sets: np.ndarray,
+        element_features: np.ndarray,
+        polyline_mask: np.ndarray,
+        target_context: np.ndarray,
+    ) -> np.ndarray:
+        out = self.model.complete(
+            self._t(goal_sets), self._t(element_features), self._t(polyline_mask), self._t(target_context)
+        )
+        return self._np(out)

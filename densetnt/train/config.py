@@ -1,0 +1,194 @@
+"""Training configuration: typed dataclasses with to_dict/from_dict, YAML files and dotted ``--set`` overrides.
+
+``TrainConfig.from_dict(cfg.to_dict()) == cfg``; the dict is stored in every checkpoint, so a checkpoint alone
+rebuilds its model, data pipeline and optimiser.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from densetnt_rt.errors import ConfigError
+from densetnt_rt.goals import GoalConfig
+from densetnt_rt.vectorise import VectoriserConfig
+
+from densetnt.model.config import ModelConfig
+from densetnt.train.typed import build
+
+AGENT_TYPES = ("vehicle", "pedestrian", "cyclist")
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """Where samples come from. source "files": directories of densetnt.scene/1 files (``train_dir``,
+    ``val_dir``), vectorised once into ``cache_dir``; source "synth": scenes generated on the fly from seeds
+    (``synth`` holds SynthConfig overrides).
+    Samples are the targets of ``agent_type``. ``goals`` defaults to GoalConfig.for_agent_type(agent_type);
+    goals.mode = "sparse" trains the TNT baseline (lane anchors) with the same model.
+    ``train_max_goals`` > 0 scores at most that many candidates per training target (a sampled softmax: the
+    candidates nearest the true goals, their closest neighbours and a fixed random rest); validation and
+    deployment always score every candidate."""
+
+    agent_type: str = "vehicle"
+    source: Literal["files", "synth"] = "files"
+    train_dir: str | None = None
+    val_dir: str | None = None
+    cache_dir: str | None = None
+    synth_train_scenes: int = 512
+    synth_val_scenes: int = 64
+    synth_seed: int = 0
+    synth: dict[str, Any] = field(default_factory=dict)
+    num_workers: int = 0
+    train_max_goals: int = 0
+    vectoriser: VectoriserConfig = field(default_factory=VectoriserConfig)
+    goals: GoalConfig = field(default_factory=GoalConfig)
+
+    def __post_init__(self) -> None:
+        if self.agent_type not in AGENT_TYPES:
+            raise ConfigError(f"data.agent_type: expected one of {list(AGENT_TYPES)}, got {self.agent_type!r}")
+        if self.num_workers < 0:
+            raise ConfigError("data.num_workers must be >= 0")
+        if self.train_max_goals < 0 or 0 < self.train_max_goals < 64:
+            raise ConfigError("data.train_max_goals must be 0 (all) or >= 64")
+
+    def cache_key(self, model: ModelConfig) -> str:
+        """Hash of everything that changes a cached sample (16 hex digits)."""
+        doc = {"version": CACHE_VERSION, "agent_type": self.agent_type, "vectoriser": self.vectoriser.to_dict(),
+               "goals": self.goals.to_dict(), "future_steps": model.future_steps, "dt_s": model.dt_s,
+               "horizons_s": list(model.horizons_s)}
+        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class OptimConfig:
+    """Adam (the paper; "sgd" with ``momentum`` for ablations); the learning rate is multiplied by ``lr_gamma``
+    every ``lr_step_epochs`` epochs."""
+
+    name: Literal["adam", "sgd"] = "adam"
+    lr: float = 1e-3
+    momentum: float = 0.0
+    lr_step_epochs: int = 5
+    lr_gamma: float = 0.3
+    weight_decay: float = 0.0
+    grad_clip_norm: float = 0.0
+
+
+@dataclass(frozen=True)
+class LossConfig:
+    """Total = goal_weight * sum of the three stage cross-entropies + completion_weight * smooth-L1."""
+
+    goal_weight: float = 1.0
+    completion_weight: float = 1.0
+    smooth_l1_beta_m: float = 1.0
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """The whole recipe. ``batch_size`` is the global batch per optimizer step (split over the DDP ranks);
+    each rank runs it in chunks of ``micro_batch_size`` targets with gradient accumulation (0: no chunking),
+    which bounds memory without changing the recipe. ``max_val_scenes`` validation scenes are also decoded by
+    the runtime pipeline each epoch (0: teacher-forced validation only); ``decode`` holds DecodeConfig
+    overrides for that."""
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    data: DataConfig = field(default_factory=DataConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    loss: LossConfig = field(default_factory=LossConfig)
+    epochs: int = 16
+    batch_size: int = 64
+    micro_batch_size: int = 0
+    seed: int = 0
+    device: str = "cpu"
+    out_dir: str = "runs/vehicle"
+    log_every_steps: int = 10
+    max_val_scenes: int = 32
+    decode: dict[str, Any] = field(default_factory=dict)
+    tensorboard: bool = False
+
+    def __post_init__(self) -> None:
+        if self.epochs < 1 or self.batch_size < 1 or self.log_every_steps < 1:
+            raise ConfigError("epochs, batch_size and log_every_steps must be >= 1")
+        if self.micro_batch_size < 0:
+            raise ConfigError("micro_batch_size must be >= 0 (0: the whole per-rank batch at once)")
+
+    def per_rank_batch(self, world_size: int) -> tuple[int, int]:
+        """(micro-batch size, micro-batches per optimizer step) of one of ``world_size`` ranks."""
+        per_rank = max(1, -(-self.batch_size // world_size))
+        micro = min(per_rank, self.micro_batch_size or per_rank)
+        return micro, -(-per_rank // micro)
+
+    def to_dict(self) -> dict[str, Any]:
+        return _plain(dataclasses.asdict(self))
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "TrainConfig":
+        d = dict(d)
+        data = dict(d.get("data") or {})
+        agent = data.get("agent_type", DataConfig.agent_type)
+        if agent in AGENT_TYPES:  # goal defaults follow the agent type; given keys override them
+            base = GoalConfig.for_agent_type(agent).to_dict()
+            data["goals"] = {**base, **(data.get("goals") or {})}
+        d["data"] = data
+        return build(cls, d)
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x
+
+
+def apply_overrides(d: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Apply MTR-style ``key.sub=value`` overrides to a nested dict (values parsed as YAML, then typed by
+    :meth:`TrainConfig.from_dict`). Returns a new dict."""
+    out = json.loads(json.dumps(d))
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r}: expected KEY=VALUE, e.g. optim.lr=3e-4")
+        node = out
+        *parents, leaf = key.strip().split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {item!r}: {p!r} is not a section")
+        node[leaf] = yaml.safe_load(raw) if raw.strip() else ""
+    return out
+
+
+def load_config(path: str | Path | None, overrides: list[str] | None = None,
+                base: dict[str, Any] | None = None) -> TrainConfig:
+    """A YAML file (or ``base``) with overrides on top. A missing/invalid file is a ConfigError."""
+    d: dict[str, Any] = dict(base or {})
+    if path is not None:
+        try:
+            doc = yaml.safe_load(Path(path).read_text()) or {}
+        except (OSError, yaml.YAMLError) as e:
+            raise ConfigError(f"{path}: cannot read config ({e})") from None
+        if not isinstance(doc, dict):
+            raise ConfigError(f"{path}: expected a mapping at the top level")
+        d = _merge(d, doc)
+    return TrainConfig.from_dict(apply_overrides(d, overrides or []))
+
+
+def _merge(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
+    out = dict(a)
+    for k, v in b.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def save_config(cfg: TrainConfig, path: str | Path) -> None:
+    from densetnt_rt.atomic import atomic_write_text
+
+    atomic_write_text(path, yaml.safe_dump(cfg.to_dict(), sort_keys=False))

@@ -1,0 +1,62 @@
+"""The train / validation datasets a :class:`TrainConfig` asks for, and the validation scenes for decoding."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from densetnt_rt.scene import Scene, load_scene
+
+from densetnt.train.cache import find_scene_files
+from densetnt.train.config import TrainConfig
+from densetnt.train.data import SceneFileDataset, SynthDataset
+from densetnt.train.distributed import DistInfo, barrier
+
+
+def cache_dir(cfg: TrainConfig) -> Path:
+    return Path(cfg.data.cache_dir) if cfg.data.cache_dir else Path(cfg.out_dir) / "cache"
+
+
+def _file_dataset(path: str, cfg: TrainConfig, info: DistInfo, max_goals: int = 0) -> SceneFileDataset:
+    """Rank 0 fills the cache first; the other ranks then read it."""
+    files = find_scene_files(path)
+    make = lambda: SceneFileDataset(  # noqa: E731
+        files, cfg.data, cfg.model, cache_dir(cfg), cfg.data.num_workers, max_goals
+    )
+    if info.is_main:
+        ds = make()
+        barrier(info)
+    else:
+        barrier(info)
+        ds = make()
+    return ds
+
+
+def build_datasets(cfg: TrainConfig, info: DistInfo):
+    """(train, validation or None) for ``cfg.data.source``."""
+    d = cfg.data
+    if d.source == "synth":
+        train = SynthDataset(d, cfg.model, d.synth_train_scenes, d.synth_seed, d.train_max_goals)
+        val = SynthDataset(d, cfg.model, d.synth_val_scenes, d.synth_seed + d.synth_train_scenes)
+        return train, (val if d.synth_val_scenes > 0 else None)
+    if not d.train_dir:
+        raise ValueError("data.train_dir is required when data.source is 'files' (or use data.source=synth)")
+    train = _file_dataset(d.train_dir, cfg, info, d.train_max_goals)
+    if len(train) == 0:
+        raise ValueError(f"{d.train_dir}: no {d.agent_type} target with a future in these scenes")
+    val = _file_dataset(d.val_dir, cfg, info) if d.val_dir else None
+    return train, val
+
+
+def validation_scenes(cfg: TrainConfig) -> list[Scene]:
+    """Up to ``cfg.max_val_scenes`` validation scenes (with ground truth) for the pipeline metrics."""
+    n, d = cfg.max_val_scenes, cfg.data
+    if n <= 0:
+        return []
+    if d.source == "synth":
+        if d.synth_val_scenes <= 0:
+            return []
+        ds = SynthDataset(d, cfg.model, min(n, d.synth_val_scenes), d.synth_seed + d.synth_train_scenes)
+        return [ds.scene(i) for i in range(len(ds))]
+    if not d.val_dir:
+        return []
+    return [load_scene(f) for f in find_scene_files(d.val_dir)[:n]]

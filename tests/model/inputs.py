@@ -1,0 +1,38 @@
+"""Random, correctly masked inputs for the three graph calls of a tiny model."""
+
+from __future__ import annotations
+
+import torch
+
+from densetnt.model import DenseTNT, ModelConfig
+
+V, F = 10, 30
+
+
+def tiny_model(hidden: int = 16, seed: int = 0, **kw) -> DenseTNT:
+    torch.manual_seed(seed)
+    return DenseTNT(ModelConfig(hidden_size=hidden, **kw)).eval()
+
+
+def scene_inputs(b: int = 2, p: int = 6, seed: int = 1):
+    """vectors (B, P, V, F) with garbage in every padded slot, vector_mask, polyline_mask; row b has
+    p - b real polylines, each with a random number of real vectors (at least one)."""
+    g = torch.Generator().manual_seed(seed)
+    vectors = torch.randn(b, p, V, F, generator=g) * 5
+    counts = torch.randint(1, V + 1, (b, p), generator=g)
+    vector_mask = torch.arange(V)[None, None, :] < counts[..., None]
+    for i in range(b):
+        vector_mask[i, p - i :] = False
+    vectors[~vector_mask] = torch.randn(int((~vector_mask).sum()), F, generator=g) * 1e3
+    return vectors, vector_mask, vector_mask.any(-1)
+
+
+def goal_inputs(b: int = 2, g_count: int = 12, m: int = 3, seed: int = 2):
+    """goals (B, G, 2) metres, goal_mask (B, G), prefixes (B, M, 2, 2), prefix_mask (B, M, 2)."""
+    g = torch.Generator().manual_seed(seed)
+    goals = torch.randn(b, g_count, 2, generator=g) * 20
+    goal_mask = torch.ones(b, g_count, dtype=torch.bool)
+    goal_mask[1, g_count - 3 :] = False
+    prefixes = torch.randn(b, m, 2, 2, generator=g) * 15
+    prefix_mask = torch.rand(b, m, 2, generator=g) > 0.3
+    return goals, goal_mask, prefixes, prefix_mask

@@ -1,0 +1,66 @@
+"""Blocks against reference computations: masked attention, masked max-pool, branch layers, the path prior."""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+from densetnt.model.attention import masked_attention
+from densetnt.model.branch import BranchLinear, BranchMLP
+from densetnt.model.completer import interpolation_weights
+from densetnt.model.layers import masked_max_pool
+
+
+def test_masked_attention_equals_softmax_over_the_real_keys_only():
+    g = torch.Generator().manual_seed(0)
+    q, k, v = (torch.randn(2, 5, 8, generator=g) for _ in range(3))
+    mask = torch.tensor([[True, False, True, True, False], [False, False, False, False, False]])
+    out = masked_attention(q, k, v, mask)
+    real = mask[0]
+    w = torch.softmax(q[0] @ k[0, real].T / math.sqrt(8), dim=-1)
+    torch.testing.assert_close(out[0], w @ v[0, real], atol=1e-6, rtol=0)
+    assert torch.all(out[1] == 0)  # no real key: exactly zero, not NaN
+
+
+def test_masked_attention_broadcasts_mask_over_heads():
+    q, k, v = torch.randn(2, 3, 4, 6), torch.randn(2, 3, 5, 6), torch.randn(2, 3, 5, 6)
+    mask = torch.rand(2, 5) > 0.4
+    mask[:, 0] = True
+    out = masked_attention(q, k, v, mask[:, None, :])
+    for h in range(3):
+        torch.testing.assert_close(out[:, h], masked_attention(q[:, h], k[:, h], v[:, h], mask), atol=1e-6, rtol=0)
+
+
+def test_masked_max_pool():
+    x = torch.tensor([[[1.0, -5.0], [3.0, 9.0], [100.0, 100.0]], [[7.0, 7.0], [0.0, 0.0], [0.0, 0.0]]])
+    mask = torch.tensor([[True, True, False], [False, False, False]])
+    out = masked_max_pool(x, mask)
+    assert out.tolist() == [[3.0, 9.0], [0.0, 0.0]]
+
+
+def test_branch_linear_modes_agree():
+    torch.manual_seed(0)
+    lin = BranchLinear(3, 4, 5)
+    x = torch.randn(2, 3, 7, 4)
+    every = lin.every(x)
+    for s in range(3):
+        ref = x[:, s] @ lin.weight[s] + lin.bias[s]
+        torch.testing.assert_close(lin.select(x[:, s], torch.tensor([s])), ref)
+        torch.testing.assert_close(every[:, s], ref)
+        torch.testing.assert_close(lin.every_shared(x[:, 0])[:, s], x[:, 0] @ lin.weight[s] + lin.bias[s])
+    mlp = BranchMLP(3, 4, 5)
+    torch.testing.assert_close(mlp.every(x)[:, 2], mlp.select(x[:, 2], torch.tensor([2])))
+
+
+def test_interpolation_weights_pass_through_the_goals():
+    w = interpolation_weights((29, 49, 79), 80)  # (T, S)
+    goals = torch.tensor([[3.0, 30.0], [5.0, 40.0], [-5.0, 80.0]])
+    path = w @ goals  # (T, 2)
+    torch.testing.assert_close(path[29], goals[0])
+    torch.testing.assert_close(path[49], goals[1])
+    torch.testing.assert_close(path[79], goals[2])
+    torch.testing.assert_close(path[14], goals[0] * 15 / 30)  # step 14 is 1.5 s: half way from the origin
+    torch.testing.assert_close(path[39], (goals[0] + goals[1]) / 2)
+    w2 = interpolation_weights((9, 19, 29), 40)  # steps past the last goal continue the last segment
+    torch.testing.assert_close(w2[39], torch.tensor([0.0, -1.0, 2.0]))

@@ -29,7 +29,8 @@ RECIPE = [
     "model.hidden_size=64",
     "model.subgraph_depth=2",
     "data.train_max_goals=1024",
-    "micro_batch_size=32",
+    "micro_batch_size=16",
+    "data.num_workers=0",  # DataLoader workers would take the 2 cores from the training threads
     "max_val_scenes=16",
 ]
 

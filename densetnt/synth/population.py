@@ -1,0 +1,151 @@
+"""The agents of one scene and their true motion: walkers, lane-following vehicles and cyclists, parked cars."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from densetnt.synth.agents import parked_vehicles, sample_drivers, spawn_cyclists, spawn_vehicles, spawn_walkers
+from densetnt.synth.clock import Clock
+from densetnt.synth.config import SynthConfig
+from densetnt.synth.conflicts import segment_crossing
+from densetnt.synth.network import Crossing
+from densetnt.synth.observe import Truth
+from densetnt.synth.pedestrians import WalkPlan, crossing_allowed, simulate_walkers
+from densetnt.synth.route import ROUTE_DS_M, Route, build_route
+from densetnt.synth.routes import RouteIndex, plan_route
+from densetnt.synth.traffic import TrafficSim, lane_facts
+from densetnt.synth.world import World
+
+SPAWN_RADIUS_M = 140.0
+KEEP_RADIUS_M = 75.0
+BLOCK_RADIUS_M = 3.5
+
+
+@dataclass
+class Walkers:
+    """Everyone on foot (and sidewalk cyclists): positions (T_all, P, 2), recorded truths, and the places
+    where they cross lanes (crosswalks of the map plus this scene's jaywalks)."""
+
+    xy: np.ndarray
+    truths: list[Truth]
+    crossings: list[Crossing]
+
+
+def walker_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
+                  clock: Clock, target_type: str | None) -> Walkers:
+    p, c = cfg.pedestrians, cfg.cyclists
+    duration = float(clock.sim[-1] - clock.sim[0])
+    count = int(rng.integers(p.count[0], p.count[1] + 1))
+    plans = spawn_walkers(ix, rng, p, focus, 90.0, count, duration)
+    plans += spawn_walkers(ix, rng, p, focus, 35.0, _boost(cfg, target_type, "pedestrian"), duration)
+    n_side = int(rng.binomial(c.count[1], c.p_sidewalk / 2))
+    plans += spawn_walkers(ix, rng, p, focus, 80.0, n_side, duration, "cyclist", (2.0, 4.5))
+    allowed = crossing_allowed(world.net.signal_plans, clock.sim)
+    xy, head, speed = simulate_walkers(plans, clock.sim, allowed, rng, p.wander_m)
+    vel = clock.resample(np.gradient(xy, clock.sim, axis=0)) if len(plans) else np.zeros((len(clock.rec), 0, 2))
+    xy_rec, head_rec, speed_rec = clock.resample(xy), clock.resample(head), clock.resample(speed)
+    truths = []
+    for i, plan in enumerate(plans):
+        h = _hold_heading(head_rec[:, i], speed_rec[:, i], rng, plan.standing)
+        size = (rng.uniform(0.45, 0.95), rng.uniform(0.45, 0.95)) if plan.kind == "pedestrian" else \
+            (rng.uniform(1.55, 2.0), rng.uniform(0.55, 0.85))
+        truths.append(Truth("", plan.kind, float(size[0]), float(size[1]), xy_rec[:, i], h, vel[:, i],
+                            np.ones(len(clock.rec), dtype=bool)))
+    return Walkers(xy, truths, list(world.net.crossings) + _jaywalk_crossings(world, plans))
+
+
+def _boost(cfg: SynthConfig, target_type: str | None, kind: str) -> int:
+    return cfg.targets.boost_count if target_type == kind else 0
+
+
+def _jaywalk_crossings(world: World, plans: list[WalkPlan]) -> list[Crossing]:
+    out = []
+    for plan in plans:
+        if plan.jaywalk is None:
+            continue
+        a, b, road = plan.jaywalk
+        for lane in world.net.lanes:
+            if lane.road == road:
+                hit = segment_crossing(lane.centerline, lane.s_cum, a, b)
+                if hit is not None:
+                    out.append(Crossing(lane.index, hit[0], hit[1], -1))
+    return out
+
+
+def _hold_heading(head: np.ndarray, speed: np.ndarray, rng: np.random.Generator, standing: bool) -> np.ndarray:
+    """Heading of the motion while moving, the last one while still; a random one for standing people."""
+    if standing:
+        return np.full(len(head), float(rng.uniform(-np.pi, np.pi)))
+    idx = np.maximum.accumulate(np.where(speed > 0.15, np.arange(len(head)), 0))
+    return head[idx]
+
+
+def crossing_blocked(walkers: Walkers) -> np.ndarray:
+    """(T_all, C) bool: a walker within BLOCK_RADIUS_M of crossing point c (on it or about to step on)."""
+    cr, xy = walkers.crossings, walkers.xy
+    if not cr or xy.shape[1] == 0:
+        return np.zeros((xy.shape[0], len(cr)), dtype=bool)
+    pts = np.array([c.point for c in cr])  # (C, 2)
+    d2 = (xy[:, None, :, 0] - pts[None, :, None, 0]) ** 2 + (xy[:, None, :, 1] - pts[None, :, None, 1]) ** 2
+    return (d2 < BLOCK_RADIUS_M**2).any(axis=2)
+
+
+def mover_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
+                 clock: Clock, codes: np.ndarray, walkers: Walkers, target_type: str | None) -> list[Truth]:
+    """Vehicles and lane cyclists: plan routes, simulate over ``clock.sim`` (signal ``codes`` (S, L + 1)),
+    resample to the recorded steps."""
+    t, net = cfg.traffic, world.net
+    spawns = spawn_vehicles(ix, rng, t, focus, SPAWN_RADIUS_M, KEEP_RADIUS_M)
+    n_cyc = int(rng.integers(cfg.cyclists.count[0], cfg.cyclists.count[1] + 1))
+    spawns += spawn_cyclists(ix, rng, cfg.cyclists, focus, 100.0, n_cyc)
+    spawns += spawn_cyclists(ix, rng, cfg.cyclists, focus, 40.0, _boost(cfg, target_type, "cyclist"))
+    if not spawns:
+        return []
+    duration = float(clock.sim[-1] - clock.sim[0])
+    routes = []
+    for sp in spawns:
+        need = duration * max(net.lanes[sp.lane].speed_limit_mps * 1.15, 8.0) + 10.0
+        raw = plan_route(ix, rng, sp.lane, sp.s_m, need, t)
+        routes.append(build_route(ix, raw, rng, t.lateral, 1.0 if sp.kind == "vehicle" else 0.6, sp.right_offset_m))
+    drivers = sample_drivers(rng, t.driver, spawns, net, cfg.cyclists.speed_mps)
+    facts = lane_facts(net, world.conflicts, {n for n in net.signal_plans if rng.random() < t.p_right_on_red})
+    cl = np.array([c.lane for c in walkers.crossings], dtype=np.int64)
+    cs = np.array([c.s_m for c in walkers.crossings])
+    v0 = np.array([_start_speed(r, f, sp.length_m / 2) for r, f, sp in zip(routes, drivers.v_factor, spawns)])
+    v0 *= rng.uniform(0.5, 1.0, len(routes))
+    sim = TrafficSim(routes, drivers, facts, np.zeros(len(routes)), v0, codes, crossing_blocked(walkers), cl, cs,
+                     rng, clock.sim_dt_s, t.driver.max_decel_mps2)
+    s, v, alive = sim.run(clock.sim)
+    s, v, alive = clock.resample(s), clock.resample(v), clock.resample_mask(alive)
+    return [_route_truth(sp.kind, sp.length_m, sp.width_m, r, s[:, i], v[:, i], alive[:, i])
+            for i, (sp, r) in enumerate(zip(spawns, routes))]
+
+
+def _route_truth(kind: str, length: float, width: float, r: Route, s: np.ndarray, v: np.ndarray,
+                 alive: np.ndarray) -> Truth:
+    """Positions, headings and velocities of an agent at route arc lengths s (T,) moving at speeds v (T,)."""
+    k = np.minimum((s / ROUTE_DS_M).astype(np.int64), len(r.xy) - 2)
+    frac = s / ROUTE_DS_M - k
+    xy = r.xy[k] * (1 - frac[:, None]) + r.xy[k + 1] * frac[:, None]
+    heading = r.heading[k] * (1 - frac) + r.heading[k + 1] * frac
+    vel = v[:, None] * np.column_stack([np.cos(heading), np.sin(heading)])
+    return Truth("", kind, length, width, xy, heading, vel, alive)
+
+
+def parked_truths(world: World, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
+                  steps: int) -> list[Truth]:
+    out = []
+    for pos, heading, length, width, _ in parked_vehicles(world.net, rng, cfg.traffic, focus, 110.0):
+        out.append(Truth("", "vehicle", length, width, np.tile(pos, (steps, 1)), np.full(steps, heading),
+                         np.zeros((steps, 2)), np.ones(steps, dtype=bool), parked=True))
+    return out
+
+
+def _start_speed(route: Route, speed_factor: float, half_length_m: float) -> float:
+    """A starting speed the route's first speed limit and the next junction entry allow (stoppable at 1 m/s^2)."""
+    v = min(route.limit_mps[0] * speed_factor, 15.0)
+    if route.gates:
+        v = min(v, float(np.sqrt(2.0 * 1.0 * max(route.gates[0][0] - half_length_m - 1.5, 0.0))))
+    return v

@@ -56,23 +56,14 @@ def convert(kind: str, inputs: tuple[str, ...], out_dir: str, workers: int, gzip
         sys.exit(1)
 
 
-def _register_optional() -> None:
-    """Commands that live in their own modules (training, evaluation, synthetic data, export)."""
-    import importlib
+def _register_commands() -> None:
+    """Commands that live in their own modules (synthetic data, training, evaluation, export)."""
+    from densetnt.commands import evaluate, export, synth, train
 
-    for module, name in (
-        ("densetnt.commands.synth", "synth"),
-        ("densetnt.commands.train", "train"),
-        ("densetnt.commands.evaluate", "eval"),
-        ("densetnt.commands.export", "export"),
-    ):
-        try:
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as e:
-            if e.name != module:
-                raise
-            continue
-        main.add_command(getattr(mod, "command"), name)
+    main.add_command(synth.command, "synth")
+    main.add_command(train.command, "train")
+    main.add_command(evaluate.command, "eval")
+    main.add_command(export.command, "export")
 
 
-_register_optional()
+_register_commands()

@@ -1,22 +1,48 @@
 #!/usr/bin/env bash
 # Installs densetnt-rt alone into a fresh virtual environment, checks that torch, onnx and the training package
-# are absent, and runs the command-line tool on the committed example scenes.
+# are absent there, and runs densetnt-rt predict on the committed example scenes and on the real fixtures
+# (converted by the training package beforehand) with a bundle exported by the training package.
+# Usage: scripts/check_runtime_alone.sh  (from .ci/run, after the main .venv exists)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+root=$(pwd)
 PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null || PY=python3
-venv=$(mktemp -d)/rt-venv
-trap 'rm -rf "$(dirname "$venv")"' EXIT
-"$PY" -m venv "$venv"
-"$venv/bin/python" -m pip install -q --disable-pip-version-check ./runtime 2>&1 | grep -v "is ignored" || true
-"$venv/bin/python" - <<'PY'
-import importlib.util, sys
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# prepared with the full environment: a tiny exported bundle and the converted real scenes
+.venv/bin/python scripts/tiny_bundle.py "$work/bundle"
+shared="$root/../shared/data"
+if [ -d "$shared" ]; then
+  .venv/bin/densetnt convert --from waymo "$shared/waymo" -o "$work/real"
+  .venv/bin/densetnt convert --from av2 "$shared/av2" "$shared/av2_sensor" -o "$work/real" --workers 2
+else
+  echo "note: $shared is absent: the real-scene prediction check is skipped"
+fi
+
+"$PY" -m venv "$work/rt-venv"
+"$work/rt-venv/bin/python" -m pip install -q --disable-pip-version-check "./runtime[plot]" 2>&1 | grep -v "is ignored" || true
+cd "$work"  # run from elsewhere so the checkout's sources cannot be picked up
+"$work/rt-venv/bin/python" - <<'PY'
+import importlib.util
 for name in ("torch", "onnx", "densetnt", "densetnt_export"):
     assert importlib.util.find_spec(name) is None, f"{name} is importable in the runtime-only venv"
-import densetnt_rt, densetnt_rt.cli, densetnt_rt.vectorise, densetnt_rt.goals, densetnt_rt.pipeline  # noqa: E401
+import densetnt_rt.cli, densetnt_rt.predictor, densetnt_rt.pipeline  # noqa: E401
 print("runtime-only venv: densetnt_rt imports; torch, onnx and densetnt are absent")
 PY
-cd "$(mktemp -d)"  # run from elsewhere so the checkout's sources cannot be picked up
-"$venv/bin/densetnt-rt" --version
-examples=$("$venv/bin/python" -c "import densetnt_rt, pathlib; print(pathlib.Path(densetnt_rt.__file__).parent / 'examples')")
-"$venv/bin/densetnt-rt" summary "$examples"
+rt="$work/rt-venv/bin/densetnt-rt"
+examples=$("$work/rt-venv/bin/python" -c "import densetnt_rt, pathlib; print(pathlib.Path(densetnt_rt.__file__).parent / 'examples')")
+"$rt" --version
+"$rt" summary "$examples"
+"$rt" predict "$examples" --model "$work/bundle" -o "$work/examples.jsonl" --plot "$work/pictures"
+test "$(wc -l < "$work/examples.jsonl")" -eq "$(ls "$examples" | wc -l)"
+if [ -d "$work/real" ]; then
+  "$rt" predict "$work/real" --model "$work/bundle" -o "$work/real.jsonl"
+  test "$(wc -l < "$work/real.jsonl")" -eq 15
+fi
+if "$rt" models >/dev/null 2>&1; then
+  "$rt" models
+  "$rt" predict "$examples" -o "$work/default_pack.jsonl"  # the README demo: the default pack, no --model
+fi
+echo "runtime-only checks passed"

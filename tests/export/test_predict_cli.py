@@ -1,0 +1,76 @@
+"""`densetnt-rt predict` with an exported bundle: output format, bad scenes skipped with one line, no partial
+output, future states never read, deterministic output."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+from click.testing import CliRunner
+
+from densetnt_rt.cli import main
+from densetnt_rt.predictor import Predictor
+from densetnt_rt.scene import save_scene
+from tests.scenes import straight_road_scene
+
+
+def _scenes(tmp_path):
+    d = tmp_path / "scenes"
+    save_scene(replace(straight_road_scene(), scenario_id="a", targets=("1", "2")), d / "a.json")
+    save_scene(replace(straight_road_scene(heading_rad=1.0), scenario_id="b"), d / "b.json.gz")
+    return d
+
+
+def test_predict_writes_one_line_per_scenario(bundle, tmp_path):
+    out = tmp_path / "p.jsonl"
+    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out), "--k", "4"])
+    assert res.exit_code == 0, res.output
+    lines = [json.loads(l) for l in out.read_text().splitlines()]
+    assert [l["scenario_id"] for l in lines] == ["a", "b"]
+    pred = lines[0]["predictions"][0]
+    assert lines[0]["format"] == "densetnt.predictions/1" and pred["track_id"] == "1"
+    assert len(pred["modes"]) == 4 and abs(sum(m["probability"] for m in pred["modes"]) - 1.0) < 1e-5
+    assert np.array(pred["modes"][0]["trajectory"]).shape == (80, 2)
+    assert "predicted 3 targets in 2 scenes" in res.output
+
+
+def test_bad_scenes_are_reported_and_skipped_and_nothing_partial_is_left(bundle, tmp_path):
+    d = _scenes(tmp_path)
+    (d / "c_broken.json").write_text('{"format": "densetnt.scene/1"')
+    out = tmp_path / "p.jsonl"
+    res = CliRunner().invoke(main, ["predict", str(d), "--model", str(bundle), "-o", str(out)])
+    assert res.exit_code == 1
+    errors = [l for l in res.output.splitlines() if l.startswith("error: ")]
+    assert len(errors) == 1 and "c_broken.json: invalid JSON" in errors[0]
+    assert len(out.read_text().splitlines()) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.jsonl", "scenes"]  # no temporary file
+
+
+def test_a_bad_bundle_is_one_line_and_writes_no_output(tmp_path):
+    bad = tmp_path / "bundle"
+    bad.mkdir()
+    (bad / "model.json").write_text('{"schema": "densetnt.bundle/99"}')
+    out = tmp_path / "p.jsonl"
+    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bad), "-o", str(out)])
+    assert res.exit_code == 1 and "unknown bundle schema 'densetnt.bundle/99'" in res.output
+    assert not out.exists()
+
+
+def test_future_states_never_change_a_prediction_and_output_is_deterministic(bundle):
+    predictor = Predictor.load(bundle)
+    scene = replace(straight_road_scene(), targets=("1", "2"))
+    full, stripped, again = predictor.predict(scene), predictor.predict(scene.observed()), predictor.predict(scene)
+    for a, b, c in zip(full, stripped, again):
+        np.testing.assert_array_equal(a.trajectories, b.trajectories)
+        np.testing.assert_array_equal(a.probabilities, b.probabilities)
+        np.testing.assert_array_equal(a.trajectories, c.trajectories)
+
+
+def test_other_time_layouts_are_refused_with_a_clear_line(bundle, tmp_path):
+    scene = replace(straight_road_scene(), dt_s=0.2)
+    save_scene(scene, tmp_path / "slow.json")
+    res = CliRunner().invoke(main, ["predict", str(tmp_path / "slow.json"), "--model", str(bundle), "-o",
+                                    str(tmp_path / "p.jsonl")])
+    assert res.exit_code == 1
+    assert "slow.json: dt_s: 0.2 s between states but the vehicle model expects 0.1 s" in res.output

@@ -26,7 +26,7 @@ def _pyplot():
 
 
 def plot_target(scene: Scene, pred: TargetPrediction, path: Path, view_m: float = 60.0) -> None:
-    """Write one PNG for ``pred`` centred on its target."""
+    """Write one PNG for ``pred``, framing its history, predictions and ground truth (at least ``view_m`` wide)."""
     plt = _pyplot()
     track = scene.track(pred.track_id)
     c = scene.current_index
@@ -44,10 +44,10 @@ def plot_target(scene: Scene, pred: TargetPrediction, path: Path, view_m: float 
         if len(h) and t.id != pred.track_id:
             ax.plot(h[:, 0], h[:, 1], color="tab:blue", lw=1.0, alpha=0.5, zorder=2)
             ax.scatter(h[-1, 0], h[-1, 1], s=10, color="tab:blue", alpha=0.6, zorder=2)
-    heat = pred.heatmap / max(pred.heatmap.max(), 1e-12)
-    shown = heat > 1e-3
+    heat = np.sqrt(pred.heatmap / max(pred.heatmap.max(), 1e-12))  # sqrt: the tails of the distribution show
+    shown = heat > 0.03
     ax.scatter(pred.candidates[shown, 0], pred.candidates[shown, 1], c=heat[shown], cmap="Reds", vmin=0, vmax=1,
-               s=7, marker="s", linewidths=0, zorder=3)
+               s=9, marker="s", linewidths=0, zorder=3)
     hist = track.states[: c + 1][track.valid[: c + 1]]
     ax.plot(hist[:, 0], hist[:, 1], color="k", lw=2.0, zorder=5)
     if scene.has_future:
@@ -58,8 +58,14 @@ def plot_target(scene: Scene, pred: TargetPrediction, path: Path, view_m: float 
                 label="prediction" if k == 0 else None)
         ax.scatter(goals[:, 0], goals[:, 1], s=[14, 20, 34], color="darkorange", edgecolor="k", lw=0.5, zorder=8)
         ax.annotate(f"{prob:.2f}", goals[2], xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=9)
-    ax.set_xlim(now[0] - view_m, now[0] + view_m)
-    ax.set_ylim(now[1] - view_m, now[1] + view_m)
+    pts = [now[None], pred.trajectories.reshape(-1, 2)]
+    if scene.has_future:
+        pts.append(track.states[c + 1 :][track.valid[c + 1 :], :2])
+    pts = np.concatenate(pts)
+    lo, hi = pts.min(0), pts.max(0)
+    centre, half = (lo + hi) / 2, max(view_m / 2, (hi - lo).max() / 2 + 12.0)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_aspect("equal")
     ax.set_title(f"{scene.scenario_id}  track {pred.track_id} ({pred.agent_type})"
                  + ("  [fallback goals]" if pred.fallback else ""), fontsize=9)

@@ -44,11 +44,12 @@ class BranchLayerNorm(nn.Module):
     def __init__(self, branches: int, size: int, eps: float = 1e-5) -> None:
         super().__init__()
         self.eps = eps
+        self.size = size
         self.weight = nn.Parameter(torch.ones(branches, size))
         self.bias = nn.Parameter(torch.zeros(branches, size))
 
     def _norm(self, x: torch.Tensor) -> torch.Tensor:
-        return nn.functional.layer_norm(x, x.shape[-1:], eps=self.eps)
+        return nn.functional.layer_norm(x, (self.size,), eps=self.eps)  # a constant shape: TorchScript-exportable
 
     def select(self, x: torch.Tensor, stage: torch.Tensor) -> torch.Tensor:
         """x: (..., H), stage: (1,) int64 -> (..., H)."""

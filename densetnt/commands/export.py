@@ -19,6 +19,26 @@ def _load_scenes(paths: tuple[str, ...], limit: int) -> list:
     return [(f.name, load_scene(f)) for f in files]
 
 
+SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
+
+
+def _recorded_scenes() -> list:
+    """The real recorded fixtures beside a source checkout (../shared/data), when present: one Waymo and one
+    Argoverse 2 scene, always part of the parity check."""
+    if not SHARED_DATA.is_dir():
+        return []
+    from densetnt.readers import av2, waymo
+
+    out = []
+    for name, reader, sub in (("waymo", waymo, "waymo"), ("av2", av2, "av2")):
+        folder = SHARED_DATA / sub
+        if folder.is_dir():
+            files = reader.find_inputs([folder])
+            if files:
+                out.append((f"recorded {name} {files[0].name}", next(iter(reader.read_file(files[0])))))
+    return out
+
+
 def _holdout(paths: tuple[str, ...], val_dir: str | None, limit: int) -> list:
     if not paths and not (val_dir and Path(val_dir).is_dir()):
         raise click.UsageError("--quantize int8 measures the metric change on held-back scenes: pass --holdout "
@@ -68,7 +88,7 @@ def command(checkpoint, out_dir, quantize, holdout, parity_scenes, max_scenes, k
         model, cfg = model_from_checkpoint(doc)
         extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
         bundle_cfg = BundleConfig.from_train_config(cfg, extra + list(sets))
-        scenes = _load_scenes(parity_scenes, max_scenes)
+        scenes = _recorded_scenes() + _load_scenes(parity_scenes, max_scenes)
         held = _holdout(holdout, cfg.data.val_dir, max_scenes) if quantize else []
         source = {"checkpoint": str(checkpoint), "sha256": sha256_file(Path(checkpoint)), "epoch": doc.get("epoch"),
                   "step": doc.get("step"), "metrics": doc.get("metrics", {})}

@@ -74,3 +74,11 @@ def test_other_time_layouts_are_refused_with_a_clear_line(bundle, tmp_path):
                                     str(tmp_path / "p.jsonl")])
     assert res.exit_code == 1
     assert "slow.json: dt_s: 0.2 s between states but the vehicle model expects 0.1 s" in res.output
+
+
+def test_thread_counts_agree_within_the_export_tolerance(bundle):
+    scene = replace(straight_road_scene(), targets=("1", "2"))
+    one, two = Predictor.load(bundle, threads=1).predict(scene), Predictor.load(bundle, threads=2).predict(scene)
+    for a, b in zip(one, two):
+        np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-3)
+        np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-4)

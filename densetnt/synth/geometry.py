@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from densetnt_rt.vectorise.polylines import resample_polylines
+
 
 def arc_length(points: np.ndarray) -> np.ndarray:
     """(P,) cumulative arc length, starting at 0."""
@@ -12,11 +14,9 @@ def arc_length(points: np.ndarray) -> np.ndarray:
 
 
 def resample(points: np.ndarray, spacing_m: float) -> np.ndarray:
-    """Evenly spaced points about ``spacing_m`` apart, end points kept: (M, 2), M >= 2."""
-    s = arc_length(points)
-    n = max(1, int(round(s[-1] / spacing_m)))
-    t = np.linspace(0.0, s[-1], n + 1)
-    return np.column_stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])])
+    """Evenly spaced points about ``spacing_m`` apart, end points kept: (M, 2), M >= 2 (the runtime's
+    resampling, so generated maps and the vectoriser agree on what "1 m apart" means)."""
+    return resample_polylines([points], spacing_m)[0]
 
 
 def tangents(points: np.ndarray) -> np.ndarray:

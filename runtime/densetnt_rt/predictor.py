@@ -5,7 +5,7 @@ targets of one type are batched into one call per graph."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -123,8 +123,6 @@ class Predictor:
 
 
 def _with_k(cfg: DecodeConfig, k: int) -> DecodeConfig:
-    from dataclasses import replace
-
     return replace(cfg, k=k)
 
 

@@ -1,15 +1,3 @@
-"""One torch thread per test: these tensors are tiny, and on a shared 2-core machine OpenMP threads waiting
-for a preempted sibling make steps 10x slower."""
+"""Tests here use torch: one thread each (see tests/torch_threads.py)."""
 
-from __future__ import annotations
-
-import pytest
-import torch
-
-
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+from tests.torch_threads import _one_torch_thread  # noqa: F401 - an autouse fixture

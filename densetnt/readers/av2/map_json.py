@@ -13,7 +13,6 @@ scenario) are dropped so every id a lane names is a lane of the map. AV2 has no 
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Final
@@ -21,7 +20,7 @@ from typing import Any, Final
 import numpy as np
 
 from densetnt.readers.av2.lane_geometry import boundary_centerlines_and_widths, orientation_free_key
-from densetnt_rt.errors import InputError
+from densetnt_rt.jsonfile import read_json
 from densetnt_rt.scene.model import Lane, MapData, Polygon, Polyline
 from densetnt_rt.scene.validate import Fields
 
@@ -32,20 +31,8 @@ MAP_KEYS: Final = ("lane_segments", "drivable_areas", "pedestrian_crossings")
 
 def read_map(path: Path) -> MapData:
     """Read and check one AV2 map archive; every problem is an InputError naming ``path`` and the field."""
-    name = str(path)
-    try:
-        raw = Path(path).read_bytes()
-    except OSError as e:
-        raise InputError(name, "", f"cannot read map file ({e.strerror or e})") from None
-    try:
-        doc = json.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise InputError(name, "", "not UTF-8 text") from None
-    except json.JSONDecodeError as e:
-        raise InputError(name, "", f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
-    except RecursionError:
-        raise InputError(name, "", "invalid JSON: nested too deeply") from None
-    return map_from_dict(doc, name)
+    doc = read_json(path, "map file")
+    return map_from_dict(doc, str(path))
 
 
 def map_from_dict(doc: Any, name: str = "<map>") -> MapData:

@@ -9,13 +9,13 @@ from __future__ import annotations
 import gzip
 import json
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from densetnt_rt.atomic import atomic_write_bytes
 from densetnt_rt.errors import InputError
+from densetnt_rt.jsonfile import read_json
 from densetnt_rt.scene.model import (
     AGENT_TYPES,
     LANE_TYPES,
@@ -32,29 +32,9 @@ from densetnt_rt.scene.model import (
 )
 from densetnt_rt.scene.validate import COORD_LIMIT_M, HEADING_LIMIT_RAD, SIZE_LIMIT_M, SPEED_LIMIT_MPS, Fields
 
-GZIP_MAGIC = b"\x1f\x8b"
-
-
 def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and validate one scene file (``.json`` or gzip-compressed ``.json.gz``)."""
-    name = str(path)
-    try:
-        raw = Path(path).read_bytes()
-    except OSError as e:
-        raise InputError(name, "", f"cannot read file ({e.strerror or e})") from None
-    try:
-        if raw[:2] == GZIP_MAGIC:
-            raw = gzip.decompress(raw)
-        doc = json.loads(raw.decode("utf-8"))
-    except (OSError, EOFError, gzip.BadGzipFile) as e:
-        raise InputError(name, "", f"corrupt gzip data ({e})") from None
-    except UnicodeDecodeError:
-        raise InputError(name, "", "not UTF-8 text") from None
-    except json.JSONDecodeError as e:
-        raise InputError(name, "", f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
-    except RecursionError:
-        raise InputError(name, "", "invalid JSON: nested too deeply") from None
-    return scene_from_dict(doc, name)
+    return scene_from_dict(read_json(path), str(path))
 
 
 def save_scene(scene: Scene, path: str | os.PathLike[str], *, indent: int | None = None) -> None:

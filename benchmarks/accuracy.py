@@ -15,49 +15,16 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
+from common import ROOT, SYNTH_TEST_SEED, WAYMO_STEPS, argoverse_row, real_scenes, table, AV2_KEYS, WAYMO_KEYS
 from densetnt_rt.baselines import BaselinePredictor
-from densetnt_rt.metrics import MetricAccumulator, argoverse_metrics
+from densetnt_rt.metrics import MetricAccumulator
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.progress import Progress
 from densetnt_rt.scene import Scene
 
 from densetnt.train.evaluation import add_scene
-
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "data"
-AV2_STEPS = 60
-WAYMO_STEPS = 80
-SYNTH_TEST_SEED = 200000
-
-
-def real_scenes() -> tuple[list[Scene], list[Scene]]:
-    """(argoverse scenes, waymo scenes) converted with the project's readers."""
-    if not SHARED.is_dir():
-        return [], []
-    from densetnt.readers import av2, waymo
-
-    a = [s for f in av2.find_inputs([SHARED / "av2", SHARED / "av2_sensor"]) for s in av2.read_file(f)]
-    w = [s for f in waymo.find_inputs([SHARED / "waymo"]) for s in waymo.read_file(f)]
-    return a, w
-
-
-def argoverse_row(predictor, scenes: list[Scene]) -> dict[str, float]:
-    """Mean Argoverse 2 metrics over the focal tracks (targets[0]) at 6 s."""
-    rows = []
-    for scene in scenes:
-        focal = replace(scene, targets=scene.targets[:1])
-        (pred,) = predictor.predict(focal)
-        c = scene.current_index
-        gt = scene.track(focal.targets[0]).states[c + 1 : c + 1 + AV2_STEPS, :2]
-        r = argoverse_metrics(pred.trajectories[:, :AV2_STEPS], pred.probabilities, gt, k=6)
-        rows.append([r.min_ade, r.min_fde, r.miss, r.brier_min_fde])
-    m = np.mean(rows, axis=0)
-    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3], "n": len(rows)}
 
 
 def waymo_rows(predictor, scenes: list[Scene]) -> dict[str, dict[str, float]]:
@@ -75,10 +42,6 @@ def synth_rows(predictor, agent: str, n: int) -> dict[str, float]:
     for i in Progress(range(n), f"synthetic {agent}", unit="scenes"):
         add_scene(acc, predictor, generate_scene(SYNTH_TEST_SEED + i, target_type=agent), agent, WAYMO_STEPS, 0.1)
     return acc.compute().get(agent, {})
-
-
-def fmt(v) -> str:
-    return f"{v:.3f}" if isinstance(v, float) else str(v)
 
 
 def main() -> None:
@@ -113,22 +76,13 @@ def main() -> None:
 
 
 def render(result: dict, args) -> str:
-    out = ["## Real recorded scenes", "", "Argoverse 2, focal tracks, 6 s (K = 6):", "",
-           "| predictor | minADE | minFDE | MR@2m | brier-minFDE | n |", "|---|---|---|---|---|---|"]
-    for name, r in result["argoverse2_6s"].items():
-        out.append(f"| {name} | " + " | ".join(fmt(r[k]) for k in ("minADE", "minFDE", "MR@2m", "brier-minFDE", "n")) + " |")
-    keys = ["minADE@3s", "minFDE@3s", "MR@3s", "minADE@5s", "minFDE@5s", "MR@5s", "minADE@8s", "minFDE@8s", "MR@8s", "mAP"]
-    out += ["", "Waymo, tracks_to_predict of the 3 Waymo scenes (all types pooled):", "",
-            "| predictor | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
-    for name, rows in result["waymo"].items():
-        r = rows.get("all", {})
-        out.append(f"| {name} | " + " | ".join(fmt(float(r.get(k, float("nan")))) for k in keys) + " |")
+    out = ["## Real recorded scenes", "", "Argoverse 2, focal tracks, 6 s (K = 6):", ""]
+    out += table(result["argoverse2_6s"], AV2_KEYS)
+    out += ["", "Waymo, tracks_to_predict of the 3 Waymo scenes (all types pooled):", ""]
+    out += table({name: rows.get("all", {}) for name, rows in result["waymo"].items()}, WAYMO_KEYS)
     out += ["", f"## Synthetic test split ({args.synth_scenes} scenes per agent type, seeds from {SYNTH_TEST_SEED})", ""]
     for agent, by_pred in result["synthetic"].items():
-        out += [f"{agent}:", "", "| predictor | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
-        for name, r in by_pred.items():
-            out.append(f"| {name} | " + " | ".join(fmt(float(r.get(k, float("nan")))) for k in keys) + " |")
-        out.append("")
+        out += [f"{agent}:", "", *table(by_pred, WAYMO_KEYS), ""]
     return "\n".join(out)
 
 

@@ -7,9 +7,9 @@ Steps, each with its own progress bar: generate synthetic train/validation scene
 (`densetnt export`, with the onnxruntime-vs-torch parity check), then copy the bundles into
 runtime/densetnt_rt/models/default/. Prints the total time at the end.
 
-The CPU-scaled recipe keeps the paper's optimiser (Adam, lr 1e-3 x 0.3 every 5 epochs, batch 64 is replaced by
-32) and shrinks the model (hidden 64, sub-graph depth 2) and the number of candidates scored per training target
-(1024; deployment scores all of them) so that a pack trains in well under 3 hours on 2 cores.
+The CPU-scaled recipe (densetnt/train/recipes.py, shared with benchmarks/learning.py) keeps the paper's
+optimiser and shrinks the model and the candidates scored per training target so that a pack trains in well
+under 3 hours on 2 cores.
 """
 
 from __future__ import annotations
@@ -21,18 +21,12 @@ import sys
 import time
 from pathlib import Path
 
+from densetnt.train.recipes import recipe_args
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data"
 PACK = ROOT / "runtime" / "densetnt_rt" / "models" / "default"
 TYPES = ("vehicle", "pedestrian", "cyclist")
-RECIPE = [
-    "model.hidden_size=64",
-    "model.subgraph_depth=2",
-    "data.train_max_goals=1024",
-    "micro_batch_size=16",
-    "data.num_workers=0",  # DataLoader workers would take the 2 cores from the training threads
-    "max_val_scenes=16",
-]
 
 
 def run(cmd: list[str]) -> None:
@@ -65,10 +59,9 @@ def main() -> None:
     bundles = []
     for agent in TYPES:
         run_dir = args.out / agent
-        sets = [a for s in RECIPE for a in ("--set", s)]
         run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / "train"), "--val-dir", str(data / "val"),
                    "--cache-dir", str(args.out / "cache"), "-o", str(run_dir), "--epochs", str(epochs[agent]),
-                   "--batch-size", "32", "--set", "optim.lr_step_epochs=3", *sets])
+                   *recipe_args()])
         bundle = args.out / "bundles" / agent
         run(exe + ["export", str(run_dir / "best.pt"), "-o", str(bundle), "--force", "--max-scenes", "6",
                    *[a for s in parity for a in ("--scenes", s)]])

@@ -1,57 +1,75 @@
-"""``densetnt eval``: a training checkpoint through the runtime pipeline on scene files -> Waymo metrics."""
+"""``densetnt eval MODEL --data DIR``: a training checkpoint (torch backend) or an exported bundle / pack
+(onnxruntime) through the runtime pipeline on scene files -> Waymo metrics per agent type (the paper's Table 3
+layout) as a table and JSON."""
 
 from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 
 import click
 
 from densetnt_rt.errors import DenseTNTError
 
+KEYS = ("minADE@3s", "minFDE@3s", "MR@3s", "minADE@5s", "minFDE@5s", "MR@5s", "minADE@8s", "minFDE@8s", "MR@8s",
+        "minADE", "minFDE", "MR", "mAP")
+
 
 @click.command("eval")
-@click.argument("checkpoint", type=click.Path(exists=True, dir_okay=False))
-@click.argument("scenes", nargs=-1, required=True, type=click.Path(exists=True))
+@click.argument("model", type=click.Path(exists=True))
+@click.option("--data", "data", multiple=True, required=True, type=click.Path(exists=True),
+              help="Scene file or folder (repeatable); every target of an evaluated agent type is scored.")
+@click.option("--agent-type", "agent_types", multiple=True, type=click.Choice(["vehicle", "pedestrian", "cyclist"]),
+              help="Evaluate only these types [every type the model has].")
 @click.option("--max-scenes", type=click.IntRange(1), help="Evaluate only the first N scene files.")
 @click.option("--k", type=click.IntRange(1), help="Modes per target [the decode config's, 6].")
 @click.option("--goals-per-stage", type=click.IntRange(1), help="Goals kept by NMS at each stage [6].")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="DecodeConfig override, e.g. nms_radius_m=[2,3,5].")
-@click.option("--device", default="cpu", show_default=True, help="cpu or cuda[:N].")
-@click.option("--threads", type=click.IntRange(1), help="torch CPU threads.")
+@click.option("--device", default="cpu", show_default=True, help="cpu or cuda[:N] (checkpoints only).")
+@click.option("--threads", type=click.IntRange(1), default=2, show_default=True, help="CPU threads.")
 @click.option("-o", "--out", "out_path", type=click.Path(dir_okay=False), help="Write the metrics as JSON here.")
-def command(checkpoint, scenes, max_scenes, k, goals_per_stage, sets, device, threads, out_path) -> None:
-    """Decode every target of the checkpoint's agent type in SCENES (files or folders) and score it."""
-    import torch
-
+def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, device, threads, out_path) -> None:
+    """Decode every target of the model's agent types in the --data scenes and score it (MODEL: a checkpoint
+    .pt file, a bundle folder or a pack folder)."""
     from densetnt_rt.atomic import atomic_write_text
-    from densetnt_rt.pipeline import DecodeConfig
+    from densetnt_rt.progress import Progress
     from densetnt_rt.scene import load_scene
 
     from densetnt.train.cache import find_scene_files
-    from densetnt.train.checkpoint import model_from_checkpoint
-    from densetnt.train.config import apply_overrides
-    from densetnt.train.evaluation import evaluate_scenes
-    from densetnt.train.typed import build
+    from densetnt.train.evaluation import evaluate_predictor, load_eval_predictor
 
-    if threads:
-        torch.set_num_threads(threads)
+    extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
     try:
-        model, cfg = model_from_checkpoint(checkpoint)
-        files = [f for s in scenes for f in find_scene_files(s)][:max_scenes]
-        extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
-        decode = build(DecodeConfig, apply_overrides(cfg.decode, extra + list(sets)), "decode")
+        predictor, backend = load_eval_predictor(model, extra + list(sets), device, threads)
+        types = list(agent_types) or list(predictor.models)
+        missing = [t for t in types if t not in predictor.models]
+        if missing:
+            raise click.ClickException(f"{model}: has no {'/'.join(missing)} model (it has {sorted(predictor.models)})")
+        files = [f for d in data for f in find_scene_files(d)][:max_scenes]
         start = time.perf_counter()
-        row, n = evaluate_scenes(model, (load_scene(f) for f in files), cfg.data, decode, device)
+        scenes = (load_scene(f) for f in Progress(files, "eval", unit="scenes"))
+        table, counts = evaluate_predictor(predictor, scenes, types)
     except (DenseTNTError, ValueError, FileNotFoundError) as e:
         raise click.ClickException(str(e)) from None
     elapsed = time.perf_counter() - start
-    report = {"checkpoint": str(checkpoint), "agent_type": cfg.data.agent_type, "scenes": len(files), "targets": n,
-              "decode": decode.to_dict(), "seconds": elapsed, "metrics": row}
-    for key in sorted(row):
-        click.echo(f"{key:>16s} {row[key]:.4f}")
-    click.echo(f"{n} {cfg.data.agent_type} targets in {len(files)} scenes in {elapsed:.1f} s "
-               f"({n / max(elapsed, 1e-9):.2f} targets/s)")
+    n = sum(counts.values())
+    report = {"model": str(model), "backend": backend, "scenes": len(files), "targets": counts, "seconds": elapsed,
+              "decode": {t: predictor.models[t].decode.to_dict() for t in types}, "metrics": table}
+    click.echo(render_table(table, counts))
+    click.echo(f"{n} targets ({', '.join(f'{c} {t}' for t, c in counts.items())}) in {len(files)} scenes, "
+               f"{backend} backend, {elapsed:.1f} s ({n / max(elapsed, 1e-9):.2f} targets/s)")
     if out_path:
         atomic_write_text(out_path, json.dumps(report, indent=2, default=float) + "\n")
+        click.echo(f"wrote {Path(out_path)}")
+
+
+def render_table(table: dict[str, dict[str, float]], counts: dict[str, int]) -> str:
+    """One row per agent type (and the mean over types), one column per metric."""
+    keys = [k for k in KEYS if any(k in row for row in table.values())]
+    lines = [f"{'type':<11s}{'targets':>8s}" + "".join(f"{k:>11s}" for k in keys)]
+    for name, row in table.items():
+        n = counts.get(name, sum(counts.values()))
+        lines.append(f"{name:<11s}{n:>8d}" + "".join(f"{row.get(k, float('nan')):>11.3f}" for k in keys))
+    return "\n".join(lines)

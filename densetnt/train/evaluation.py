@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -66,14 +67,44 @@ def add_scene(acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_
     return len(tids)
 
 
+def evaluate_predictor(predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None
+                       ) -> tuple[dict[str, dict[str, float]], dict[str, int]]:
+    """Metrics per agent type plus ``"all"`` (the mean over types) and the number of targets per type.
+    ``predictor``: a :class:`Predictor` (each type scored over the horizon of the model it is routed to) or
+    anything with ``predict(scene)`` given ``steps`` (e.g. a kinematic baseline)."""
+    types = list(agent_types)
+    acc = MetricAccumulator()
+    counts = dict.fromkeys(types, 0)
+    for scene in scenes:
+        for agent in types:
+            n = steps if steps is not None else predictor.route(agent).future_steps
+            counts[agent] += add_scene(acc, predictor, scene, agent, n, scene.dt_s)
+    return acc.compute(), counts
+
+
 def evaluate_scenes(model: DenseTNT, scenes: Iterable[Scene], data: DataConfig, decode: DecodeConfig,
                     device: str | torch.device = "cpu") -> tuple[dict[str, float], int]:
     """Metrics row of ``data.agent_type`` (``{"minADE@3s": ..., "minADE": ..., "mAP": ...}``) and the number of
     targets evaluated."""
-    predictor = torch_predictor(model, data, decode, device)
-    acc = MetricAccumulator()
-    n = 0
-    for scene in scenes:
-        n += add_scene(acc, predictor, scene, data.agent_type, model.config.future_steps, model.config.dt_s)
-    table = acc.compute()
-    return table.get(data.agent_type, {}), n
+    table, counts = evaluate_predictor(torch_predictor(model, data, decode, device), scenes, [data.agent_type])
+    return table.get(data.agent_type, {}), counts[data.agent_type]
+
+
+def load_eval_predictor(path: str | Path, decode_overrides: list[str], device: str = "cpu", threads: int = 2
+                        ) -> tuple[Predictor, str]:
+    """(predictor, backend name) for a checkpoint file (torch) or a bundle / pack folder (onnxruntime), with
+    DecodeConfig overrides (``["k=3", "nms_radius_m=[2,3,5]"]``) on top of the model's own decode config."""
+    from densetnt.train.checkpoint import model_from_checkpoint
+    from densetnt.train.config import apply_overrides
+    from densetnt.train.typed import build
+
+    if Path(path).is_file():
+        torch.set_num_threads(threads)
+        model, cfg = model_from_checkpoint(path)
+        decode = build(DecodeConfig, apply_overrides(cfg.decode, decode_overrides), "decode")
+        return torch_predictor(model, cfg.data, decode, device), "torch"
+    predictor = Predictor.load(path, threads=threads)
+    for t, spec in predictor.models.items():
+        decode = build(DecodeConfig, apply_overrides(spec.decode.to_dict(), decode_overrides), "decode")
+        predictor.models[t] = replace(spec, decode=decode)
+    return predictor, "onnxruntime"

@@ -8,6 +8,7 @@ import math
 from click.testing import CliRunner
 
 from densetnt.commands.evaluate import command as eval_command
+from densetnt.commands.export import command as export_command
 from densetnt.commands.train import command as train_command
 from tests.train.scenes import write_scenes
 
@@ -27,14 +28,42 @@ def test_train_then_eval(tmp_path):
     for name in ("checkpoint.pt", "best.pt", "config.yaml", "loss.png"):
         assert (out / name).exists(), name
     report = tmp_path / "metrics.json"
-    res = CliRunner().invoke(eval_command, [str(out / "checkpoint.pt"), str(tmp_path / "val"), "-o", str(report),
-                                            "--goals-per-stage", "3", "--k", "3"], catch_exceptions=False)
+    res = CliRunner().invoke(eval_command, [str(out / "checkpoint.pt"), "--data", str(tmp_path / "val"), "-o",
+                                            str(report), "--goals-per-stage", "3", "--k", "3"], catch_exceptions=False)
     assert res.exit_code == 0, res.output
     doc = json.loads(report.read_text())
-    assert doc["targets"] == 2 and doc["decode"]["k"] == 3
+    assert doc["backend"] == "torch" and doc["targets"] == {"vehicle": 2} and doc["decode"]["vehicle"]["k"] == 3
+    row = doc["metrics"]["vehicle"]
     for key in ("minADE@3s", "minFDE@8s", "MR@5s", "mAP", "minADE"):
-        assert key in doc["metrics"]
-    assert 0.0 <= doc["metrics"]["MR@8s"] <= 1.0
+        assert key in row and key in res.output
+    assert 0.0 <= row["MR@8s"] <= 1.0 and doc["metrics"]["all"]["minFDE@8s"] == row["minFDE@8s"]
+
+    # the exported bundle gives the same numbers through onnxruntime, up to the export tolerance
+    bundle = tmp_path / "bundle"
+    res = CliRunner().invoke(export_command, [str(out / "checkpoint.pt"), "-o", str(bundle), "--scenes",
+                                              str(tmp_path / "val"), "--k", "3", "--goals-per-stage", "3"],
+                             catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    report_ort = tmp_path / "metrics_ort.json"
+    res = CliRunner().invoke(eval_command, [str(bundle), "--data", str(tmp_path / "val"), "-o", str(report_ort)],
+                             catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    doc_ort = json.loads(report_ort.read_text())
+    assert doc_ort["backend"] == "onnxruntime" and doc_ort["targets"] == {"vehicle": 2}
+    for key in ("minADE@3s", "minFDE@8s", "minADE"):
+        assert abs(doc_ort["metrics"]["vehicle"][key] - row[key]) < 1e-3 * max(1.0, abs(row[key])), key
+
+
+def test_eval_refuses_a_type_the_model_lacks(tmp_path):
+    write_scenes(tmp_path / "val", [20])
+    out = tmp_path / "run"
+    res = CliRunner().invoke(train_command, ["--agent-type", "vehicle", "--train-dir", str(tmp_path / "val"),
+                                             "-o", str(out), "--epochs", "1", "--batch-size", "1",
+                                             "--set", "model.hidden_size=16", "--set", "max_val_scenes=0"])
+    assert res.exit_code == 0, res.output
+    res = CliRunner().invoke(eval_command, [str(out / "checkpoint.pt"), "--data", str(tmp_path / "val"),
+                                            "--agent-type", "cyclist"])
+    assert res.exit_code != 0 and "has no cyclist model" in res.output
 
 
 def test_train_rejects_a_missing_agent_folder(tmp_path):

@@ -1,0 +1,25 @@
+"""The CPU-scaled training recipe shared by the default pack (scripts/train_pack.py) and the learning benchmark
+(benchmarks/learning.py), as ``densetnt train --set`` overrides on top of the paper's recipe.
+
+It keeps the paper's optimiser (Adam, lr 1e-3 x 0.3) and shrinks the model (hidden 64, sub-graph depth 2) and
+the candidates scored per training target (1024, a sampled softmax; deployment scores all of them) so that a
+model trains in minutes on 2 cores. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
+
+from __future__ import annotations
+
+CPU_RECIPE: tuple[str, ...] = (
+    "model.hidden_size=64",
+    "model.subgraph_depth=2",
+    "data.train_max_goals=1024",
+    "micro_batch_size=16",
+    "data.num_workers=0",  # DataLoader workers would take the 2 cores from the training threads
+    "max_val_scenes=16",
+    "optim.lr_step_epochs=3",
+)
+CPU_BATCH_SIZE = 32
+
+
+def recipe_args(extra: tuple[str, ...] | list[str] = ()) -> list[str]:
+    """``["--batch-size", "32", "--set", "model.hidden_size=64", ...]`` for ``densetnt train``."""
+    sets = [a for s in (*CPU_RECIPE, *extra) for a in ("--set", s)]
+    return ["--batch-size", str(CPU_BATCH_SIZE), *sets]

@@ -75,7 +75,9 @@ def summary(scenes: tuple[str, ...]) -> None:
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), help="Write a PNG per target here.")
 @click.option("--threads", default=2, show_default=True, type=click.IntRange(1, 256), help="onnxruntime threads.")
 @click.option("--k", "k", type=click.IntRange(1, 64), help="Modes per target (default: the model's K).")
-def predict(scenes, model, out, plot_dir, threads, k) -> None:
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64),
+              help="Worker processes, each with its own sessions of --threads threads.")
+def predict(scenes, model, out, plot_dir, threads, k, workers) -> None:
     """Predict K trajectories for every target of SCENES (files or folders)."""
     from densetnt_rt.predict_command import run_predict
 
@@ -83,7 +85,7 @@ def predict(scenes, model, out, plot_dir, threads, k) -> None:
     if not files:
         raise click.ClickException(f"no scene files (*.json, *.json.gz) in {', '.join(scenes)}")
     try:
-        failed = run_predict(files, model, Path(out), Path(plot_dir) if plot_dir else None, threads, k)
+        failed = run_predict(files, model, Path(out), Path(plot_dir) if plot_dir else None, threads, k, workers)
     except DenseTNTError as e:
         raise click.ClickException(str(e)) from None
     if failed:

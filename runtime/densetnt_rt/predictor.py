@@ -16,6 +16,7 @@ from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.pipeline import DecodeConfig, decode
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
+from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
 
 FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
@@ -58,6 +59,7 @@ class Predictor:
             raise ModelError("no model given")
         self.models = dict(models)
         self.k = k
+        self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
     def load(cls, path: str | Path | None = None, threads: int = 2, k: int | None = None) -> "Predictor":
@@ -95,13 +97,21 @@ class Predictor:
         return [out[t] for t in observed.targets]
 
     def _predict_group(self, scene: Scene, spec: ModelSpec, ids: list[str]) -> list[TargetPrediction]:
-        prepared = prepare_scene(scene, spec.vectoriser, ids)
-        vb = vectorise_targets(prepared, ids)
-        gb = sample_goals(prepared, ids, spec.goals)
+        timer = self.timer
+        with timer.stage("vectorise"):
+            prepared = prepare_scene(scene, spec.vectoriser, ids)
+            vb = vectorise_targets(prepared, ids)
+        with timer.stage("goal sampling"):
+            gb = sample_goals(prepared, ids, spec.goals)
         rows = [prepared.agent_ids.index(t) for t in ids]
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
-        dec = decode(spec.backend, vb, gb, speed, cfg)
+        dec = decode(spec.backend, vb, gb, speed, cfg, timer)
+        with timer.stage("back-transform"):
+            return self._to_world(scene, spec, ids, vb, gb, dec)
+
+    @staticmethod
+    def _to_world(scene: Scene, spec: ModelSpec, ids: list[str], vb, gb, dec) -> list[TargetPrediction]:
         preds = []
         for b, tid in enumerate(ids):
             frame = vb.frames[b]

@@ -82,3 +82,17 @@ def test_thread_counts_agree_within_the_export_tolerance(bundle):
     for a, b in zip(one, two):
         np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-3)
         np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-4)
+
+
+def test_worker_processes_write_the_same_lines_in_input_order(bundle, tmp_path):
+    d = _scenes(tmp_path)
+    (d / "c_broken.json").write_text('{"format": "densetnt.scene/1"')
+    outs = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"p{workers}.jsonl"
+        res = CliRunner().invoke(main, ["predict", str(d), "--model", str(bundle), "-o", str(out),
+                                        "--workers", workers, "--threads", "1"])
+        assert res.exit_code == 1 and "c_broken.json" in res.output, res.output
+        assert f"{workers} worker" in res.output
+        outs.append(out.read_text())
+    assert outs[0] == outs[1] and [json.loads(l)["scenario_id"] for l in outs[0].splitlines()] == ["a", "b"]

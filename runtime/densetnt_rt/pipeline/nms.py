@@ -44,3 +44,24 @@ def nms_goals(
         free &= ~near
         taken[rows, pick] = True
     return idx, out
+
+
+def negligible_margin_nats(num_candidates: int) -> float:
+    """Candidates more than this many nats below a row's best hold, all together, less than e^-16 (1e-7) of the
+    best one's probability, so dropping them changes no mass score by more than that."""
+    return float(np.log(max(num_candidates, 1)) + 16.0)
+
+
+def keep_relevant(log_probs: np.ndarray, mask: np.ndarray, n: int, min_keep: int = 256) -> np.ndarray | None:
+    """(R, T) int64 indices of the T best candidates of every row, T the largest count of candidates within
+    :func:`negligible_margin_nats` of their row's best (at least ``min_keep`` and ``n``); None when that is
+    every candidate. NMS on those T gives the picks of NMS on all G whenever a row still has a free
+    candidate among them, and every suppressed mass within 1.2e-7 of the row's best probability."""
+    r, g = log_probs.shape
+    lp = np.where(mask, log_probs, -np.inf)
+    best = lp.max(axis=1, keepdims=True)
+    within = (lp >= best - negligible_margin_nats(g)).sum(axis=1)
+    t = int(min(g, max(within.max(initial=0), min_keep, n)))
+    if t >= g:
+        return None
+    return np.argpartition(-lp, t - 1, axis=1)[:, :t]

@@ -10,8 +10,9 @@ import numpy as np
 from densetnt_rt.backend import NUM_SLOTS, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
-from densetnt_rt.pipeline.nms import nms_goals
+from densetnt_rt.pipeline.nms import keep_relevant, nms_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
+from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
 
 
@@ -40,18 +41,23 @@ def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, pr
     )
 
 
-def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig) -> Decoded:
+def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,
+           timer=NO_TIMER) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals`` (one encoder call, three scorer
-    calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii."""
+    calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii; ``timer`` (a
+    :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step."""
     b, n = vectors.size, cfg.goals_per_stage
     pts = goals.points.astype(np.float64)  # (B, G, 2)
     scale = cfg.speed_scale(speed_mps)  # (B,)
-    feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask)
+    with timer.stage("encoder"):
+        feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask)
     pmask = vectors.polyline_mask
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
-    lp0 = _score(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool))  # (B, 1, G)
-    sel0, s0 = _nms(lp0, pts, goals.mask, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
+    with timer.stage("scorer 3s"):
+        lp0 = _score(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool))  # (B, 1, G)
+    with timer.stage("nms + ranking"):
+        sel0, s0 = _nms(lp0, pts, goals.mask, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
     sel0, s0 = sel0[:, 0], s0[:, 0]  # (B, N)
 
     g0 = np.take_along_axis(pts, sel0[..., None], axis=1)  # (B, N, 2)
@@ -59,17 +65,34 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     prefixes[:, :, 0] = g0
     slot = np.zeros((b, n, NUM_SLOTS), bool)
     slot[:, :, 0] = True
-    lp1 = _score(backend, 1, goals, feats, pmask, ctx, prefixes, slot)  # (B, N, G)
-    sel1, s1 = _nms(lp1, pts, goals.mask, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
+    with timer.stage("scorer 5s"):
+        lp1 = _score(backend, 1, goals, feats, pmask, ctx, prefixes, slot)  # (B, N, G)
+    with timer.stage("nms + ranking"):
+        sel1, s1 = _nms(lp1, pts, goals.mask, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
 
     g1 = np.take_along_axis(pts, sel1.reshape(b, n * n)[..., None], axis=1).reshape(b, n, n, 2)
     prefixes = np.zeros((b, n * n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = np.repeat(g0, n, axis=1)
     prefixes[:, :, 1] = g1.reshape(b, n * n, 2)
     slot = np.ones((b, n * n, NUM_SLOTS), bool)
-    lp2 = _score(backend, 2, goals, feats, pmask, ctx, prefixes, slot)  # (B, N^2, G)
-    sel2, s2 = _nms(lp2, pts, goals.mask, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
+    with timer.stage("scorer 8s"):
+        lp2 = _score(backend, 2, goals, feats, pmask, ctx, prefixes, slot)  # (B, N^2, G)
+    with timer.stage("nms + ranking"):
+        sel2, s2 = _nms(lp2, pts, goals.mask, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
+        sets, chosen_scores = _rank(pts, g0, g1, sel2, s0, s1, s2, cfg, scale)
+    with timer.stage("completer"):
+        traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
+    if cfg.snap_final_to_goal:
+        traj = traj.copy()
+        traj[:, :, -1] = sets[:, :, 2]
+    with timer.stage("nms + ranking"):
+        heat = _marginal_8s(s0, s1, lp2, goals.mask)
+    return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, heat, (sel0, sel1, sel2))
 
+
+def _rank(pts, g0, g1, sel2, s0, s1, s2, cfg: DecodeConfig, scale):
+    """The best K of the N^3 goal sets: (B, K, 3, 2) goal sets and (B, K) joint log-scores."""
+    b, n = g0.shape[:2]
     joint = joint_log_scores(s0, s1, s2.reshape(b, n, n, n)).reshape(b, n**3)
     g2 = np.take_along_axis(pts, sel2.reshape(b, n**3)[..., None], axis=1)  # (B, N^3, 2)
     chosen, log_scores = top_k_sets(joint, g2, cfg.k, cfg.set_nms_radius_m * scale)
@@ -82,21 +105,23 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
         ],
         axis=2,
     )  # (B, K, 3, 2)
-    traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
-    if cfg.snap_final_to_goal:
-        traj = traj.copy()
-        traj[:, :, -1] = sets[:, :, 2]
-    heat = _marginal_8s(s0, s1, lp2, goals.mask)
-    return Decoded(traj, mode_probabilities(log_scores), sets, log_scores, heat, (sel0, sel1, sel2))
+    return sets, log_scores
 
 
 def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):
-    """NMS for every (target, prefix) row at once: lp (B, M, G) -> idx (B, M, n), scores (B, M, n)."""
+    """NMS for every (target, prefix) row at once: lp (B, M, G) -> idx (B, M, n), scores (B, M, n). Rows are
+    first cut to their relevant candidates (:func:`~densetnt_rt.pipeline.nms.keep_relevant`)."""
     b, m, g = lp.shape
-    rows_pts = np.broadcast_to(pts[:, None], (b, m, g, 2)).reshape(b * m, g, 2)
+    rows_lp = lp.reshape(b * m, g)
     rows_mask = np.broadcast_to(mask[:, None], (b, m, g)).reshape(b * m, g)
-    idx, score = nms_goals(lp.reshape(b * m, g), rows_pts, rows_mask, n, np.repeat(radius, m), cfg.goal_score)
-    return idx.reshape(b, m, n), score.reshape(b, m, n)
+    owner = np.repeat(np.arange(b), m)  # (B*M,) target of each row
+    keep = keep_relevant(rows_lp, rows_mask, n)
+    if keep is None:
+        keep = np.broadcast_to(np.arange(g), (b * m, g))
+    rows = np.arange(b * m)[:, None]
+    idx, score = nms_goals(rows_lp[rows, keep], pts[owner[:, None], keep], rows_mask[rows, keep], n,
+                           np.repeat(radius, m), cfg.goal_score)
+    return np.take_along_axis(keep, idx, axis=1).reshape(b, m, n), score.reshape(b, m, n)
 
 
 def _marginal_8s(s0: np.ndarray, s1: np.ndarray, lp2: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -1,0 +1,320 @@
+"""CPU latency of the runtime on two cores, per stage and end to end, against the same model and the same numpy
+pipeline with eager PyTorch in place of onnxruntime, in one run.
+
+    python benchmarks/latency.py [--checkpoint CKPT] [--runs 100] [--throughput-scenes 500] [--quantize]
+                                 [--out DIR] [--smoke]
+
+The model is a vehicle training checkpoint (benchmarks/learning.py trains one with the default pack's recipe) or,
+without one, seeded random weights in the default pack's architecture; this run exports it, so torch and
+onnxruntime run identical weights. The graphs' cost does not depend on the weights, NMS's does (a trained
+model's peaky scores leave few candidates worth suppressing), so quote numbers from a trained checkpoint. Cases: the real Waymo fixture scene (../shared/data, converted) when present, and
+a synthetic scene whose map is tiled to roughly 50, 200, 800 and 3000 lane polylines with 10 to 250 agents;
+1 target and 8 targets each. Reported per case and backend: end to end (in-memory scene to world-frame
+predictions) p50 / p90 / p99 / min / max over --runs timed runs after warm-up, p50 of every stage (scene load =
+JSON parse and validation of the scene file; vectorise; goal sampling; encoder; scorer at 3 / 5 / 8 s; NMS and
+set ranking; completer; back-transform), the torch / onnxruntime ratio, the FLOPs of each graph call (counted
+by torch's FlopCounterMode from the shapes) and the fraction of the measured fp32 matmul peak they reach.
+Also: cold start (process start to first prediction on one scene) and peak RSS of `densetnt-rt predict` and of
+the same with torch; throughput of `densetnt-rt predict` on a folder of scenes with 1 and 2 workers.
+Writes latency.json, latency.md and latency.png (end-to-end p50 against map size) to --out.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "2")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "2")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from common import ROOT, SHARED  # noqa: E402
+from latency_cases import Case, make_cases  # noqa: E402
+from latency_report import render, plot_curve  # noqa: E402
+
+PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
+STAGES = ("vectorise", "goal sampling", "encoder", "scorer 3s", "scorer 5s", "scorer 8s", "nms + ranking",
+          "completer", "back-transform")
+
+
+def pin_two_cores() -> str:
+    """Pin this process (and its children) to two cores where the OS allows; returns what was done."""
+    if hasattr(os, "sched_setaffinity"):
+        cores = sorted(os.sched_getaffinity(0))[:2]
+        os.sched_setaffinity(0, cores)
+        return f"pinned to cores {cores}"
+    return "not pinned (no sched_setaffinity)"
+
+
+def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: bool) -> tuple[dict, object, Path]:
+    """{name: Predictor} for onnxruntime fp32 (and int8) and eager torch with the same weights: those of
+    ``checkpoint`` (a vehicle training checkpoint) or seeded random ones in the default pack's architecture;
+    also the model and the fp32 bundle path."""
+    import torch
+
+    from densetnt.model import DenseTNT, ModelConfig
+    from densetnt.train.checkpoint import model_from_checkpoint
+    from densetnt.train.config import DataConfig
+    from densetnt.train.evaluation import torch_predictor
+    from densetnt_export.bundle import export_bundle
+    from densetnt_export.config import BundleConfig
+    from densetnt_rt.model.manifest import read_manifest
+    from densetnt_rt.predictor import Predictor
+
+    if checkpoint is not None:
+        model, cfg = model_from_checkpoint(checkpoint)
+        bcfg = BundleConfig.from_train_config(cfg)
+        mcfg = model.config.to_dict()
+    else:
+        pack = read_manifest(PACK_MODEL)
+        mcfg = dict(pack.raw["model"])
+        if smoke:
+            mcfg.update(hidden_size=16, subgraph_depth=1)
+        torch.manual_seed(0)
+        model = DenseTNT(ModelConfig.from_dict(mcfg))
+        bcfg = BundleConfig(agent_type="vehicle", vectoriser=pack.vectoriser, goals=pack.goals, decode=pack.decode)
+    model.eval()
+    bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
+    if quantize:
+        bundles["onnxruntime int8"] = export_bundle(model, bcfg, work / "int8", quantize="int8", overwrite=True).path
+    predictors = {name: Predictor.load(path, threads=2) for name, path in bundles.items()}
+    data = DataConfig(agent_type="vehicle", vectoriser=bcfg.vectoriser, goals=bcfg.goals)
+    predictors["torch eager"] = torch_predictor(model, data, bcfg.decode)
+    torch.save({"model": mcfg, "state_dict": model.state_dict()}, work / "torch_model.pt")
+    return predictors, model, bundles["onnxruntime"]
+
+
+def percentiles(ms: list[float]) -> dict[str, float]:
+    a = np.asarray(ms)
+    return {"p50": float(np.percentile(a, 50)), "p90": float(np.percentile(a, 90)),
+            "p99": float(np.percentile(a, 99)), "min": float(a.min()), "max": float(a.max()), "runs": len(a)}
+
+
+def time_case(predictor, case: Case, runs: int, warmup: int) -> dict:
+    """End-to-end and per-stage milliseconds of ``predictor.predict(case.scene)``."""
+    from densetnt_rt.timing import NO_TIMER, StageTimer
+
+    for _ in range(warmup):
+        predictor.predict(case.scene)
+    timer = StageTimer()
+    predictor.timer = timer
+    e2e, stages = [], {s: [] for s in STAGES}
+    try:
+        for _ in range(runs):
+            timer.reset()
+            start = time.perf_counter()
+            predictor.predict(case.scene)
+            e2e.append((time.perf_counter() - start) * 1e3)
+            for s in STAGES:
+                stages[s].append(timer.seconds.get(s, 0.0) * 1e3)
+    finally:
+        predictor.timer = NO_TIMER
+    return {"e2e_ms": percentiles(e2e), "stage_p50_ms": {s: float(np.median(v)) for s, v in stages.items()}}
+
+
+def time_load(case: Case, runs: int, work: Path) -> dict[str, float]:
+    from densetnt_rt.scene import load_scene, save_scene
+
+    path = work / f"{case.name}.json"
+    save_scene(case.scene, path)
+    ms = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        load_scene(path)
+        ms.append((time.perf_counter() - start) * 1e3)
+    return {**percentiles(ms), "bytes": path.stat().st_size}
+
+
+def graph_flops(model, predictor, case: Case) -> dict[str, float]:
+    """FLOPs of each graph call of one prediction, counted by torch from the shapes of the calls made."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from densetnt.model.torch_backend import TorchBackend
+
+    spec = predictor.models["vehicle"]
+    counts: dict[str, float] = {}
+
+    class Counting(TorchBackend):
+        def _count(self, name, fn, *args):
+            with FlopCounterMode(display=False) as fc:
+                out = fn(*args)
+            counts[name] = counts.get(name, 0.0) + fc.get_total_flops()
+            return out
+
+        def encode(self, *a):
+            return self._count("encoder", super().encode, *a)
+
+        def score_goals(self, stage, *a):
+            return self._count(f"scorer {(3, 5, 8)[int(stage[0])]}s", super().score_goals, stage, *a)
+
+        def complete(self, *a):
+            return self._count("completer", super().complete, *a)
+
+    predictor.models["vehicle"] = replace(spec, backend=Counting(model))
+    try:
+        predictor.predict(case.scene)
+    finally:
+        predictor.models["vehicle"] = spec
+    return counts
+
+
+def matmul_peak_gflops() -> float:
+    """Best fp32 GFLOP/s of a 1024^3 numpy matmul on this process's threads (the achievable peak)."""
+    a = np.random.default_rng(0).standard_normal((1024, 1024), dtype=np.float32)
+    a @ a
+    best = 0.0
+    for _ in range(10):
+        start = time.perf_counter()
+        a @ a
+        best = max(best, 2 * 1024**3 / (time.perf_counter() - start) / 1e9)
+    return best
+
+
+def run_measured(cmd: list[str]) -> tuple[float, float]:
+    """(wall seconds, peak RSS MB) of a child process. The peak is the child's own VmHWM, polled from /proc
+    (the rusage of a child would report this benchmark's own size: Linux keeps the high-water mark across
+    fork and exec)."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    status = Path(f"/proc/{proc.pid}/status")
+    peak_kb = 0
+    while proc.poll() is None:
+        try:
+            for line in status.read_text().splitlines():
+                if line.startswith("VmHWM:"):
+                    peak_kb = max(peak_kb, int(line.split()[1]))
+        except (OSError, ValueError):
+            pass
+        time.sleep(0.005)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed: {proc.stderr.read().decode()[-500:]}")
+    return wall, peak_kb / 1024
+
+
+TORCH_COLD = """
+import sys, torch
+from pathlib import Path
+torch.set_num_threads(2)
+from densetnt.model import DenseTNT, ModelConfig
+from densetnt.train.config import DataConfig
+from densetnt.train.evaluation import torch_predictor
+from densetnt_rt.model.manifest import read_manifest
+from densetnt_rt.scene import load_scene
+doc = torch.load(sys.argv[1], weights_only=True)
+model = DenseTNT(ModelConfig.from_dict(doc["model"])); model.load_state_dict(doc["state_dict"])
+m = read_manifest(Path(sys.argv[2]) / "model.json")
+p = torch_predictor(model.eval(), DataConfig(agent_type="vehicle", vectoriser=m.vectoriser, goals=m.goals), m.decode)
+p.predict(load_scene(sys.argv[3]))
+"""
+
+
+def cold_start(bundle: Path, work: Path, case: Case, repeats: int = 3) -> dict[str, dict[str, float]]:
+    """Process start to first prediction of one scene, and the process's peak RSS, best of ``repeats``."""
+    from densetnt_rt.scene import save_scene
+
+    scene = work / "cold" / "scene.json"
+    save_scene(case.scene, scene)
+    rt = shutil_which("densetnt-rt")
+    cmds = {"onnxruntime (densetnt-rt predict)": [rt, "predict", str(scene), "--model", str(bundle),
+                                                  "-o", str(work / "cold" / "out.jsonl")],
+            "torch eager": [sys.executable, "-c", TORCH_COLD, str(work / "torch_model.pt"), str(bundle), str(scene)]}
+    out = {}
+    for name, cmd in cmds.items():
+        runs = [run_measured(cmd) for _ in range(repeats)]
+        out[name] = {"seconds": min(r[0] for r in runs), "peak_rss_mb": max(r[1] for r in runs)}
+    return out
+
+
+def shutil_which(name: str) -> str:
+    exe = Path(sys.executable).parent / name
+    return str(exe) if exe.exists() else name
+
+
+def throughput(bundle: Path, work: Path, n: int) -> dict[str, dict[str, float]]:
+    """targets/s of `densetnt-rt predict` on n synthetic scenes with 1 and 2 worker processes."""
+    from densetnt.synth import generate_scene
+    from densetnt_rt.scene import save_scene
+
+    folder = work / "throughput"
+    for i in range(n):
+        save_scene(generate_scene(210000 + i, target_type="vehicle"), folder / f"s{i:05d}.json.gz")
+    out = {}
+    for workers, threads in ((1, 2), (2, 1)):
+        target_file = work / f"throughput_{workers}.jsonl"
+        wall, rss = run_measured([shutil_which("densetnt-rt"), "predict", str(folder), "--model", str(bundle),
+                                     "-o", str(target_file), "--workers", str(workers), "--threads", str(threads)])
+        targets = sum(len(json.loads(line)["predictions"]) for line in target_file.read_text().splitlines())
+        out[f"{workers} worker(s) x {threads} thread(s)"] = {"scenes": n, "targets": targets, "seconds": wall,
+                                                             "targets_per_s": targets / wall, "peak_rss_mb": rss}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=100, help="timed runs per case and backend")
+    ap.add_argument("--warmup", type=int, default=5)
+    ap.add_argument("--throughput-scenes", type=int, default=500)
+    ap.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint (default: random weights)")
+    ap.add_argument("--quantize", action="store_true", help="also time an int8 bundle")
+    ap.add_argument("--smoke", action="store_true", help="seconds: a tiny model, 2 cases, 3 runs (for CI)")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "latency")
+    args = ap.parse_args()
+    if args.smoke:
+        args.runs, args.warmup, args.throughput_scenes = 3, 1, 2
+    start = time.perf_counter()
+    import torch
+
+    torch.set_num_threads(2)
+    pinned = pin_two_cores()
+    with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
+        work = Path(tmp)
+        predictors, model, bundle = build_backends(work, args.checkpoint, args.quantize, args.smoke)
+        cases = make_cases(SHARED, smoke=args.smoke)
+        result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
+        for case in cases:
+            row = {"info": case.info, "scene_load_ms": time_load(case, args.runs, work), "backends": {}}
+            for name, p in predictors.items():
+                print(f"{case.name}: {name}", file=sys.stderr, flush=True)
+                row["backends"][name] = time_case(p, case, args.runs, args.warmup)
+            row["flops"] = graph_flops(model, predictors["torch eager"], case)
+            result["cases"][case.name] = row
+        result["matmul_peak_gflops"] = matmul_peak_gflops()
+        result["cold_start"] = cold_start(bundle, work, cases[0], 1 if args.smoke else 3)
+        result["throughput"] = throughput(bundle, work, args.throughput_scenes)
+    result["seconds"] = time.perf_counter() - start
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "latency.json").write_text(json.dumps(result, indent=1) + "\n")
+    md = render(result, STAGES)
+    (args.out / "latency.md").write_text(md + "\n")
+    plot_curve(result, args.out / "latency.png")
+    print(md)
+    print(f"done in {result['seconds'] / 60:.1f} min; wrote {args.out}")
+
+
+def machine(pinned: str) -> dict[str, str]:
+    cpu = "unknown"
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                   if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    import onnxruntime
+    import torch
+
+    return {"cpu": cpu, "cores_visible": str(os.cpu_count()), "pinning": pinned, "python": platform.python_version(),
+            "onnxruntime": onnxruntime.__version__, "torch": torch.__version__, "numpy": np.__version__}
+
+
+if __name__ == "__main__":
+    main()

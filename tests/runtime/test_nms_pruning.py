@@ -1,0 +1,49 @@
+"""NMS on the relevant candidates only (those within ln(G) + 16 nats of a row's best) picks the same goals as
+NMS on all of them, with suppressed masses within 1.2e-7 of the best candidate's probability."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from densetnt_rt.pipeline import DecodeConfig, nms_goals
+from densetnt_rt.pipeline.nms import keep_relevant, negligible_margin_nats
+from densetnt_rt.pipeline.pipeline import _nms
+
+
+def _grid(g: int) -> np.ndarray:
+    side = int(np.ceil(np.sqrt(g)))
+    xy = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:g]
+    return xy.astype(np.float64)
+
+
+@pytest.mark.parametrize("sharpness", [0.3, 1.0, 3.0])
+def test_pruned_nms_matches_full_nms(sharpness):
+    rng = np.random.default_rng(int(sharpness * 10))
+    b, m, g, n = 3, 5, 4000, 6
+    pts = np.stack([_grid(g)] * b)  # (B, G, 2)
+    mask = np.ones((b, g), bool)
+    mask[1, 3000:] = False  # a target with fewer candidates
+    centres = rng.uniform(0, 60, (b, m, 1, 2))
+    logits = -sharpness * np.linalg.norm(pts[:, None] - centres, axis=-1) + rng.normal(0, 0.3, (b, m, g))
+    logits = np.where(mask[:, None], logits, -np.inf)
+    lp = logits - np.log(np.exp(logits - logits.max(-1, keepdims=True)).sum(-1, keepdims=True)) - logits.max(-1, keepdims=True)
+    radius = np.array([2.0, 3.5, 6.0])
+    idx, score = _nms(lp, pts, mask, n, radius, DecodeConfig())
+    rows_pts = np.repeat(pts, m, axis=0)
+    ref_idx, ref_score = nms_goals(lp.reshape(b * m, g), rows_pts, np.repeat(mask, m, axis=0), n,
+                                   np.repeat(radius, m), "mass")
+    assert np.array_equal(idx.reshape(b * m, n), ref_idx)
+    # the dropped candidates hold less than e^-16 of the best one's probability in all: the suppressed mass of
+    # every pick is exact to that, in probability (a pick of mass 1e-7 may differ in its log)
+    np.testing.assert_allclose(np.exp(score.reshape(b * m, n)), np.exp(ref_score), rtol=0, atol=1.2e-7)
+
+
+def test_peaky_rows_are_cut_and_flat_rows_are_not():
+    g = 5000
+    flat = np.full((2, g), -np.log(g))
+    assert keep_relevant(flat, np.ones((2, g), bool), 6) is None
+    peaky = -np.arange(g, dtype=np.float64)[None].repeat(2, 0)  # one nat per candidate
+    keep = keep_relevant(peaky, np.ones((2, g), bool), 6)
+    assert keep.shape == (2, max(256, int(negligible_margin_nats(g)) + 1))
+    assert set(keep[0]) == set(range(keep.shape[1]))

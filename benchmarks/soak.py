@@ -1,21 +1,26 @@
 """Soak: predict many scenes in one process and report resident memory at the start and the end.
 
-    python benchmarks/soak.py [-n 10000] [--model BUNDLE_OR_PACK] [--scenes DIR]
+    python benchmarks/soak.py [-n 10000] [--model BUNDLE_OR_PACK] [--scenes DIR] [--targets-per-scene K]
+                              [--out FILE]
 
 Cycles through the scene files of --scenes (default: the runtime's example scenes), loading each file anew
-(parse + validate + vectorise + three graph calls per target), and prints RSS every 10 % and a summary line.
+(parse + validate + vectorise + the graph calls), predicting its first K targets (default: all), and prints
+RSS every 10 % and a summary line; --out also writes them as JSON.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import resource
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from densetnt_rt.cli import find_scene_files
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.scene import load_scene
+from densetnt_rt.atomic import atomic_write_text
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "runtime" / "densetnt_rt" / "examples"
 
@@ -36,19 +41,32 @@ def main() -> None:
     ap.add_argument("-n", type=int, default=10000)
     ap.add_argument("--model", default=None)
     ap.add_argument("--scenes", default=str(EXAMPLES))
+    ap.add_argument("--targets-per-scene", type=int, default=0, help="predict only the first K targets (0: all)")
+    ap.add_argument("--out", type=Path, help="write the RSS trace and the summary as JSON here")
     args = ap.parse_args()
     files = find_scene_files((args.scenes,))
     predictor = Predictor.load(args.model)
     predictor.predict(load_scene(files[0]))  # warm-up: sessions and arenas allocated
     start_rss, start, targets = rss_mb(), time.perf_counter(), 0
+    trace = [(0, start_rss)]
     print(f"start: RSS {start_rss:.1f} MB")
     for i in range(args.n):
-        targets += len(predictor.predict(load_scene(files[i % len(files)])))
+        scene = load_scene(files[i % len(files)])
+        if args.targets_per_scene:
+            scene = replace(scene, targets=scene.targets[: args.targets_per_scene])
+        targets += len(predictor.predict(scene))
         if (i + 1) % max(1, args.n // 10) == 0:
-            print(f"{i + 1} scenes, {targets} targets: RSS {rss_mb():.1f} MB")
-    end_rss = rss_mb()
-    print(f"soak: {args.n} scenes, {targets} targets in {time.perf_counter() - start:.0f} s; RSS {start_rss:.1f} MB at "
+            trace.append((i + 1, rss_mb()))
+            print(f"{i + 1} scenes, {targets} targets: RSS {trace[-1][1]:.1f} MB", flush=True)
+    end_rss, seconds = rss_mb(), time.perf_counter() - start
+    print(f"soak: {args.n} scenes, {targets} targets in {seconds:.0f} s; RSS {start_rss:.1f} MB at "
           f"start, {end_rss:.1f} MB at the end ({end_rss - start_rss:+.1f} MB)")
+    if args.out:
+        doc = {"scenes": args.n, "targets": targets, "seconds": seconds, "scene_files": len(files),
+               "targets_per_scene": args.targets_per_scene or "all", "rss_mb_start": start_rss,
+               "rss_mb_end": end_rss, "trace": trace}
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
 
 
 if __name__ == "__main__":

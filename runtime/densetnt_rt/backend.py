@@ -31,6 +31,7 @@ import numpy as np
 
 NUM_STAGES = 3
 NUM_SLOTS = 2
+PADDED_LOG_PROB = -1.0e9  # the log-probability score_goals gives padded candidates
 
 
 class Backend(Protocol):

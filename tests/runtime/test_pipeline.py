@@ -123,3 +123,20 @@ def test_decode_ranking_is_the_product_of_stage_scores():
                                      np.zeros((1, 1, 2, 2), np.float32), np.zeros((1, 1, 2), bool))[0, 0]
             total += lp[int(np.flatnonzero((pts == goal).all(1))[0])]
         assert out.log_scores[0, kk] == pytest.approx(total, rel=1e-5)
+
+
+def test_scoring_in_chunks_of_targets_changes_nothing(monkeypatch):
+    import densetnt_rt.pipeline.pipeline as pipeline_module
+
+    scene = replace(straight_road_scene(length_m=300.0), targets=("1", "2"))
+    vb, prepared = vectorise_scene(scene, VectoriserConfig())
+    gb = sample_goals(prepared, scene.targets, GoalConfig())
+    cfg = DecodeConfig(goals_per_stage=4, k=5)
+    whole = decode(GaussianBackend(), vb, gb, np.array([10.0, 5.0]), cfg)
+    monkeypatch.setattr(pipeline_module, "MAX_SCORE_PAIRS", 1)  # one target per call
+    backend = GaussianBackend()
+    split = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
+    assert [c[0] for c in backend.calls] == [0, 0, 1, 1, 2, 2] and all(c[1][0] == 1 for c in backend.calls)
+    np.testing.assert_array_equal(whole.goal_sets, split.goal_sets)
+    np.testing.assert_allclose(whole.probabilities, split.probabilities, rtol=1e-6)
+    np.testing.assert_allclose(whole.heatmap, split.heatmap, rtol=1e-5, atol=1e-12)

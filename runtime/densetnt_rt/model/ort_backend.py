@@ -21,6 +21,8 @@ def session_options(threads: int):
     so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     so.log_severity_level = 3
+    so.enable_cpu_mem_arena = False  # dynamic shapes: an arena keeps the largest call's blocks for good
+    so.enable_mem_pattern = False
     return so
 
 

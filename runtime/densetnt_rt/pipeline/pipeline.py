@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt_rt.backend import NUM_SLOTS, Backend
+from densetnt_rt.backend import NUM_SLOTS, PADDED_LOG_PROB, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals
@@ -34,11 +34,31 @@ class Decoded:
     stage_goals: tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
+# Prefix-goal pairs per scorer call: the graph holds a (B, M, G, H) float32 hidden tensor, about 100 MB at
+# H = 64, so more targets than this allows are scored in several calls (a target's scores do not depend on
+# the others', so this changes no result and no FLOP count; it bounds memory).
+MAX_SCORE_PAIRS = 400_000
+
+
 def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
-    return backend.score_goals(
-        np.array([stage], dtype=np.int64), goals.points, goals.mask, feats[:, stage], pmask, ctx[:, stage],
-        prefixes.astype(np.float32), pmask_prefix,
-    )
+    """(B, M, G) log-probabilities, in chunks of targets of at most MAX_SCORE_PAIRS prefix-goal pairs."""
+    b, m = prefixes.shape[:2]
+    mask = goals.mask
+    real_g = np.where(mask.any(1), mask.shape[1] - np.argmax(mask[:, ::-1], axis=1), 0)  # (B,) last real + 1
+    out = np.full((b, m, goals.points.shape[1]), PADDED_LOG_PROB, dtype=np.float32)
+    start = 0
+    while start < b:
+        stop = start + 1
+        while stop < b and m * int(real_g[start : stop + 1].max()) * (stop + 1 - start) <= MAX_SCORE_PAIRS:
+            stop += 1
+        g = max(1, int(real_g[start:stop].max()))
+        sl = slice(start, stop)
+        out[sl, :, :g] = backend.score_goals(
+            np.array([stage], dtype=np.int64), goals.points[sl, :g], goals.mask[sl, :g], feats[sl, stage],
+            pmask[sl], ctx[sl, stage], prefixes[sl].astype(np.float32), pmask_prefix[sl],
+        )
+        start = stop
+    return out
 
 
 def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,

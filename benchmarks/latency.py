@@ -1,7 +1,7 @@
 """CPU latency of the runtime on two cores, per stage and end to end, against the same model and the same numpy
 pipeline with eager PyTorch in place of onnxruntime, in one run.
 
-    python benchmarks/latency.py [--checkpoint CKPT] [--runs 100] [--throughput-scenes 500] [--quantize]
+    python benchmarks/latency.py [--checkpoint CKPT] [--runs 100] [--runs-multi N] [--throughput-scenes 500] [--quantize]
                                  [--out DIR] [--smoke]
 
 The model is a vehicle training checkpoint (benchmarks/learning.py trains one with the default pack's recipe) or,
@@ -263,6 +263,7 @@ def throughput(bundle: Path, work: Path, n: int) -> dict[str, dict[str, float]]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=100, help="timed runs per case and backend")
+    ap.add_argument("--runs-multi", type=int, help="timed runs of the 8-target cases [--runs]")
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--throughput-scenes", type=int, default=500)
     ap.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint (default: random weights)")
@@ -286,7 +287,8 @@ def main() -> None:
             row = {"info": case.info, "scene_load_ms": time_load(case, args.runs, work), "backends": {}}
             for name, p in predictors.items():
                 print(f"{case.name}: {name}", file=sys.stderr, flush=True)
-                row["backends"][name] = time_case(p, case, args.runs, args.warmup)
+                runs = args.runs if case.info["targets"] == 1 else (args.runs_multi or args.runs)
+                row["backends"][name] = time_case(p, case, runs, args.warmup)
             row["flops"] = graph_flops(model, predictors["torch eager"], case)
             result["cases"][case.name] = row
         result["matmul_peak_gflops"] = matmul_peak_gflops()

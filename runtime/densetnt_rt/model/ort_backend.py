@@ -21,7 +21,10 @@ def session_options(threads: int):
     so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     so.log_severity_level = 3
-    so.enable_cpu_mem_arena = False  # dynamic shapes: an arena keeps the largest call's blocks for good
+    # Shapes change with every scene: the CPU arena kept the largest calls' blocks for good (RSS 0.7-1.1 GB
+    # after a few scenes; 130 MB flat over 10,000 scenes without it). The price, measured on the Waymo fixture
+    # with one target: p50 257 ms with the arena, 330-370 ms without (fresh pages for the scorer's tensors).
+    so.enable_cpu_mem_arena = False
     so.enable_mem_pattern = False
     return so
 

@@ -22,27 +22,37 @@ def nms_goals(
     r, g = log_probs.shape
     lp = np.where(mask, log_probs.astype(np.float64), -np.inf)
     prob = np.exp(lp)
+    x = np.ascontiguousarray(points[..., 0], dtype=np.float32)  # (R, G): float32 is exact to ~1 mm at 1e4 m
+    y = np.ascontiguousarray(points[..., 1], dtype=np.float32)
+    r2 = (np.asarray(radius_m, dtype=np.float64) ** 2).astype(np.float32)[:, None]  # (R, 1)
     free = mask.copy()  # not yet suppressed
-    taken = ~mask  # selected or padding
+    key = lp.copy()  # lp where free, lp + NEG where suppressed, -inf where selected or padding
     idx = np.zeros((r, n), dtype=np.int64)
     out = np.full((r, n), -np.inf)
     rows = np.arange(r)
+    near = np.empty((r, g), dtype=bool)
+    d2 = np.empty((r, g), dtype=np.float32)
+    tmp = np.empty((r, g), dtype=np.float32)
     for k in range(n):
-        key = np.where(taken, -np.inf, np.where(free, lp, lp + NEG))
         pick = np.argmax(key, axis=1)
         ok = np.isfinite(key[rows, pick])
         idx[:, k] = pick
-        d = points - points[rows, pick][:, None, :]
-        near = (d * d).sum(-1) <= (radius_m**2)[:, None]
-        absorbed = near & free
-        absorbed[rows, pick] = True
+        np.subtract(x, x[rows, pick][:, None], out=d2)
+        np.square(d2, out=d2)
+        np.subtract(y, y[rows, pick][:, None], out=tmp)
+        np.square(tmp, out=tmp)
+        np.add(d2, tmp, out=d2)
+        np.less_equal(d2, r2, out=near)
+        newly = near & free  # suppressed by this pick (it absorbs their mass)
+        newly[rows, pick] = True
         if score == "mass":
-            mass = (prob * absorbed).sum(1)
+            mass = np.sum(prob, axis=1, where=newly)
             out[:, k] = np.where(ok, np.log(np.maximum(mass, 1e-300)), -np.inf)
         else:
             out[:, k] = np.where(ok, lp[rows, pick], -np.inf)
+        key[newly] += NEG
         free &= ~near
-        taken[rows, pick] = True
+        key[rows, pick] = -np.inf
     return idx, out
 
 

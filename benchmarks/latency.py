@@ -283,14 +283,17 @@ def main() -> None:
         predictors, model, bundle = build_backends(work, args.checkpoint, args.quantize, args.smoke)
         cases = make_cases(SHARED, smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
-        for case in cases:
-            row = {"info": case.info, "scene_load_ms": time_load(case, args.runs, work), "backends": {}}
-            for name, p in predictors.items():
+        rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}
+        # backend by backend, onnxruntime first: torch's OpenMP threads spin for a while after each op and
+        # would take the two cores from onnxruntime's threads if the two ran interleaved
+        for name, p in predictors.items():
+            for case in cases:
                 print(f"{case.name}: {name}", file=sys.stderr, flush=True)
                 runs = args.runs if case.info["targets"] == 1 else (args.runs_multi or args.runs)
-                row["backends"][name] = time_case(p, case, runs, args.warmup)
-            row["flops"] = graph_flops(model, predictors["torch eager"], case)
-            result["cases"][case.name] = row
+                rows[case.name]["backends"][name] = time_case(p, case, runs, args.warmup)
+        for case in cases:
+            rows[case.name]["flops"] = graph_flops(model, predictors["torch eager"], case)
+        result["cases"] = rows
         result["matmul_peak_gflops"] = matmul_peak_gflops()
         result["cold_start"] = cold_start(bundle, work, cases[0], 1 if args.smoke else 3)
         result["throughput"] = throughput(bundle, work, args.throughput_scenes)

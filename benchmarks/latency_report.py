@@ -68,10 +68,11 @@ def plot_curve(result: dict, path: Path) -> None:
         if not name.startswith("synthetic"):
             continue
         for b, r in row["backends"].items():
-            series.setdefault((b, row["info"]["targets"]), []).append((row["info"]["lanes"], r["e2e_ms"]["p50"]))
+            n = 1 if row["info"]["targets"] == 1 else 8  # a small scene may have fewer than 8 vehicles
+            series.setdefault((b, n), []).append((row["info"]["lanes"], r["e2e_ms"]["p50"]))
     for (b, n), pts in sorted(series.items()):
         pts.sort()
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=f"{b}, {n} target{'s' * (n > 1)}")
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=f"{b}, {'1 target' if n == 1 else 'up to 8 targets'}")
     ax.set_xscale("log")
     ax.set_xlabel("lane polylines in the scene")
     ax.set_ylabel("end-to-end p50 (ms)")

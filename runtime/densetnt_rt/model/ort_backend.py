@@ -26,6 +26,9 @@ def session_options(threads: int):
     # with one target: p50 257 ms with the arena, 330-370 ms without (fresh pages for the scorer's tensors).
     so.enable_cpu_mem_arena = False
     so.enable_mem_pattern = False
+    # Each of the three sessions has its own thread pool; spinning workers of the last session's pool took a
+    # core from the next one (encoder 39 -> 28 ms, one target end to end 275 -> 240 ms without spinning).
+    so.add_session_config_entry("session.intra_op.allow_spinning", "0")
     return so
 
 

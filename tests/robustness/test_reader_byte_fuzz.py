@@ -78,6 +78,11 @@ def _mutate(data: bytes, edits: list[tuple[int, int]]) -> bytes:
     return bytes(raw)
 
 
+def _cut(data: bytes, keep: float | None) -> bytes:
+    """The first ``keep`` fraction of ``data`` (all of it for None)."""
+    return data if keep is None else data[: int(keep * len(data))]
+
+
 EDITS = st.lists(st.tuples(st.integers(0, 2**31), st.integers(1, 255)), min_size=1, max_size=8)
 
 
@@ -164,10 +169,7 @@ def _av2_folder(tmp_path: Path, parquet: bytes, archive: bytes) -> Path:
 @given(edits=EDITS, keep=st.one_of(st.none(), st.floats(0.0, 1.0)))
 def test_corrupt_parquet_bytes(av2_bytes, tmp_path, edits, keep):
     parquet, archive = av2_bytes
-    data = _mutate(parquet, edits)
-    if keep is not None:
-        data = data[: int(keep * len(data))]
-    _read_av2(_av2_folder(tmp_path, data, archive))
+    _read_av2(_av2_folder(tmp_path, _cut(_mutate(parquet, edits), keep), archive))
 
 
 @FUZZ
@@ -175,7 +177,4 @@ def test_corrupt_parquet_bytes(av2_bytes, tmp_path, edits, keep):
                       min_size=1, max_size=6), keep=st.one_of(st.none(), st.floats(0.0, 1.0)))
 def test_corrupt_map_json_bytes(av2_bytes, tmp_path, edits, keep):
     parquet, archive = av2_bytes
-    data = _mutate(archive, edits)
-    if keep is not None:
-        data = data[: int(keep * len(data))]
-    _read_av2(_av2_folder(tmp_path, parquet, data))
+    _read_av2(_av2_folder(tmp_path, parquet, _cut(_mutate(archive, edits), keep)))

@@ -17,31 +17,25 @@ import json
 import time
 from pathlib import Path
 
-from common import ROOT, SYNTH_TEST_SEED, WAYMO_STEPS, argoverse_row, real_scenes, table, AV2_KEYS, WAYMO_KEYS
+from common import (AV2_KEYS, ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, argoverse_row, real_scenes,
+                    synth_test_scenes, table)
 from densetnt_rt.baselines import BaselinePredictor
-from densetnt_rt.metrics import MetricAccumulator
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.progress import Progress
 from densetnt_rt.scene import Scene
 
-from densetnt.train.evaluation import add_scene
+from densetnt.train.config import AGENT_TYPES
+from densetnt.train.evaluation import evaluate_predictor
 
 
 def waymo_rows(predictor, scenes: list[Scene]) -> dict[str, dict[str, float]]:
-    acc = MetricAccumulator()
-    for scene in scenes:
-        for agent in ("vehicle", "pedestrian", "cyclist"):
-            add_scene(acc, predictor, scene, agent, WAYMO_STEPS, scene.dt_s)
-    return acc.compute(overall="samples")
+    """Every tracks_to_predict target of every type, pooled over targets."""
+    return evaluate_predictor(predictor, scenes, AGENT_TYPES, WAYMO_STEPS, overall="samples")[0]
 
 
 def synth_rows(predictor, agent: str, n: int) -> dict[str, float]:
-    from densetnt.synth import generate_scene
-
-    acc = MetricAccumulator()
-    for i in Progress(range(n), f"synthetic {agent}", unit="scenes"):
-        add_scene(acc, predictor, generate_scene(SYNTH_TEST_SEED + i, target_type=agent), agent, WAYMO_STEPS, 0.1)
-    return acc.compute().get(agent, {})
+    scenes = Progress(synth_test_scenes(agent, n), f"synthetic {agent}", total=n, unit="scenes")
+    return evaluate_predictor(predictor, scenes, [agent], WAYMO_STEPS)[0].get(agent, {})
 
 
 def main() -> None:
@@ -65,7 +59,7 @@ def main() -> None:
             result["argoverse2_6s"][name] = argoverse_row(p, av2_scenes)
         if waymo_scenes:
             result["waymo"][name] = waymo_rows(p, waymo_scenes)
-    for agent in ("vehicle", "pedestrian", "cyclist"):
+    for agent in AGENT_TYPES:
         result["synthetic"][agent] = {name: synth_rows(p, agent, args.synth_scenes) for name, p in predictors.items()}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "accuracy.json").write_text(json.dumps(result, indent=1, default=float))

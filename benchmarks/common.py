@@ -3,6 +3,7 @@ the synthetic test split and the Markdown table format."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -46,11 +47,12 @@ def argoverse_row(predictor, scenes: list[Scene]) -> dict[str, float]:
     return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3], "n": len(rows)}
 
 
-def synth_test_scenes(agent: str, n: int):
-    """The seeded synthetic test split: scenes SYNTH_TEST_SEED .. + n - 1 centred on ``agent`` targets."""
+def synth_test_scenes(agent: str, n: int) -> Iterator[Scene]:
+    """The seeded synthetic test split, generated lazily: scenes SYNTH_TEST_SEED .. + n - 1 centred on
+    ``agent`` targets."""
     from densetnt.synth import generate_scene
 
-    return [generate_scene(SYNTH_TEST_SEED + i, target_type=agent) for i in range(n)]
+    return (generate_scene(SYNTH_TEST_SEED + i, target_type=agent) for i in range(n))
 
 
 def fmt(v) -> str:

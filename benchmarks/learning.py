@@ -23,7 +23,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, real_scenes, table
+from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, real_scenes, synth_test_scenes, table
 from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.pipeline import DecodeConfig
 from densetnt_rt.predictor import Predictor
@@ -96,7 +96,6 @@ def main() -> None:
     start = time.perf_counter()
     import torch
 
-    from densetnt.synth import generate_scene
     from densetnt.train.checkpoint import model_from_checkpoint
     from densetnt.train.typed import build
 
@@ -112,8 +111,8 @@ def main() -> None:
         predictors[name] = torch_predictor(model, cfg.data, build(DecodeConfig, cfg.decode, "decode"))
     predictors["constant velocity"] = BaselinePredictor("constant_velocity")
     predictors["CV fan (K=6)"] = BaselinePredictor("cv_fan")
-    test = [generate_scene(SYNTH_TEST_SEED + i, target_type=args.agent_type)
-            for i in Progress(range(args.test_scenes), "synthetic test split", unit="scenes")]
+    test = list(Progress(synth_test_scenes(args.agent_type, args.test_scenes), "synthetic test split",
+                         total=args.test_scenes, unit="scenes"))
     result = {"args": {k: str(v) for k, v in vars(args).items()}, "train_seconds": train_s,
               "synthetic": evaluate(predictors, focal(test, args.agent_type, args.targets_per_scene),
                                     args.agent_type, "synthetic")}

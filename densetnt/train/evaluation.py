@@ -67,11 +67,12 @@ def add_scene(acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_
     return len(tids)
 
 
-def evaluate_predictor(predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None
-                       ) -> tuple[dict[str, dict[str, float]], dict[str, int]]:
-    """Metrics per agent type plus ``"all"`` (the mean over types) and the number of targets per type.
-    ``predictor``: a :class:`Predictor` (each type scored over the horizon of the model it is routed to) or
-    anything with ``predict(scene)`` given ``steps`` (e.g. a kinematic baseline)."""
+def evaluate_predictor(predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None,
+                       overall: str = "types") -> tuple[dict[str, dict[str, float]], dict[str, int]]:
+    """Metrics per agent type plus ``"all"`` (``overall="types"``: the mean over types; ``"samples"``: pooled
+    over targets) and the number of targets per type. ``predictor``: a :class:`Predictor` (each type scored over
+    the horizon of the model it is routed to) or anything with ``predict(scene)`` given ``steps`` (e.g. a
+    kinematic baseline)."""
     types = list(agent_types)
     acc = MetricAccumulator()
     counts = dict.fromkeys(types, 0)
@@ -79,7 +80,7 @@ def evaluate_predictor(predictor, scenes: Iterable[Scene], agent_types: Iterable
         for agent in types:
             n = steps if steps is not None else predictor.route(agent).future_steps
             counts[agent] += add_scene(acc, predictor, scene, agent, n, scene.dt_s)
-    return acc.compute(), counts
+    return acc.compute(overall=overall), counts
 
 
 def evaluate_scenes(model: DenseTNT, scenes: Iterable[Scene], data: DataConfig, decode: DecodeConfig,

@@ -135,12 +135,14 @@ def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.n
     rows_lp = lp.reshape(b * m, g)
     rows_mask = np.broadcast_to(mask[:, None], (b, m, g)).reshape(b * m, g)
     owner = np.repeat(np.arange(b), m)  # (B*M,) target of each row
+    radius_rows = np.repeat(radius, m)
     keep = keep_relevant(rows_lp, rows_mask, n)
-    if keep is None:
-        keep = np.broadcast_to(np.arange(g), (b * m, g))
+    if keep is None:  # every candidate matters (the usual case for a trained model's 5 s and 8 s rows)
+        idx, score = nms_goals(rows_lp, pts[owner], rows_mask, n, radius_rows, cfg.goal_score)
+        return idx.reshape(b, m, n), score.reshape(b, m, n)
     rows = np.arange(b * m)[:, None]
     idx, score = nms_goals(rows_lp[rows, keep], pts[owner[:, None], keep], rows_mask[rows, keep], n,
-                           np.repeat(radius, m), cfg.goal_score)
+                           radius_rows, cfg.goal_score)
     return np.take_along_axis(keep, idx, axis=1).reshape(b, m, n), score.reshape(b, m, n)
 
 

@@ -1,11 +1,14 @@
 """Train, export and install the default model pack (one bundle per agent type) in one command.
 
-    python scripts/train_pack.py [--scenes 1500] [--minutes-per-type 25,12,12] [--out runs/pack]
+    python scripts/train_pack.py [--scenes 2500,1500,1500] [--epochs 3,3,3] [--out runs/pack]
 
 Steps, each with its own progress bar: generate synthetic train/validation scenes with the project's generator
-(`densetnt synth`), train one model per agent type (`densetnt train`, CPU-scaled recipe below), export each
-(`densetnt export`, with the onnxruntime-vs-torch parity check), then copy the bundles into
+(`densetnt synth --target-type T`: every scene of type T's set holds a target of that type, so the rarer
+cyclists get as many scenes as the others), train one model per agent type (`densetnt train`, CPU-scaled recipe
+below), export each (`densetnt export`, with the onnxruntime-vs-torch parity check), then copy the bundles into
 runtime/densetnt_rt/models/default/. Prints the total time at the end.
+
+Seeds: training scenes from 0, validation from 100000; the benchmarks' test split starts at 200000.
 
 The CPU-scaled recipe (densetnt/train/recipes.py, shared with benchmarks/learning.py) keeps the paper's
 optimiser and shrinks the model and the candidates scored per training target so that a pack trains in well
@@ -34,34 +37,49 @@ def run(cmd: list[str]) -> None:
     subprocess.run(cmd, check=True)
 
 
+def per_type(value: str) -> dict[str, int]:
+    """"2500,1500,1500" -> {"vehicle": 2500, "pedestrian": 1500, "cyclist": 1500} (one number: every type)."""
+    parts = [int(v) for v in value.split(",")]
+    if len(parts) == 1:
+        parts *= len(TYPES)
+    if len(parts) != len(TYPES) or min(parts) < 1:
+        raise SystemExit(f"expected 1 or {len(TYPES)} positive integers (vehicle,pedestrian,cyclist), got {value!r}")
+    return dict(zip(TYPES, parts))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", type=int, default=1500, help="synthetic training scenes (shared by the 3 types)")
-    ap.add_argument("--val-scenes", type=int, default=80)
-    ap.add_argument("--epochs", default="6,8,8", help="epochs per type (vehicle, pedestrian, cyclist)")
+    ap.add_argument("--scenes", default="2500,1500,1500", help="synthetic training scenes per type (vehicle, "
+                    "pedestrian, cyclist)")
+    ap.add_argument("--val-scenes", type=int, default=80, help="validation scenes per type")
+    ap.add_argument("--epochs", default="3,3,3", help="epochs per type (vehicle, pedestrian, cyclist)")
+    ap.add_argument("--lr-step-epochs", type=int, default=2, help="learning rate x 0.3 every this many epochs")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "pack")
-    ap.add_argument("--data", type=Path, default=None, help="existing folder with train/ and val/ scenes")
+    ap.add_argument("--data", type=Path, default=None, help="existing folder with TYPE/train/ and TYPE/val/ scenes")
     ap.add_argument("--no-install", action="store_true", help="do not copy the bundles into the runtime")
     args = ap.parse_args()
     start = time.perf_counter()
     exe = [sys.executable, "-m", "densetnt"]
     data = args.data or args.out / "data"
+    scenes = per_type(args.scenes)
+    epochs = per_type(args.epochs)
     if args.data is None:
-        run(exe + ["synth", "-n", str(args.scenes), "--seed", "0", "-o", str(data / "train"), "--workers", "2"])
-        run(exe + ["synth", "-n", str(args.val_scenes), "--seed", "100000", "-o", str(data / "val"), "--workers", "2"])
-    parity = [str(data / "val")]
+        for agent in TYPES:
+            synth = exe + ["synth", "--target-type", agent, "--workers", "2"]
+            run(synth + ["-n", str(scenes[agent]), "--seed", "0", "-o", str(data / agent / "train")])
+            run(synth + ["-n", str(args.val_scenes), "--seed", "100000", "-o", str(data / agent / "val")])
+    parity = [str(data / "vehicle" / "val")]
     if SHARED.is_dir():  # real recorded scenes also check onnxruntime against torch (never trained on)
         real = args.out / "real"
         run(exe + ["convert", "--from", "waymo", str(SHARED / "waymo"), "-o", str(real)])
         run(exe + ["convert", "--from", "av2", str(SHARED / "av2"), "-o", str(real)])
         parity.insert(0, str(real))
-    epochs = dict(zip(TYPES, (int(e) for e in args.epochs.split(","))))
     bundles = []
     for agent in TYPES:
         run_dir = args.out / agent
-        run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / "train"), "--val-dir", str(data / "val"),
-                   "--cache-dir", str(args.out / "cache"), "-o", str(run_dir), "--epochs", str(epochs[agent]),
-                   *recipe_args()])
+        run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / agent / "train"),
+                   "--val-dir", str(data / agent / "val"), "--cache-dir", str(args.out / "cache"), "-o", str(run_dir),
+                   "--epochs", str(epochs[agent]), *recipe_args([f"optim.lr_step_epochs={args.lr_step_epochs}"])])
         bundle = args.out / "bundles" / agent
         run(exe + ["export", str(run_dir / "best.pt"), "-o", str(bundle), "--force", "--max-scenes", "6",
                    *[a for s in parity for a in ("--scenes", s)]])

@@ -94,7 +94,9 @@ def test_pedestrians_get_crosswalks_and_free_space():
     veh, _ = _goals(scene, GoalConfig.for_agent_type("vehicle"))
     peds, _ = _goals(scene, GoalConfig.for_agent_type("pedestrian"))
     gv, gp = veh.row(0), peds.row(0)
-    assert not (np.linalg.norm(gv, axis=1) <= 15.0).any()
+    # the vehicle's 3 m stopping disk, nothing else near it (the lane is 20 m away)
+    assert (np.linalg.norm(gv, axis=1) <= 15.0).sum() == len(grid_disk_expected(3.0))
+    assert not ((np.linalg.norm(gv, axis=1) > 3.0) & (np.linalg.norm(gv, axis=1) <= 15.0)).any()
     assert (np.linalg.norm(gp, axis=1) <= 15.0).sum() == len(grid_disk_expected(15.0))
     on_cw = (gp[:, 0] > 10.5) & (gp[:, 0] < 17.0) & (gp[:, 1] > 40.5) & (gp[:, 1] < 43.5)
     assert on_cw.sum() == 6 * 3  # x 11..16, y 41..43
@@ -122,6 +124,20 @@ def test_no_lane_falls_back_to_the_constant_velocity_path():
     assert d.max() <= 15.0 and len(g) > 600
     lane_scene = straight_road_scene()
     assert _goals(lane_scene)[0].fallback.tolist() == [False]
+
+
+def test_free_space_disk_does_not_hide_an_empty_map():
+    """The disk is added to the map's candidates or to the fallback's; a map with no candidate still falls back."""
+    cfg = GoalConfig(free_space_radius_m=4.0, fallback_radius_m=2.0)
+    batch, _ = _goals(_scene([]), cfg)
+    g = batch.row(0)
+    assert batch.fallback.tolist() == [True]
+    behind = g[g[:, 1] < -2.5]  # the 2 m corridor reaches y = -2; only the disk reaches further back
+    assert len(behind) > 0 and np.linalg.norm(behind, axis=1).max() <= 4.0
+    assert len(np.unique(g, axis=0)) == len(g)
+    on_map, _ = _goals(straight_road_scene(), cfg)
+    assert on_map.fallback.tolist() == [False]
+    assert (np.linalg.norm(on_map.row(0), axis=1) <= 4.0).sum() == len(grid_disk_expected(4.0))
 
 
 def test_goals_are_invariant_to_rigid_motion():

@@ -15,7 +15,8 @@ class GoalConfig:
     dense: every ``spacing_m`` on a grid aligned with the target frame, kept where it lies on a lane's surface
     (within half the lane width of the centreline, plus ``spacing_m * sqrt(2) / 2`` so that every point of the
     surface is within that distance of a candidate), in driveways/parking areas, on crosswalks when
-    ``include_crosswalks``, and within ``free_space_radius_m`` of the target (pedestrians walk off the lanes).
+    ``include_crosswalks``, and within ``free_space_radius_m`` of the target whatever the map says (pedestrians
+    walk off the lanes; vehicles stop and park where they are, in lots and on shoulders the map may not hold).
     sparse (TNT): points on lane centrelines every ``sparse_spacing_m``.
     A target with no candidate in its submap gets the fallback: grid points within ``fallback_radius_m`` of its
     constant-velocity path over ``fallback_horizon_s``.
@@ -38,9 +39,12 @@ class GoalConfig:
 
     @classmethod
     def for_agent_type(cls, agent_type: str, **overrides: Any) -> "GoalConfig":
-        """Defaults per agent type: pedestrians also get crosswalks and a 15 m free-space disk."""
+        """Defaults per agent type: pedestrians also get crosswalks and a 15 m free-space disk, cyclists a 5 m
+        disk, vehicles a 3 m disk."""
         base = cls()
-        if agent_type == "pedestrian":
+        if agent_type == "vehicle":
+            base = replace(base, free_space_radius_m=3.0)
+        elif agent_type == "pedestrian":
             base = replace(base, include_crosswalks=True, free_space_radius_m=15.0)
         elif agent_type == "cyclist":
             base = replace(base, free_space_radius_m=5.0)

@@ -40,7 +40,7 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
         used_fallback = len(pts) == 0
         if used_fallback:
             pts = fallback_goals(prepared, tid, frame, config)
-        rows.append(pts)
+        rows.append(with_free_space(pts, prepared, config))
         fallback.append(used_fallback)
     g = max(1, max(len(r) for r in rows))
     points = np.zeros((len(rows), g, 2), dtype=np.float32)
@@ -52,7 +52,8 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
 
 
 def sample_target_goals(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
-    """(G, 2) float32 candidates on the map inside the submap (may be empty)."""
+    """(G, 2) float32 candidates on the map (lanes, driveways, crosswalks) inside the submap; may be empty (the
+    target then takes the fallback). :func:`sample_goals` adds the free-space disk to either."""
     if config.mode == "sparse":
         return _sparse(prepared, frame, config)
     return _dense(prepared, frame, config)
@@ -81,8 +82,6 @@ def _dense(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> n
         local = frame.to_local(poly)
         if np.linalg.norm(local - centre, axis=1).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
             cells.append(grid_in_polygon(local, s))
-    if config.free_space_radius_m > 0:
-        cells.append(grid_in_disk(np.zeros(2), config.free_space_radius_m, s))
     return _finish(cells, s, prepared)
 
 
@@ -107,6 +106,16 @@ def fallback_goals(prepared: PreparedScene, target_id: str, frame: TargetFrame, 
     cells = grid_near_segments(np.zeros((1, 2)), end[None], np.array([config.fallback_radius_m]), s)
     out = _finish([cells], s, prepared)
     return out if len(out) else np.zeros((1, 2), dtype=np.float32)
+
+
+def with_free_space(points: np.ndarray, prepared: PreparedScene, config: GoalConfig) -> np.ndarray:
+    """``points`` (G, 2) float32 (multiples of ``spacing_m``) and the grid within ``free_space_radius_m`` of the
+    target, map or not (dense mode only: TNT's anchors stay on the lanes) -> (G', 2) float32."""
+    if config.mode != "dense" or config.free_space_radius_m <= 0:
+        return points
+    s = config.spacing_m
+    disk = grid_in_disk(np.zeros(2), config.free_space_radius_m, s)
+    return _finish([np.round(points / s).astype(np.int64), disk], s, prepared)
 
 
 def _finish(cells: list[np.ndarray], spacing_m: float, prepared: PreparedScene) -> np.ndarray:

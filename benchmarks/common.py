@@ -34,8 +34,9 @@ def real_scenes() -> tuple[list[Scene], list[Scene]]:
 
 
 def argoverse_row(predictor, scenes: list[Scene]) -> dict[str, float]:
-    """Mean Argoverse 2 metrics over the focal tracks (targets[0]) at 6 s, K = 6."""
-    rows = []
+    """Mean Argoverse 2 metrics over the focal tracks (targets[0]) at 6 s, K = 6; ``per_track`` lists each
+    track's (scenario_id, track_id, minFDE)."""
+    rows, per_track = [], []
     for scene in scenes:
         focal = replace(scene, targets=scene.targets[:1])
         (pred,) = predictor.predict(focal)
@@ -43,8 +44,10 @@ def argoverse_row(predictor, scenes: list[Scene]) -> dict[str, float]:
         gt = scene.track(focal.targets[0]).states[c + 1 : c + 1 + AV2_STEPS, :2]
         r = argoverse_metrics(pred.trajectories[:, :AV2_STEPS], pred.probabilities, gt, k=6)
         rows.append([r.min_ade, r.min_fde, r.miss, r.brier_min_fde])
+        per_track.append((scene.scenario_id, focal.targets[0], round(float(r.min_fde), 3)))
     m = np.mean(rows, axis=0)
-    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3], "n": len(rows)}
+    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3], "n": len(rows),
+            "per_track": per_track}
 
 
 def synth_test_scenes(agent: str, n: int) -> Iterator[Scene]:

@@ -1,12 +1,14 @@
 """Train, export and install the default model pack (one bundle per agent type) in one command.
 
-    python scripts/train_pack.py [--scenes 2500,1500,1500] [--epochs 3,3,3] [--out runs/pack]
+    python scripts/train_pack.py [--scenes 3000,1500,1500] [--epochs 3,3,3] [--out runs/pack] [--goals sparse]
 
 Steps, each with its own progress bar: generate synthetic train/validation scenes with the project's generator
 (`densetnt synth --target-type T`: every scene of type T's set holds a target of that type, so the rarer
 cyclists get as many scenes as the others), train one model per agent type (`densetnt train`, CPU-scaled recipe
 below), export each (`densetnt export`, with the onnxruntime-vs-torch parity check), then copy the bundles into
-runtime/densetnt_rt/models/default/. Prints the total time at the end.
+runtime/densetnt_rt/models/default/. Prints the total time at the end. ``--goals sparse`` trains the sparse TNT
+baseline pack (lane anchors) with the same data and recipe and does not install it (benchmarks/accuracy.py
+--sparse compares the two).
 
 Seeds: training scenes from 0, validation from 100000; the benchmarks' test split starts at 200000.
 
@@ -49,7 +51,7 @@ def per_type(value: str) -> dict[str, int]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", default="2500,1500,1500", help="synthetic training scenes per type (vehicle, "
+    ap.add_argument("--scenes", default="3000,1500,1500", help="synthetic training scenes per type (vehicle, "
                     "pedestrian, cyclist)")
     ap.add_argument("--val-scenes", type=int, default=80, help="validation scenes per type")
     ap.add_argument("--epochs", default="3,3,3", help="epochs per type (vehicle, pedestrian, cyclist)")
@@ -57,7 +59,10 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "pack")
     ap.add_argument("--data", type=Path, default=None, help="existing folder with TYPE/train/ and TYPE/val/ scenes")
     ap.add_argument("--no-install", action="store_true", help="do not copy the bundles into the runtime")
+    ap.add_argument("--goals", choices=("dense", "sparse"), default="dense",
+                    help="sparse: the TNT baseline pack (never installed)")
     args = ap.parse_args()
+    sets = [f"optim.lr_step_epochs={args.lr_step_epochs}", f"data.goals.mode={args.goals}"]
     start = time.perf_counter()
     exe = [sys.executable, "-m", "densetnt"]
     data = args.data or args.out / "data"
@@ -79,12 +84,12 @@ def main() -> None:
         run_dir = args.out / agent
         run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / agent / "train"),
                    "--val-dir", str(data / agent / "val"), "--cache-dir", str(args.out / "cache"), "-o", str(run_dir),
-                   "--epochs", str(epochs[agent]), *recipe_args([f"optim.lr_step_epochs={args.lr_step_epochs}"])])
+                   "--epochs", str(epochs[agent]), *recipe_args(sets)])
         bundle = args.out / "bundles" / agent
         run(exe + ["export", str(run_dir / "best.pt"), "-o", str(bundle), "--force", "--max-scenes", "6",
                    *[a for s in parity for a in ("--scenes", s)]])
         bundles.append(bundle)
-    if not args.no_install:
+    if not args.no_install and args.goals == "dense":
         if PACK.exists():
             shutil.rmtree(PACK)
         for b in bundles:

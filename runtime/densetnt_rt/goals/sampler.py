@@ -35,12 +35,8 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
     """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch."""
     rows, fallback = [], []
     for tid in target_ids:
-        frame = target_frame(prepared, tid)
-        pts = sample_target_goals(prepared, frame, config)
-        used_fallback = len(pts) == 0
-        if used_fallback:
-            pts = fallback_goals(prepared, tid, frame, config)
-        rows.append(with_free_space(pts, prepared, config))
+        pts, used_fallback = _target_candidates(prepared, tid, target_frame(prepared, tid), config)
+        rows.append(pts)
         fallback.append(used_fallback)
     g = max(1, max(len(r) for r in rows))
     points = np.zeros((len(rows), g, 2), dtype=np.float32)
@@ -51,15 +47,44 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
     return GoalBatch(points, mask, np.array(fallback))
 
 
+def _target_candidates(prepared: PreparedScene, target_id: str, frame: TargetFrame,
+                       config: GoalConfig) -> tuple[np.ndarray, bool]:
+    """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's and the free-space
+    disk's cells deduplicated and clipped in one pass; the fallback's and the disk's when the map has none."""
+    s = config.spacing_m
+    disk = _free_space_cells(config)
+    if config.mode == "sparse":
+        pts = _sparse(prepared, frame, config)
+        if len(pts):
+            return pts, False
+    else:
+        map_cells = _dense_cells(prepared, frame, config)
+        pts = _finish([*map_cells, disk], s, prepared)
+        # all of pts may be the disk's: only then is it worth asking whether the map gave anything at all
+        if len(pts) > in_submap(disk * s, prepared.config).sum() or len(_finish(map_cells, s, prepared)):
+            return pts, False
+    pts = _finish([_fallback_cells(prepared, target_id, frame, config), disk], s, prepared)
+    return (pts if len(pts) else np.zeros((1, 2), dtype=np.float32)), True
+
+
 def sample_target_goals(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
-    """(G, 2) float32 candidates on the map (lanes, driveways, crosswalks) inside the submap; may be empty (the
-    target then takes the fallback). :func:`sample_goals` adds the free-space disk to either."""
+    """(G, 2) float32 candidates on the map (lanes, driveways, crosswalks) inside the submap, without the
+    free-space disk; may be empty (the target then takes the fallback)."""
     if config.mode == "sparse":
         return _sparse(prepared, frame, config)
-    return _dense(prepared, frame, config)
+    return _finish(_dense_cells(prepared, frame, config), config.spacing_m, prepared)
 
 
-def _dense(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
+def _free_space_cells(config: GoalConfig) -> np.ndarray:
+    """(N, 2) int64 grid cells within ``free_space_radius_m`` of the target, map or not; none in sparse mode
+    (TNT's anchors stay on the lanes)."""
+    if config.mode != "dense" or config.free_space_radius_m <= 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    return grid_in_disk(np.zeros(2), config.free_space_radius_m, config.spacing_m)
+
+
+def _dense_cells(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> list[np.ndarray]:
+    """(N_i, 2) int64 grid cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks."""
     vcfg, s = prepared.config, config.spacing_m
     margin = s * np.sqrt(2.0) / 2.0
     centre = np.array([0.0, vcfg.center_ahead_m])
@@ -82,7 +107,7 @@ def _dense(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> n
         local = frame.to_local(poly)
         if np.linalg.norm(local - centre, axis=1).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
             cells.append(grid_in_polygon(local, s))
-    return _finish(cells, s, prepared)
+    return cells
 
 
 def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
@@ -99,23 +124,17 @@ def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> 
 
 def fallback_goals(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
     """(G, 2) float32 grid points within ``fallback_radius_m`` of the constant-velocity path (never empty)."""
-    i = prepared.agent_ids.index(target_id)
-    vel = frame.dir_to_local(prepared.hist[i, -1, VX : VX + 2])
-    end = vel * config.fallback_horizon_s
-    s = config.spacing_m
-    cells = grid_near_segments(np.zeros((1, 2)), end[None], np.array([config.fallback_radius_m]), s)
-    out = _finish([cells], s, prepared)
+    out = _finish([_fallback_cells(prepared, target_id, frame, config)], config.spacing_m, prepared)
     return out if len(out) else np.zeros((1, 2), dtype=np.float32)
 
 
-def with_free_space(points: np.ndarray, prepared: PreparedScene, config: GoalConfig) -> np.ndarray:
-    """``points`` (G, 2) float32 (multiples of ``spacing_m``) and the grid within ``free_space_radius_m`` of the
-    target, map or not (dense mode only: TNT's anchors stay on the lanes) -> (G', 2) float32."""
-    if config.mode != "dense" or config.free_space_radius_m <= 0:
-        return points
-    s = config.spacing_m
-    disk = grid_in_disk(np.zeros(2), config.free_space_radius_m, s)
-    return _finish([np.round(points / s).astype(np.int64), disk], s, prepared)
+def _fallback_cells(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
+    """(N, 2) int64 grid cells within ``fallback_radius_m`` of the constant-velocity path over
+    ``fallback_horizon_s``."""
+    i = prepared.agent_ids.index(target_id)
+    vel = frame.dir_to_local(prepared.hist[i, -1, VX : VX + 2])
+    end = vel * config.fallback_horizon_s
+    return grid_near_segments(np.zeros((1, 2)), end[None], np.array([config.fallback_radius_m]), config.spacing_m)
 
 
 def _finish(cells: list[np.ndarray], spacing_m: float, prepared: PreparedScene) -> np.ndarray:

@@ -131,13 +131,25 @@ def sample_drivers(rng: np.random.Generator, cfg: DriverConfig, spawns: list[Lan
     )
 
 
+@dataclass(frozen=True)
+class ParkedCar:
+    """A parked vehicle in parking spot ``spot`` (an index into the network's spots): position (2,), heading."""
+
+    spot: int
+    position: np.ndarray
+    heading: float
+    length_m: float
+    width_m: float
+    in_driveway: bool
+
+
 def parked_vehicles(net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConfig, focus: np.ndarray,
-                    radius_m: float) -> list[tuple[np.ndarray, float, float, float, bool]]:
-    """(position, heading, length, width, in_driveway) of parked vehicles."""
+                    radius_m: float) -> list[ParkedCar]:
+    """The parked vehicles within ``radius_m`` of ``focus`` (a random share of the spots, cars that fit)."""
     occupancy = float(rng.uniform(*cfg.parking_occupancy))
     out = []
     sizes = vehicle_sizes(rng, len(net.parking))
-    for spot, (length, width) in zip(net.parking, sizes):
+    for i, (spot, (length, width)) in enumerate(zip(net.parking, sizes)):
         if np.hypot(*(spot.position - focus)) > radius_m or rng.random() > occupancy:
             continue
         if length > spot.max_length_m:
@@ -145,7 +157,7 @@ def parked_vehicles(net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConf
         heading = spot.heading + rng.normal(0.0, 0.03)
         along = np.array([np.cos(heading), np.sin(heading)])
         pos = spot.position + along * rng.normal(0.0, 0.4) + np.array([-along[1], along[0]]) * rng.normal(0.0, 0.1)
-        out.append((pos, float(heading), float(length), float(width), spot.in_driveway))
+        out.append(ParkedCar(i, pos, float(heading), float(length), float(width), spot.in_driveway))
     return out
 
 

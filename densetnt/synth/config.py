@@ -92,6 +92,8 @@ class TrafficConfig:
     p_lane_change: float = 0.3
     lane_change_s: Range = (3.0, 6.0)
     parking_occupancy: Range = (0.15, 0.9)
+    p_pull_in: float = 0.15  # a moving vehicle turns into a free spot on its right (curb, driveway, lot)
+    p_pull_out: float = 0.2  # a parked vehicle near the scene's focus pulls out into traffic
     p_right_on_red: float = 0.5
     warmup_s: float = 2.5
     sim_dt_s: float = 0.2

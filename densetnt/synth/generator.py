@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from densetnt.synth.agents import parked_vehicles
 from densetnt.synth.clock import Clock
 from densetnt.synth.config import TARGET_TYPES, SynthConfig
 from densetnt.synth.crop import MapCropper, crop_signals
@@ -22,6 +23,7 @@ from densetnt_rt.scene import Scene, SignalState, save_scene
 
 MAP_SALT = 0x5EED
 MAX_ATTEMPTS = 12
+PARKED_RADIUS_M = 110.0
 
 
 @dataclass
@@ -97,8 +99,9 @@ def _attempt(site: Site, seed: int, attempt: int, rng: np.random.Generator, cfg:
     focus = _focus(world, rng)
     codes = lane_codes(world.net, clock.sim)
     walkers = walker_truths(world, site.ix, rng, cfg, focus, clock, target_type)
-    movers = mover_truths(world, site.ix, rng, cfg, focus, clock, codes, walkers, target_type)
-    truth = _renumber(rng, movers + walkers.truths + parked_truths(world, rng, cfg, focus, o.num_steps))
+    parked = parked_vehicles(world.net, rng, cfg.traffic, focus, PARKED_RADIUS_M)
+    movers, parked = mover_truths(world, site.ix, rng, cfg, focus, clock, codes, walkers, target_type, parked)
+    truth = _renumber(rng, movers + walkers.truths + parked_truths(parked, o.num_steps))
     sdc = _choose_sdc(rng, truth, focus, o.current_index)
     if sdc is None:
         return None

@@ -52,7 +52,7 @@ def pack_routes(routes: list[Route], lanes: int, v_factor: np.ndarray, lat_accel
     gate_s, gate_lane = np.full((n, g), np.inf), np.full((n, g), dummy)
     for i, r in enumerate(routes):
         k = len(r.lane)
-        lane[i, :k], lane_s[i, :k] = r.lane, r.lane_s
+        lane[i, :k], lane_s[i, :k] = np.where(r.lane >= 0, r.lane, dummy), r.lane_s  # off the lanes: the dummy
         lane2[i, :k], lane2_s[i, :k] = np.where(r.lane2 >= 0, r.lane2, dummy), r.lane2_s
         cap0[i, :k] = np.minimum(v_factor[i] * r.limit_mps, np.sqrt(lat_accel[i] / np.maximum(np.abs(r.curvature), 1e-4)))
         for table, out in ((r.table, own), (r.nearby, near)):

@@ -6,10 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt.synth.agents import parked_vehicles, sample_drivers, spawn_cyclists, spawn_vehicles, spawn_walkers
+from densetnt.synth.agents import ParkedCar, sample_drivers, spawn_cyclists, spawn_vehicles, spawn_walkers
 from densetnt.synth.clock import Clock
 from densetnt.synth.config import SynthConfig
 from densetnt.synth.conflicts import segment_crossing
+from densetnt.synth.curbside import pull_in, pull_out
 from densetnt.synth.network import Crossing
 from densetnt.synth.observe import Truth
 from densetnt.synth.pedestrians import WalkPlan, crossing_allowed, simulate_walkers
@@ -93,34 +94,71 @@ def crossing_blocked(walkers: Walkers) -> np.ndarray:
 
 
 def mover_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
-                 clock: Clock, codes: np.ndarray, walkers: Walkers, target_type: str | None) -> list[Truth]:
-    """Vehicles and lane cyclists: plan routes, simulate over ``clock.sim`` (signal ``codes`` (S, L + 1)),
-    resample to the recorded steps."""
+                 clock: Clock, codes: np.ndarray, walkers: Walkers, target_type: str | None,
+                 parked: list[ParkedCar]) -> tuple[list[Truth], list[ParkedCar]]:
+    """Vehicles and lane cyclists: plan routes (some vehicles pull in to a free parking spot, some of the
+    ``parked`` cars pull out), simulate over ``clock.sim`` (signal ``codes`` (S, L + 1)), resample to the
+    recorded steps. Returns their truths and the cars still parked."""
     t, net = cfg.traffic, world.net
     spawns = spawn_vehicles(ix, rng, t, focus, SPAWN_RADIUS_M, KEEP_RADIUS_M)
     n_cyc = int(rng.integers(cfg.cyclists.count[0], cfg.cyclists.count[1] + 1))
     spawns += spawn_cyclists(ix, rng, cfg.cyclists, focus, 100.0, n_cyc)
     spawns += spawn_cyclists(ix, rng, cfg.cyclists, focus, 40.0, _boost(cfg, target_type, "cyclist"))
-    if not spawns:
-        return []
     duration = float(clock.sim[-1] - clock.sim[0])
     routes = []
     for sp in spawns:
         need = duration * max(net.lanes[sp.lane].speed_limit_mps * 1.15, 8.0) + 10.0
         raw = plan_route(ix, rng, sp.lane, sp.s_m, need, t)
         routes.append(build_route(ix, raw, rng, t.lateral, 1.0 if sp.kind == "vehicle" else 0.6, sp.right_offset_m))
+    park_s, depart_s, parked = _curbside(ix, rng, cfg, clock, spawns, routes, parked)
+    if not spawns:
+        return [], parked
     drivers = sample_drivers(rng, t.driver, spawns, net, cfg.cyclists.speed_mps)
     facts = lane_facts(net, world.conflicts, {n for n in net.signal_plans if rng.random() < t.p_right_on_red})
     cl = np.array([c.lane for c in walkers.crossings], dtype=np.int64)
     cs = np.array([c.s_m for c in walkers.crossings])
     v0 = np.array([_start_speed(r, f, sp.length_m / 2) for r, f, sp in zip(routes, drivers.v_factor, spawns)])
-    v0 *= rng.uniform(0.5, 1.0, len(routes))
+    v0 *= rng.uniform(0.5, 1.0, len(routes)) * (depart_s == -np.inf)
     sim = TrafficSim(routes, drivers, facts, np.zeros(len(routes)), v0, codes, crossing_blocked(walkers), cl, cs,
-                     rng, clock.sim_dt_s, t.driver.max_decel_mps2)
+                     rng, clock.sim_dt_s, t.driver.max_decel_mps2, park_s, depart_s)
     s, v, alive = sim.run(clock.sim)
     s, v, alive = clock.resample(s), clock.resample(v), clock.resample_mask(alive)
     return [_route_truth(sp.kind, sp.length_m, sp.width_m, r, s[:, i], v[:, i], alive[:, i])
-            for i, (sp, r) in enumerate(zip(spawns, routes))]
+            for i, (sp, r) in enumerate(zip(spawns, routes))], parked
+
+
+def _curbside(ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, clock: Clock, spawns: list, routes: list,
+              parked: list[ParkedCar]) -> tuple[np.ndarray, np.ndarray, list[ParkedCar]]:
+    """Turn some vehicles' routes into a free parking spot and some parked cars into movers pulling out
+    (``spawns`` and ``routes`` grow in place). Returns park_s (N,) and depart_s (N,) for the traffic
+    simulation and the cars still parked."""
+    t, spots = cfg.traffic, ix.net.parking
+    duration = float(clock.sim[-1] - clock.sim[0])
+    park_s = np.full(len(spawns), np.inf)
+    free = np.ones(len(spots), dtype=bool)
+    free[[c.spot for c in parked]] = False
+    for i, sp in enumerate(spawns):
+        if sp.kind != "vehicle" or rng.random() >= t.p_pull_in:
+            continue
+        reach = 20.0 + duration * ix.net.lanes[sp.lane].speed_limit_mps
+        got = pull_in(routes[i], spots, free, reach, rng)
+        if got is not None:
+            routes[i], spot, park_s[i] = got
+            free[spot] = False
+    depart = [-np.inf] * len(spawns)
+    kept = []
+    for car in parked:
+        got = None
+        if rng.random() < t.p_pull_out:
+            got = pull_out(ix, car, spots[car.spot], duration, t, rng)
+        if got is None:
+            kept.append(car)
+            continue
+        spawns.append(got[0])
+        routes.append(got[1])
+        depart.append(float(rng.uniform(clock.sim[0] + 0.5, 6.0)))
+    park_s = np.concatenate([park_s, np.full(len(spawns) - len(park_s), np.inf)])
+    return park_s, np.array(depart), kept
 
 
 def _route_truth(kind: str, length: float, width: float, r: Route, s: np.ndarray, v: np.ndarray,
@@ -134,13 +172,10 @@ def _route_truth(kind: str, length: float, width: float, r: Route, s: np.ndarray
     return Truth("", kind, length, width, xy, heading, vel, alive)
 
 
-def parked_truths(world: World, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
-                  steps: int) -> list[Truth]:
-    out = []
-    for pos, heading, length, width, _ in parked_vehicles(world.net, rng, cfg.traffic, focus, 110.0):
-        out.append(Truth("", "vehicle", length, width, np.tile(pos, (steps, 1)), np.full(steps, heading),
-                         np.zeros((steps, 2)), np.ones(steps, dtype=bool), parked=True))
-    return out
+def parked_truths(parked: list[ParkedCar], steps: int) -> list[Truth]:
+    """Standing vehicles at their parking spots over the ``steps`` recorded steps."""
+    return [Truth("", "vehicle", c.length_m, c.width_m, np.tile(c.position, (steps, 1)), np.full(steps, c.heading),
+                  np.zeros((steps, 2)), np.ones(steps, dtype=bool), parked=True) for c in parked]
 
 
 def _start_speed(route: Route, speed_factor: float, half_length_m: float) -> float:

@@ -152,3 +152,73 @@ def _nearby_lanes(net: RoadNetwork, table: dict[int, tuple[float, float, float]]
                     if sib not in table:
                         extra[sib] = (off, off, off + min(DIVERGE_M, net.lanes[sib].length_m))
     return extra
+
+
+OFF_LANE = -1  # Route.lane of a sample on no lane (a driveway, a parking spot): nobody follows it there
+
+
+def _curve_samples(curve: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """A (P, 2) curve at arc lengths spacing_m, 2 spacing_m, ... (its first point left out): (n, 2) points and
+    (n,) tangent headings in [-pi, pi]."""
+    s = _arc(curve)
+    q = np.arange(1, int(s[-1] / spacing_m + 1e-9) + 1) * spacing_m
+    d = np.gradient(curve, axis=0)
+    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    xy = np.column_stack([np.interp(q, s, curve[:, 0]), np.interp(q, s, curve[:, 1])])
+    return xy, np.interp(q, s, ang)
+
+
+def _continue_heading(h0: float, heading: np.ndarray) -> np.ndarray:
+    """Headings unwrapped to continue smoothly from h0 (route headings are unwrapped along the route)."""
+    return np.unwrap(np.concatenate([[h0], heading]))[1:]
+
+
+def _curvature(heading: np.ndarray) -> np.ndarray:
+    return np.gradient(heading) / ROUTE_DS_M if len(heading) > 1 else np.zeros(len(heading))
+
+
+def leave_at(route: Route, k: int, curve: np.ndarray, limit_mps: float) -> Route:
+    """``route`` up to sample k, then off the lanes along ``curve`` ((P, 2), starting at route.xy[k]).
+
+    The off-lane samples have lane OFF_LANE and speed limit ``limit_mps``; lanes, gates and nearby lanes
+    past sample k are dropped."""
+    xy, head = _curve_samples(curve, ROUTE_DS_M)
+    head = _continue_heading(float(route.heading[k]), head)
+    n, end_s = len(xy), k * ROUTE_DS_M
+    heading = np.concatenate([route.heading[: k + 1], head])
+    table = {ln: (off, lo, min(hi, end_s + ROUTE_DS_M)) for ln, (off, lo, hi) in route.table.items() if lo <= end_s}
+    nearby = {ln: v for ln, v in route.nearby.items() if v[1] <= end_s}
+    curv = np.concatenate([route.curvature[: k + 1], _curvature(heading[k:])[1:]])
+    return Route(np.concatenate([route.xy[: k + 1], xy]), heading, curv,
+                 np.concatenate([route.limit_mps[: k + 1], np.full(n, limit_mps)]),
+                 np.concatenate([route.lane[: k + 1], np.full(n, OFF_LANE)]),
+                 np.concatenate([route.lane_s[: k + 1], np.zeros(n)]), table,
+                 [g for g in route.gates if g[0] <= end_s],
+                 np.concatenate([route.lane2[: k + 1], np.full(n, -1)]),
+                 np.concatenate([route.lane2_s[: k + 1], np.zeros(n)]), nearby)
+
+
+def join_from(route: Route, curve: np.ndarray, limit_mps: float, lane_s_start: float) -> Route:
+    """``curve`` ((P, 2), from off the lanes to route.xy[0]) followed by ``route``; the curve is resampled to a
+    whole number of route steps and everything on the route moves along by that length. On the curve the
+    vehicle already counts as on the route's first lane, from arc length ``lane_s_start`` there (beside the
+    spot) to the joining point, so the traffic it pulls out into sees it."""
+    s = _arc(curve)
+    n = max(1, int(round(s[-1] / ROUTE_DS_M)))
+    q = np.linspace(0.0, s[-1], n + 1)[:-1]
+    xy = np.column_stack([np.interp(q, s, curve[:, 0]), np.interp(q, s, curve[:, 1])])
+    d = np.gradient(curve, axis=0)
+    head = np.interp(q, s, np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+    head = _continue_heading(float(route.heading[0]), head[::-1])[::-1]
+    shift = n * ROUTE_DS_M
+    heading = np.concatenate([head, route.heading])
+    moved = {ln: (off + shift, lo + shift, hi + shift) for ln, (off, lo, hi) in route.table.items()}
+    first = int(route.lane[0])
+    moved[first] = (moved[first][0], 0.0, moved[first][2])
+    lane_s = np.linspace(lane_s_start, float(route.lane_s[0]), n, endpoint=False)
+    nearby = {ln: (off + shift, lo + shift, hi + shift) for ln, (off, lo, hi) in route.nearby.items()}
+    curv = np.concatenate([_curvature(heading[: n + 1])[:-1], route.curvature])
+    return Route(np.concatenate([xy, route.xy]), heading, curv, np.concatenate([np.full(n, limit_mps), route.limit_mps]),
+                 np.concatenate([np.full(n, first), route.lane]), np.concatenate([lane_s, route.lane_s]), moved,
+                 [(gs + shift, gl) for gs, gl in route.gates], np.concatenate([np.full(n, -1), route.lane2]),
+                 np.concatenate([np.zeros(n), route.lane2_s]), nearby)

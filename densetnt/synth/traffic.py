@@ -20,6 +20,8 @@ from densetnt.synth.signals import AMBER, ARROW_GO, CLOSED, GO, PERMISSIVE
 HARD_STOP_MPS2 = 5.0
 STOP_MARGIN_M = 1.0
 YIELD_DECEL_MPS2 = 2.0
+PULL_OUT_GAP_S = 3.0
+PULL_OUT_GAP_M = 6.0
 
 
 @dataclass
@@ -76,12 +78,20 @@ def lane_facts(net: RoadNetwork, conflicts, right_on_red_nodes: set[int]) -> Lan
 
 class TrafficSim:
     """Steps N agents on their routes. signal_codes: (T, L + 1) state code per lane and step; blocked:
-    (T, C) crossing occupied by a pedestrian; crossing_lane / crossing_s: (C,)."""
+    (T, C) crossing occupied by a pedestrian; crossing_lane / crossing_s: (C,).
+
+    park_s: (N,) route arc length where an agent comes to rest and stays (a parking spot; inf: drives on to
+    the route's end and leaves); depart_s: (N,) simulated time before which an agent stands still (a parked
+    car about to pull out; -inf: none)."""
 
     def __init__(self, routes: list[Route], drivers: Drivers, facts: LaneFacts, s0: np.ndarray, v0: np.ndarray,
                  signal_codes: np.ndarray, blocked: np.ndarray, crossing_lane: np.ndarray, crossing_s: np.ndarray,
-                 rng: np.random.Generator, dt_s: float, max_decel_mps2: float) -> None:
+                 rng: np.random.Generator, dt_s: float, max_decel_mps2: float, park_s: np.ndarray | None = None,
+                 depart_s: np.ndarray | None = None) -> None:
         n, lanes = len(routes), signal_codes.shape[1]
+        self.park_front = (np.full(n, np.inf) if park_s is None else park_s) + drivers.length / 2
+        self.depart_s = np.full(n, -np.inf) if depart_s is None else depart_s.astype(np.float64).copy()
+        self.starts_parked = np.isfinite(self.depart_s)
         self.d, self.f, self.rng, self.dt, self.max_decel = drivers, facts, rng, dt_s, max_decel_mps2
         self.judge_every = max(1, int(round(0.2 / dt_s)))
         self.p = pack_routes(routes, lanes, drivers.v_factor, drivers.lat_accel, drivers.decel)
@@ -119,37 +129,53 @@ class TrafficSim:
         k = np.minimum((s * (1.0 / ROUTE_DS_M)).astype(np.int64), self.p.m - 1)
         cur = self.p.lane[self.ar, k]
         cur_s = self.p.lane_s[self.ar, k] + (s - k * ROUTE_DS_M)
-        gap_lead, v_lead, a_lead = self._leaders(cur, cur_s, self.p.lane2[self.ar, k],
+        gap_lead, v_lead, a_lead = self._leaders(t, cur, cur_s, self.p.lane2[self.ar, k],
                                                  self.p.lane2_s[self.ar, k] + (s - k * ROUTE_DS_M))
         self.gap_lead, self.v_lead = gap_lead, v_lead
         if ti % self.judge_every == 0:  # stop lines, signals, yielding, crosswalks: re-judged at ~5 Hz
-            self.stop_at = s + self.half + np.minimum(self._gates(ti, t), self._crossings(ti))
+            self.stop_at = np.minimum(s + self.half + np.minimum(self._gates(ti, t), self._crossings(ti)),
+                                      self.park_front)
         gap_obst = self.stop_at - (s + self.half)
         acc = idm.accel(v, self.p.cap[self.ar, k], gap_lead, v_lead, a_lead, d.accel, d.decel, d.headway, d.min_gap,
                         self.max_decel)
         acc = np.minimum(acc + noise * (v > 1.0), _stopping(v, gap_obst, d.brake_start))
+        held = t < self.depart_s
+        acc = np.where(held, 0.0, acc)
         self.acc = acc
-        v_new = np.maximum(v + acc * self.dt, 0.0)
+        v_new = np.where(held, 0.0, np.maximum(v + acc * self.dt, 0.0))
         alive = self.alive
         self.s = np.where(alive, s + 0.5 * (v + v_new) * self.dt, s)
         self.v = np.where(alive, v_new, v)
         self.alive = alive & (self.s < self.p.length_m - 0.5)
 
-    def _leaders(self, cur: np.ndarray, cur_s: np.ndarray, cur2: np.ndarray,
+    def _leaders(self, t: float, cur: np.ndarray, cur_s: np.ndarray, cur2: np.ndarray,
                  cur2_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Bumper gap to the nearest agent ahead on the route, its speed and its last acceleration, (N,) each.
 
-        An agent changing lanes (cur2: the lane it is moving from or to) is seen from both lanes.
+        An agent changing lanes (cur2: the lane it is moving from or to) is seen from both lanes. A parked car
+        about to pull out is seen by nobody until it goes, and it goes only into a gap (:meth:`_hold_for_gap`).
         """
         ahead = self._ahead(cur, cur_s)  # (N_j, N_i)
         moving_over = np.flatnonzero(cur2 != self.dummy)
         if moving_over.size:
             ahead[moving_over] = np.minimum(ahead[moving_over], self._ahead(cur2[moving_over], cur2_s[moving_over],
                                                                              moving_over))
+        self._hold_for_gap(t, ahead)
+        ahead[t < self.depart_s] = np.inf
         j = np.argmin(ahead, axis=0)
         gap = ahead[j, self.ar]
         found = gap < np.inf
         return gap, np.where(found, self.v[j], 0.0), np.where(found, self.acc[j], 0.0)
+
+    def _hold_for_gap(self, t: float, ahead: np.ndarray) -> None:
+        """Postpone the departure of parked cars due to leave while someone on the lane they join would reach
+        them within ``PULL_OUT_GAP_S`` (plus a car length), or a car is right in front. ahead: (N_j, N_i)."""
+        due = np.flatnonzero((t >= self.depart_s) & (self.s == 0.0) & (self.v == 0.0) & self.starts_parked)
+        if due.size == 0:
+            return
+        behind = (ahead[due] < PULL_OUT_GAP_M + PULL_OUT_GAP_S * self.v[None, :]).any(axis=1)
+        blocked = ahead[:, due].min(axis=0) < PULL_OUT_GAP_M
+        self.depart_s[due[behind | blocked]] = t + self.dt
 
     def _ahead(self, lane: np.ndarray, lane_s: np.ndarray, who: np.ndarray | None = None) -> np.ndarray:
         """(J, N) bumper gap from agent i (column) to agent j (row; agents ``who``, default all) on ``lane`` at

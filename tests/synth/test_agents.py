@@ -16,11 +16,12 @@ def _inside(point: np.ndarray, poly: np.ndarray) -> bool:
     return inside
 
 
-def test_vehicles_stay_within_a_lane_width_of_some_lane(scenes):
-    """Moving vehicles: within their lane width of a lane centreline at every valid step. Parked ones are in a
-    driveway (or lot) or in a parking strip beside a lane, no further than a lane width plus 2.6 m."""
-    checked = 0
-    for scene in scenes[:8]:
+def test_vehicles_stay_on_lanes_driveways_or_parking_strips(scenes):
+    """Vehicle states are within their lane width of a lane centreline, or in a driveway (or lot), or in a
+    parking strip beside a lane (no further than a lane width plus 2.6 m): moving vehicles leave the lanes
+    only to pull in to or out of a parking spot. Most moving-vehicle states are on a lane."""
+    checked, on_lane = 0, 0
+    for scene in scenes[:12]:
         lanes = [ln for ln in scene.map.lanes]
         for t in scene.tracks:
             if t.type != "vehicle":
@@ -28,12 +29,13 @@ def test_vehicles_stay_within_a_lane_width_of_some_lane(scenes):
             xy = t.states[t.valid, :2][::5]
             moving = np.hypot(*t.states[t.valid, 3:5].T).max() > 0.5
             dist = np.min([distance_to_polyline(xy, ln.centerline) - ln.width_m for ln in lanes], axis=0)
+            for p, d in zip(xy, dist):
+                if d > 2.6 and not any(_inside(p, dw.points) for dw in scene.map.driveways):
+                    raise AssertionError(f"{scene.scenario_id} track {t.id} is {d:.2f} m off the road at {p}")
             if moving:
-                assert dist.max() <= 0.0, f"{scene.scenario_id} track {t.id} leaves the lanes by {dist.max():.2f} m"
-                checked += 1
-            elif not any(_inside(xy[0], d.points) for d in scene.map.driveways):
-                assert dist.max() <= 2.6, f"{scene.scenario_id} parked {t.id} is off the road"
-    assert checked > 50
+                checked += len(dist)
+                on_lane += int((dist <= 0.0).sum())
+    assert checked > 500 and on_lane / checked > 0.95, (checked, on_lane)
 
 
 def test_headings_follow_motion_and_velocities_match_positions(scenes):

@@ -136,8 +136,7 @@ class Trainer:
         self.optimizer.zero_grad(set_to_none=True)
         info, cfg, n_micro = self.info, self.cfg, len(self.loader)
         bar = Progress([], f"epoch {self.epoch + 1}/{cfg.epochs}", total=len(self.sampler) * info.world_size,
-                       unit="samples")
-        bar.enabled = bar.enabled and info.is_main
+                       unit="samples", silent=not info.is_main)
         start = window_start = time.perf_counter()
         window: list[LossOutput] = []
         loss_sum, local_n, window_n = 0.0, 0, 0

@@ -1,4 +1,5 @@
-"""A small progress bar on stderr (click only) that every long command shares."""
+"""A small progress bar on stderr that every long command shares: redrawn in place on a terminal, one plain
+line every LOG_EVERY_S seconds and one at the end when stderr is a file or a pipe (nohup, CI logs)."""
 
 from __future__ import annotations
 
@@ -8,12 +9,15 @@ from collections.abc import Iterable, Iterator
 from typing import TypeVar
 
 T = TypeVar("T")
+LOG_EVERY_S = 30.0
 
 
 class Progress:
-    """``for x in Progress(items, "converting"): ...``; ``.note`` sets a suffix (e.g. a loss)."""
+    """``for x in Progress(items, "converting"): ...``; ``.note`` sets a suffix (e.g. a loss); ``silent``
+    shows nothing (the other ranks of a distributed run)."""
 
-    def __init__(self, items: Iterable[T], label: str, total: int | None = None, unit: str = "it") -> None:
+    def __init__(self, items: Iterable[T], label: str, total: int | None = None, unit: str = "it",
+                 silent: bool = False) -> None:
         self.items = items
         self.label = label
         self.total = total if total is not None else (len(items) if hasattr(items, "__len__") else None)
@@ -22,7 +26,9 @@ class Progress:
         self.count = 0
         self.start = time.perf_counter()
         self._last_draw = 0.0
+        self._last_log = self.start
         self.enabled = sys.stderr.isatty()
+        self.silent = silent
 
     def __iter__(self) -> Iterator[T]:
         for x in self.items:
@@ -41,20 +47,34 @@ class Progress:
     def rate(self) -> float:
         return self.count / max(time.perf_counter() - self.start, 1e-9)
 
-    def _draw(self, now: float) -> None:
-        if not self.enabled:
-            return
+    def _line(self, bar: bool) -> str:
         if self.total:
             frac = min(1.0, self.count / self.total)
-            bar = "#" * int(frac * 24) + "-" * (24 - int(frac * 24))
-            head = f"{self.label} [{bar}] {self.count}/{self.total}"
+            fill = f" [{'#' * int(frac * 24)}{'-' * (24 - int(frac * 24))}]" if bar else ""
+            head = f"{self.label}{fill} {self.count}/{self.total}"
         else:
             head = f"{self.label} {self.count}"
-        sys.stderr.write(f"\r{head} {self.rate:.1f} {self.unit}/s {self.note}\033[K")
+        return f"{head} {self.rate:.1f} {self.unit}/s {self.note}".rstrip()
+
+    def _draw(self, now: float) -> None:
+        if self.silent:
+            return
+        if self.enabled:
+            sys.stderr.write(f"\r{self._line(True)}\033[K")
+        elif now - self._last_log >= LOG_EVERY_S:
+            self._last_log = now
+            sys.stderr.write(f"{self._line(False)}, {now - self.start:.0f} s\n")
+        else:
+            return
         sys.stderr.flush()
 
     def close(self) -> None:
+        now = time.perf_counter()
+        if self.silent:
+            return
         if self.enabled:
-            self._draw(time.perf_counter())
+            self._draw(now)
             sys.stderr.write("\n")
-            sys.stderr.flush()
+        else:
+            sys.stderr.write(f"{self._line(False)}, {now - self.start:.1f} s\n")
+        sys.stderr.flush()

@@ -140,3 +140,21 @@ def test_scoring_in_chunks_of_targets_changes_nothing(monkeypatch):
     np.testing.assert_array_equal(whole.goal_sets, split.goal_sets)
     np.testing.assert_allclose(whole.probabilities, split.probabilities, rtol=1e-6)
     np.testing.assert_allclose(whole.heatmap, split.heatmap, rtol=1e-5, atol=1e-12)
+
+
+def test_refined_goals_move_towards_a_peak_between_grid_points():
+    from densetnt_rt.pipeline.nms import refine_goals
+
+    xy = np.stack(np.meshgrid(np.arange(-5.0, 6.0), np.arange(-5.0, 6.0)), -1).reshape(1, -1, 2)  # 1 m grid
+    peak = np.array([0.4, -0.3])
+    lp = -((xy[0] - peak) ** 2).sum(1) / (2 * 0.6**2)
+    lp = (lp - np.log(np.exp(lp).sum()))[None]
+    mask = np.ones(lp.shape, bool)
+    mask[0, -1] = False  # padding
+    pick = int(np.argmax(lp[0]))
+    idx = np.array([[pick, xy.shape[1] - 1]])
+    out = refine_goals(lp, xy, mask, idx, 1.5)
+    assert np.linalg.norm(out[0, 0] - peak) < 0.5 * np.linalg.norm(xy[0, pick] - peak)
+    np.testing.assert_array_equal(out[0, 1], xy[0, -1])  # the padding pick stays put
+    same = refine_goals(lp, xy, mask, idx, 0.1)  # nothing but the pick within the radius
+    np.testing.assert_allclose(same[0, 0], xy[0, pick])

@@ -18,7 +18,9 @@ class DecodeConfig:
     A selected goal scores the probability mass it suppresses (``goal_score="mass"``) or its own
     probability (``"point"``). Goal sets whose 8 s goals lie within ``set_nms_radius_m`` (speed-scaled; 0
     disables) of a better set's are skipped while ranking. ``snap_final_to_goal`` replaces the last
-    trajectory point by the 8 s goal (as the official implementation does).
+    trajectory point by the 8 s goal (as the official implementation does). ``refine_radius_m`` > 0 moves each
+    selected goal to the probability-weighted mean of the candidates within that radius (a sub-grid position
+    for a peak between grid points); 0 keeps the candidates themselves.
     """
 
     goals_per_stage: int = 6
@@ -29,6 +31,7 @@ class DecodeConfig:
     goal_score: str = "mass"
     set_nms_radius_m: float = 3.0
     snap_final_to_goal: bool = True
+    refine_radius_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.goals_per_stage < 1 or self.k < 1:
@@ -37,6 +40,8 @@ class DecodeConfig:
             raise ConfigError(f"decode: k={self.k} exceeds goals_per_stage^3={self.goals_per_stage ** 3}")
         if len(self.nms_radius_m) != 3 or min(self.nms_radius_m) < 0:
             raise ConfigError("decode: nms_radius_m needs 3 non-negative radii")
+        if self.refine_radius_m < 0:
+            raise ConfigError("decode: refine_radius_m must be >= 0")
         if self.goal_score not in ("mass", "point"):
             raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
         object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))

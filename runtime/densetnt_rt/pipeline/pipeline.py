@@ -10,7 +10,7 @@ import numpy as np
 from densetnt_rt.backend import NUM_SLOTS, PADDED_LOG_PROB, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
-from densetnt_rt.pipeline.nms import keep_relevant, nms_goals
+from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
@@ -78,9 +78,9 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
         lp0 = _score(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool))  # (B, 1, G)
     with timer.stage("nms + ranking"):
         sel0, s0 = _nms(lp0, pts, goals.mask, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
+        g0 = _goal_points(lp0, pts, goals.mask, sel0, cfg)[:, 0]  # (B, N, 2)
     sel0, s0 = sel0[:, 0], s0[:, 0]  # (B, N)
 
-    g0 = np.take_along_axis(pts, sel0[..., None], axis=1)  # (B, N, 2)
     prefixes = np.zeros((b, n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = g0
     slot = np.zeros((b, n, NUM_SLOTS), bool)
@@ -89,8 +89,8 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
         lp1 = _score(backend, 1, goals, feats, pmask, ctx, prefixes, slot)  # (B, N, G)
     with timer.stage("nms + ranking"):
         sel1, s1 = _nms(lp1, pts, goals.mask, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
+        g1 = _goal_points(lp1, pts, goals.mask, sel1, cfg)  # (B, N, N, 2)
 
-    g1 = np.take_along_axis(pts, sel1.reshape(b, n * n)[..., None], axis=1).reshape(b, n, n, 2)
     prefixes = np.zeros((b, n * n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = np.repeat(g0, n, axis=1)
     prefixes[:, :, 1] = g1.reshape(b, n * n, 2)
@@ -99,7 +99,8 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
         lp2 = _score(backend, 2, goals, feats, pmask, ctx, prefixes, slot)  # (B, N^2, G)
     with timer.stage("nms + ranking"):
         sel2, s2 = _nms(lp2, pts, goals.mask, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
-        sets, chosen_scores = _rank(pts, g0, g1, sel2, s0, s1, s2, cfg, scale)
+        g2 = _goal_points(lp2, pts, goals.mask, sel2, cfg).reshape(b, n**3, 2)
+        sets, chosen_scores = _rank(g0, g1, g2, s0, s1, s2, cfg, scale)
     with timer.stage("completer"):
         traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
     if cfg.snap_final_to_goal:
@@ -110,11 +111,11 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, heat, (sel0, sel1, sel2))
 
 
-def _rank(pts, g0, g1, sel2, s0, s1, s2, cfg: DecodeConfig, scale):
-    """The best K of the N^3 goal sets: (B, K, 3, 2) goal sets and (B, K) joint log-scores."""
+def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
+    """The best K of the N^3 goal sets: (B, K, 3, 2) goal sets and (B, K) joint log-scores. g0 (B, N, 2),
+    g1 (B, N, N, 2), g2 (B, N^3, 2): the goals of each stage."""
     b, n = g0.shape[:2]
     joint = joint_log_scores(s0, s1, s2.reshape(b, n, n, n)).reshape(b, n**3)
-    g2 = np.take_along_axis(pts, sel2.reshape(b, n**3)[..., None], axis=1)  # (B, N^3, 2)
     chosen, log_scores = top_k_sets(joint, g2, cfg.k, cfg.set_nms_radius_m * scale)
     i, j = chosen // (n * n), (chosen // n) % n
     sets = np.stack(
@@ -144,6 +145,18 @@ def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.n
     idx, score = nms_goals(rows_lp[rows, keep], pts[owner[:, None], keep], rows_mask[rows, keep], n,
                            radius_rows, cfg.goal_score)
     return np.take_along_axis(keep, idx, axis=1).reshape(b, m, n), score.reshape(b, m, n)
+
+
+def _goal_points(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, sel: np.ndarray, cfg: DecodeConfig) -> np.ndarray:
+    """(B, M, n, 2) positions of the goals ``sel`` (B, M, n) picked from rows lp (B, M, G): the candidates
+    themselves, or their probability-weighted neighbourhoods within ``cfg.refine_radius_m``."""
+    b, m, n = sel.shape
+    if cfg.refine_radius_m <= 0:
+        return np.take_along_axis(pts, sel.reshape(b, m * n)[..., None], axis=1).reshape(b, m, n, 2)
+    rows_mask = np.broadcast_to(mask[:, None], lp.shape).reshape(b * m, -1)
+    owner = np.repeat(np.arange(b), m)
+    out = refine_goals(lp.reshape(b * m, -1), pts[owner], rows_mask, sel.reshape(b * m, n), cfg.refine_radius_m)
+    return out.reshape(b, m, n, 2)
 
 
 def _marginal_8s(s0: np.ndarray, s1: np.ndarray, lp2: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -28,3 +28,9 @@ batch_size: 64          # global batch per optimizer step (all ranks)
 micro_batch_size: 16    # targets per forward pass and rank (gradient accumulation); 0 = whole batch
 out_dir: runs/vehicle
 max_val_scenes: 32
+# decoding (DecodeConfig keys): NMS radii at 3 / 5 / 8 s (speed-scaled x0.5-1.0). Chosen on the synthetic
+# validation split (400 scenes, seeds 100000-100399, 1725 vehicle targets): against (2.0, 3.6, 6.0) these lowered
+# minFDE and miss rate at every horizon (minFDE@8s 5.19 -> 4.73 m, MR@8s 0.314 -> 0.298, mAP 0.262 -> 0.267);
+# (3.0, 5.4, 9.0) traded 3 s misses for 8 s distance. Cyclists were mixed with them and keep the defaults.
+decode:
+  nms_radius_m: [2.5, 4.5, 7.5]

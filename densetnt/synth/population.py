@@ -22,6 +22,7 @@ from densetnt.synth.world import World
 SPAWN_RADIUS_M = 140.0
 KEEP_RADIUS_M = 75.0
 BLOCK_RADIUS_M = 3.5
+DEPART_BY_S = 6.0  # parked cars that pull out leave before this recorded time (the future shows them going)
 
 
 @dataclass
@@ -156,7 +157,7 @@ def _curbside(ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, clock:
             continue
         spawns.append(got[0])
         routes.append(got[1])
-        depart.append(float(rng.uniform(clock.sim[0] + 0.5, 6.0)))
+        depart.append(float(rng.uniform(clock.sim[0] + 0.5, DEPART_BY_S)))
     park_s = np.concatenate([park_s, np.full(len(spawns) - len(park_s), np.inf)])
     return park_s, np.array(depart), kept
 

@@ -43,6 +43,7 @@ from latency_cases import Case, make_cases  # noqa: E402
 from latency_report import render, plot_curve  # noqa: E402
 
 PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
+HOLDOUT_SEED = 100000  # synthetic validation seeds (training uses 0-2999, the accuracy test split 200000 on)
 STAGES = ("vectorise", "goal sampling", "encoder", "scorer 3s", "scorer 5s", "scorer 8s", "nms + ranking",
           "completer", "back-transform")
 
@@ -85,8 +86,12 @@ def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: b
         bcfg = BundleConfig(agent_type="vehicle", vectoriser=pack.vectoriser, goals=pack.goals, decode=pack.decode)
     model.eval()
     bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
-    if quantize:
-        bundles["onnxruntime int8"] = export_bundle(model, bcfg, work / "int8", quantize="int8", overwrite=True).path
+    if quantize:  # the int8 export measures its metric change on held-back synthetic validation scenes
+        from densetnt.synth import generate_scene
+
+        holdout = [generate_scene(HOLDOUT_SEED + k, target_type="vehicle") for k in range(2 if smoke else 8)]
+        bundles["onnxruntime int8"] = export_bundle(model, bcfg, work / "int8", quantize="int8", holdout=holdout,
+                                                    overwrite=True).path
     predictors = {name: Predictor.load(path, threads=2) for name, path in bundles.items()}
     data = DataConfig(agent_type="vehicle", vectoriser=bcfg.vectoriser, goals=bcfg.goals)
     predictors["torch eager"] = torch_predictor(model, data, bcfg.decode)

@@ -140,7 +140,6 @@ class ParkedCar:
     heading: float
     length_m: float
     width_m: float
-    in_driveway: bool
 
 
 def parked_vehicles(net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConfig, focus: np.ndarray,
@@ -157,7 +156,7 @@ def parked_vehicles(net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConf
         heading = spot.heading + rng.normal(0.0, 0.03)
         along = np.array([np.cos(heading), np.sin(heading)])
         pos = spot.position + along * rng.normal(0.0, 0.4) + np.array([-along[1], along[0]]) * rng.normal(0.0, 0.1)
-        out.append(ParkedCar(i, pos, float(heading), float(length), float(width), spot.in_driveway))
+        out.append(ParkedCar(i, pos, float(heading), float(length), float(width)))
     return out
 
 

@@ -19,6 +19,16 @@ from densetnt.synth.routes import RouteIndex, plan_route
 
 MIN_RADIUS_M = 3.0  # tighter curves than this are not drivable: such a spot is not chosen
 PAST_SPOT_M = 1.5  # the route runs on this far beyond the spot, so the vehicle stops before its end
+DRIVEWAY_MPS, CURB_MPS = 3.5, 5.0  # speed limits off the lanes
+
+
+def _off_lane_limit(spot: ParkingSpot) -> float:
+    return DRIVEWAY_MPS if spot.in_driveway else CURB_MPS
+
+
+def _driveway_approach_m(rng: np.random.Generator, dist_m: float) -> float:
+    """Lane distance over which a car turns between the lane and a driveway spot ``dist_m`` away from it."""
+    return float(rng.uniform(3.0, 6.0)) + 0.6 * dist_m
 
 
 def _curve(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float) -> np.ndarray:
@@ -64,7 +74,7 @@ def pull_in(route: Route, spots: list[ParkingSpot], free: np.ndarray, reach_m: f
         kk = k_lo + int(k[c])
         if spot.in_driveway:
             h_end = _facing(spot, rel[c])
-            approach = float(rng.uniform(3.0, 6.0)) + 0.6 * float(dist[c])
+            approach = _driveway_approach_m(rng, float(dist[c]))
         else:
             h_end = _facing(spot, unit(float(h[c])))
             if dist[c] > 4.5 or abs(wrap(h_end - h[c])) > 0.5:
@@ -77,8 +87,7 @@ def pull_in(route: Route, spots: list[ParkingSpot], free: np.ndarray, reach_m: f
         curve = np.concatenate([curve, spot.position + np.outer([0.5, 1.0, PAST_SPOT_M], unit(h_end))])
         if not _drivable(curve):
             continue
-        limit = 3.5 if spot.in_driveway else 5.0
-        new = leave_at(route, j, curve, limit)
+        new = leave_at(route, j, curve, _off_lane_limit(spot))
         return new, int(idx[c]), new.length_m - PAST_SPOT_M
     return None
 
@@ -103,7 +112,7 @@ def pull_out(ix: RouteIndex, car: ParkedCar, spot: ParkingSpot, duration_s: floa
     if best is None:
         return None
     dist, lane, k, t = best
-    approach = float(rng.uniform(3.0, 6.0)) + 0.6 * dist if spot.in_driveway else float(rng.uniform(8.0, 14.0))
+    approach = _driveway_approach_m(rng, dist) if spot.in_driveway else float(rng.uniform(8.0, 14.0))
     s_join = float(lane.s_cum[k]) + approach
     if s_join > lane.length_m - 1.0:
         return None
@@ -113,6 +122,5 @@ def pull_out(ix: RouteIndex, car: ParkedCar, spot: ParkingSpot, duration_s: floa
     curve = _curve(car.position, h_start, route.xy[0], float(route.heading[0]))
     if not _drivable(curve):
         return None
-    limit = 3.5 if spot.in_driveway else 5.0
     spawn = LaneSpawn("vehicle", lane.index, s_join, 0.0, car.length_m, car.width_m)
-    return spawn, join_from(route, curve, limit, float(lane.s_cum[k]))
+    return spawn, join_from(route, curve, _off_lane_limit(spot), float(lane.s_cum[k]))

@@ -157,15 +157,12 @@ def _nearby_lanes(net: RoadNetwork, table: dict[int, tuple[float, float, float]]
 OFF_LANE = -1  # Route.lane of a sample on no lane (a driveway, a parking spot): nobody follows it there
 
 
-def _curve_samples(curve: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """A (P, 2) curve at arc lengths spacing_m, 2 spacing_m, ... (its first point left out): (n, 2) points and
-    (n,) tangent headings in [-pi, pi]."""
+def _curve_at(curve: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A (P, 2) curve at arc lengths q (Q,): (Q, 2) points and (Q,) unwrapped tangent headings."""
     s = _arc(curve)
-    q = np.arange(1, int(s[-1] / spacing_m + 1e-9) + 1) * spacing_m
     d = np.gradient(curve, axis=0)
     ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    xy = np.column_stack([np.interp(q, s, curve[:, 0]), np.interp(q, s, curve[:, 1])])
-    return xy, np.interp(q, s, ang)
+    return np.column_stack([np.interp(q, s, curve[:, 0]), np.interp(q, s, curve[:, 1])]), np.interp(q, s, ang)
 
 
 def _continue_heading(h0: float, heading: np.ndarray) -> np.ndarray:
@@ -182,7 +179,8 @@ def leave_at(route: Route, k: int, curve: np.ndarray, limit_mps: float) -> Route
 
     The off-lane samples have lane OFF_LANE and speed limit ``limit_mps``; lanes, gates and nearby lanes
     past sample k are dropped."""
-    xy, head = _curve_samples(curve, ROUTE_DS_M)
+    length = float(_arc(curve)[-1])
+    xy, head = _curve_at(curve, np.arange(1, int(length / ROUTE_DS_M + 1e-9) + 1) * ROUTE_DS_M)  # first point left out
     head = _continue_heading(float(route.heading[k]), head)
     n, end_s = len(xy), k * ROUTE_DS_M
     heading = np.concatenate([route.heading[: k + 1], head])
@@ -203,12 +201,9 @@ def join_from(route: Route, curve: np.ndarray, limit_mps: float, lane_s_start: f
     whole number of route steps and everything on the route moves along by that length. On the curve the
     vehicle already counts as on the route's first lane, from arc length ``lane_s_start`` there (beside the
     spot) to the joining point, so the traffic it pulls out into sees it."""
-    s = _arc(curve)
-    n = max(1, int(round(s[-1] / ROUTE_DS_M)))
-    q = np.linspace(0.0, s[-1], n + 1)[:-1]
-    xy = np.column_stack([np.interp(q, s, curve[:, 0]), np.interp(q, s, curve[:, 1])])
-    d = np.gradient(curve, axis=0)
-    head = np.interp(q, s, np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+    length = float(_arc(curve)[-1])
+    n = max(1, int(round(length / ROUTE_DS_M)))
+    xy, head = _curve_at(curve, np.linspace(0.0, length, n + 1)[:-1])  # last point left out: route.xy[0]
     head = _continue_heading(float(route.heading[0]), head[::-1])[::-1]
     shift = n * ROUTE_DS_M
     heading = np.concatenate([head, route.heading])

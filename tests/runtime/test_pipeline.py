@@ -153,8 +153,8 @@ def test_refined_goals_move_towards_a_peak_between_grid_points():
     mask[0, -1] = False  # padding
     pick = int(np.argmax(lp[0]))
     idx = np.array([[pick, xy.shape[1] - 1]])
-    out = refine_goals(lp, xy, mask, idx, 1.5)
+    out = refine_goals(lp[None], xy, mask, idx[None], 1.5)[0]  # one target, one score row
     assert np.linalg.norm(out[0, 0] - peak) < 0.5 * np.linalg.norm(xy[0, pick] - peak)
     np.testing.assert_array_equal(out[0, 1], xy[0, -1])  # the padding pick stays put
-    same = refine_goals(lp, xy, mask, idx, 0.1)  # nothing but the pick within the radius
+    same = refine_goals(lp[None], xy, mask, idx[None], 0.1)[0]  # nothing but the pick within the radius
     np.testing.assert_allclose(same[0, 0], xy[0, pick])

@@ -79,31 +79,34 @@ def keep_relevant(log_probs: np.ndarray, mask: np.ndarray, n: int, min_keep: int
 
 def refine_goals(log_probs: np.ndarray, points: np.ndarray, mask: np.ndarray, idx: np.ndarray,
                  radius_m: float) -> np.ndarray:
-    """(R, n, 2) float64 sub-grid goal positions: the probability-weighted mean of the candidates within
+    """(B, M, n, 2) float64 sub-grid goal positions: the probability-weighted mean of the candidates within
     ``radius_m`` of each selected goal (itself included), so that a peak lying between grid points is not
     rounded to one of them.
 
-    log_probs: (R, G); points: (R, G, 2); mask: (R, G) bool; idx: (R, n) int64 selected candidates. A pick that
-    is not a real candidate (the padding picks of a row with fewer than n) keeps its own position.
+    log_probs: (B, M, G) score rows of B targets; points: (B, G, 2) and mask: (B, G) bool the targets'
+    candidates (shared by their M rows); idx: (B, M, n) int64 selected candidates. A pick that is not a real
+    candidate (the padding picks of a row with fewer than n) keeps its own position.
     """
-    r, g = log_probs.shape
-    lp = np.where(mask, log_probs, -np.inf)
-    best = lp.max(axis=1, keepdims=True)
-    prob = np.exp(lp - np.where(np.isfinite(best), best, 0.0)).astype(np.float32)  # (R, G), 0 at padding
-    x = np.ascontiguousarray(points[..., 0], dtype=np.float32)
-    y = np.ascontiguousarray(points[..., 1], dtype=np.float32)
-    rows = np.arange(r)
-    r2 = np.float32(radius_m**2)
+    b_count, m, g = log_probs.shape
     out = np.empty(idx.shape + (2,))
-    dx, dy, w = (np.empty((r, g), dtype=np.float32) for _ in range(3))
-    for k in range(idx.shape[1]):
-        px, py = x[rows, idx[:, k]][:, None], y[rows, idx[:, k]][:, None]
-        np.subtract(x, px, out=dx)
-        np.subtract(y, py, out=dy)
-        np.multiply(prob, dx * dx + dy * dy <= r2, out=w)
-        total = w.sum(axis=1)
-        real = prob[rows, idx[:, k]] > 0
-        inv = np.where(real & (total > 0), 1.0 / np.maximum(total, 1e-30), 0.0)
-        out[:, k, 0] = px[:, 0] + (w * dx).sum(axis=1) * inv
-        out[:, k, 1] = py[:, 0] + (w * dy).sum(axis=1) * inv
+    r2 = np.float32(radius_m**2)
+    rows = np.arange(m)
+    dx, dy, w = (np.empty((m, g), dtype=np.float32) for _ in range(3))
+    for b in range(b_count):
+        lp = np.where(mask[b], log_probs[b], -np.inf)  # (M, G)
+        best = lp.max(axis=1, keepdims=True)
+        prob = np.exp(lp - np.where(np.isfinite(best), best, 0.0)).astype(np.float32)  # 0 at padding
+        x = points[b, :, 0].astype(np.float32)  # (G,), shared by the M rows
+        y = points[b, :, 1].astype(np.float32)
+        for k in range(idx.shape[2]):
+            pick = idx[b, :, k]  # (M,)
+            px, py = x[pick][:, None], y[pick][:, None]
+            np.subtract(x, px, out=dx)
+            np.subtract(y, py, out=dy)
+            np.multiply(prob, dx * dx + dy * dy <= r2, out=w)
+            total = w.sum(axis=1)
+            real = prob[rows, pick] > 0
+            inv = np.where(real & (total > 0), 1.0 / np.maximum(total, 1e-30), 0.0)
+            out[b, :, k, 0] = px[:, 0] + (w * dx).sum(axis=1) * inv
+            out[b, :, k, 1] = py[:, 0] + (w * dy).sum(axis=1) * inv
     return out

@@ -153,10 +153,7 @@ def _goal_points(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, sel: np.ndar
     b, m, n = sel.shape
     if cfg.refine_radius_m <= 0:
         return np.take_along_axis(pts, sel.reshape(b, m * n)[..., None], axis=1).reshape(b, m, n, 2)
-    rows_mask = np.broadcast_to(mask[:, None], lp.shape).reshape(b * m, -1)
-    owner = np.repeat(np.arange(b), m)
-    out = refine_goals(lp.reshape(b * m, -1), pts[owner], rows_mask, sel.reshape(b * m, n), cfg.refine_radius_m)
-    return out.reshape(b, m, n, 2)
+    return refine_goals(lp, pts, mask, sel, cfg.refine_radius_m)
 
 
 def _marginal_8s(s0: np.ndarray, s1: np.ndarray, lp2: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ def torch_predictor(model: DenseTNT, data: DataConfig, decode: DecodeConfig, dev
                     ) -> Predictor:
     c = model.config
     spec = ModelSpec(data.agent_type, TorchBackend(model, device), data.vectoriser, data.goals, decode, c.dt_s,
-                     c.future_steps, {"backend": "torch"})
+                     c.future_steps, {"backend": "torch"}, c.horizons_s)
     return Predictor({data.agent_type: spec})
 
 

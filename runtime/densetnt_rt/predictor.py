@@ -34,6 +34,7 @@ class ModelSpec:
     dt_s: float
     future_steps: int
     info: Mapping
+    horizons_s: tuple[float, ...] = (3.0, 5.0, 8.0)
 
 
 @dataclass(frozen=True)
@@ -70,7 +71,8 @@ class Predictor:
         models = {}
         for m in find_manifests(Path(path) if path is not None else default_pack()):
             models[m.agent_type] = ModelSpec(
-                m.agent_type, OrtBackend(m, threads), m.vectoriser, m.goals, m.decode, m.dt_s, m.future_steps, m.raw
+                m.agent_type, OrtBackend(m, threads), m.vectoriser, m.goals, m.decode, m.dt_s, m.future_steps, m.raw,
+                m.horizons_s,
             )
         return cls(models, k=k)
 
@@ -106,7 +108,7 @@ class Predictor:
         rows = [prepared.agent_ids.index(t) for t in ids]
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
-        dec = decode(spec.backend, vb, gb, speed, cfg, timer)
+        dec = decode(spec.backend, vb, gb, speed, cfg, timer, spec.horizons_s)
         with timer.stage("back-transform"):
             return self._to_world(scene, spec, ids, vb, gb, dec)
 

@@ -20,7 +20,9 @@ class DecodeConfig:
     disables) of a better set's are skipped while ranking. ``snap_final_to_goal`` replaces the last
     trajectory point by the 8 s goal (as the official implementation does). ``refine_radius_m`` > 0 moves each
     selected goal to the probability-weighted mean of the candidates within that radius (a sub-grid position
-    for a peak between grid points); 0 keeps the candidates themselves.
+    for a peak between grid points); 0 keeps the candidates themselves. ``reach_m`` > 0 scores, at each stage,
+    only the candidates within ``reach_m + reach_speed_factor * v * dt`` of the stage's start points (the
+    target, then the previous stage's goals; :mod:`~densetnt_rt.pipeline.reach`); 0 scores every candidate.
     """
 
     goals_per_stage: int = 6
@@ -32,6 +34,8 @@ class DecodeConfig:
     set_nms_radius_m: float = 3.0
     snap_final_to_goal: bool = True
     refine_radius_m: float = 0.0
+    reach_m: float = 0.0
+    reach_speed_factor: float = 2.0
 
     def __post_init__(self) -> None:
         if self.goals_per_stage < 1 or self.k < 1:
@@ -42,6 +46,8 @@ class DecodeConfig:
             raise ConfigError("decode: nms_radius_m needs 3 non-negative radii")
         if self.refine_radius_m < 0:
             raise ConfigError("decode: refine_radius_m must be >= 0")
+        if self.reach_m < 0 or self.reach_speed_factor < 0:
+            raise ConfigError("decode: reach_m and reach_speed_factor must be >= 0")
         if self.goal_score not in ("mass", "point"):
             raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
         object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))

@@ -12,6 +12,7 @@ from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
+from densetnt_rt.pipeline.reach import compact, reach_radius_m, reachable, scatter
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
 
@@ -61,45 +62,68 @@ def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, pr
     return out
 
 
+def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix,
+                     starts: np.ndarray, speed_mps: np.ndarray, dt_s: float, cfg: DecodeConfig):
+    """(B, M, G) log-probabilities of one stage and the (B, G) candidates it scored: those in reach of
+    ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M) over ``dt_s`` when ``cfg.reach_m`` > 0, else all."""
+    args = (feats, pmask, ctx, prefixes, pmask_prefix)
+    if cfg.reach_m <= 0:
+        return _score(backend, stage, goals, *args), goals.mask
+    radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s)
+    keep = reachable(goals.points, goals.mask, starts, radius)
+    if np.array_equal(keep, goals.mask):
+        return _score(backend, stage, goals, *args), goals.mask
+    sub, index = compact(goals, keep)
+    lp = _score(backend, stage, sub, *args)
+    return scatter(lp, index, sub.mask, goals.points.shape[1], PADDED_LOG_PROB), keep
+
+
 def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,
-           timer=NO_TIMER) -> Decoded:
+           timer=NO_TIMER, horizons_s: tuple[float, ...] = (3.0, 5.0, 8.0)) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals`` (one encoder call, three scorer
-    calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii; ``timer`` (a
-    :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step."""
+    calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
+    ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step; ``horizons_s``: the
+    model's three goal horizons."""
     b, n = vectors.size, cfg.goals_per_stage
+    h0, h1, h2 = horizons_s
     pts = goals.points.astype(np.float64)  # (B, G, 2)
     scale = cfg.speed_scale(speed_mps)  # (B,)
+    v0 = np.asarray(speed_mps, dtype=np.float64)
     with timer.stage("encoder"):
         feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask)
     pmask = vectors.polyline_mask
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
     with timer.stage("scorer 3s"):
-        lp0 = _score(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool))  # (B, 1, G)
+        lp0, live = _score_reachable(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool),
+                                     np.zeros((b, 1, 2)), v0[:, None], h0, cfg)  # (B, 1, G)
     with timer.stage("nms + ranking"):
-        sel0, s0 = _nms(lp0, pts, goals.mask, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
-        g0 = _goal_points(lp0, pts, goals.mask, sel0, cfg)[:, 0]  # (B, N, 2)
+        sel0, s0 = _nms(lp0, pts, live, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
+        g0 = _goal_points(lp0, pts, live, sel0, cfg)[:, 0]  # (B, N, 2)
     sel0, s0 = sel0[:, 0], s0[:, 0]  # (B, N)
 
     prefixes = np.zeros((b, n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = g0
     slot = np.zeros((b, n, NUM_SLOTS), bool)
     slot[:, :, 0] = True
+    v1 = np.maximum(v0[:, None], np.linalg.norm(g0, axis=-1) / h0)  # (B, N)
     with timer.stage("scorer 5s"):
-        lp1 = _score(backend, 1, goals, feats, pmask, ctx, prefixes, slot)  # (B, N, G)
+        lp1, live = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg)
     with timer.stage("nms + ranking"):
-        sel1, s1 = _nms(lp1, pts, goals.mask, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
-        g1 = _goal_points(lp1, pts, goals.mask, sel1, cfg)  # (B, N, N, 2)
+        sel1, s1 = _nms(lp1, pts, live, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
+        g1 = _goal_points(lp1, pts, live, sel1, cfg)  # (B, N, N, 2)
 
     prefixes = np.zeros((b, n * n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = np.repeat(g0, n, axis=1)
     prefixes[:, :, 1] = g1.reshape(b, n * n, 2)
     slot = np.ones((b, n * n, NUM_SLOTS), bool)
+    starts = prefixes[:, :, 1]  # (B, N^2, 2)
+    v2 = np.maximum(v0[:, None], np.linalg.norm(starts - prefixes[:, :, 0], axis=-1) / (h1 - h0))  # (B, N^2)
     with timer.stage("scorer 8s"):
-        lp2 = _score(backend, 2, goals, feats, pmask, ctx, prefixes, slot)  # (B, N^2, G)
+        lp2, live = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg)
     with timer.stage("nms + ranking"):
-        sel2, s2 = _nms(lp2, pts, goals.mask, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
-        g2 = _goal_points(lp2, pts, goals.mask, sel2, cfg).reshape(b, n**3, 2)
+        sel2, s2 = _nms(lp2, pts, live, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
+        g2 = _goal_points(lp2, pts, live, sel2, cfg).reshape(b, n**3, 2)
         sets, chosen_scores = _rank(g0, g1, g2, s0, s1, s2, cfg, scale)
     with timer.stage("completer"):
         traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)

@@ -1,0 +1,58 @@
+"""Reachable candidates: each stage scores only the candidates its prefixes can reach in the stage's time.
+
+A stage starting from the goals of the previous stage (the target itself for the 3 s stage) keeps the candidates
+within ``reach_m + reach_speed_factor * v * dt_s`` of at least one of those start points, v the larger of the
+target's current speed and the prefix's mean speed over its last interval. The rest of the grid is never fed to
+the scorer (whose cost is linear in the candidate count), and counts as zero probability.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from densetnt_rt.goals import GoalBatch
+
+
+def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, dt_s: float) -> np.ndarray:
+    """Radius of the reachable disk around each start point: (B, M) speeds -> (B, M) metres."""
+    return reach_m + speed_factor * np.asarray(speed_mps, dtype=np.float64) * dt_s
+
+
+def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
+    """(B, G) bool: real candidates within ``radius_m`` of at least one start point.
+
+    points (B, G, 2) candidates; mask (B, G) real candidates; starts (B, M, 2); radius_m (B, M). A target none of
+    whose candidates is in reach keeps them all (a start point off the grid must still get scored goals).
+    """
+    keep = np.zeros(mask.shape, dtype=bool)
+    r2 = (radius_m**2).astype(np.float32)
+    p = points.astype(np.float32)
+    for m in range(starts.shape[1]):  # M <= N^2 start points, each a vectorised pass over (B, G)
+        d = p - starts[:, m, None, :].astype(np.float32)  # (B, G, 2)
+        keep |= np.einsum("bgi,bgi->bg", d, d) <= r2[:, m, None]
+    keep &= mask
+    none = ~keep.any(axis=1)
+    keep[none] = mask[none]
+    return keep
+
+
+def compact(goals: GoalBatch, keep: np.ndarray) -> tuple[GoalBatch, np.ndarray]:
+    """The kept candidates of every target packed to the front: a (B, G') batch and its (B, G') int64 indices
+    into the full (B, G) grid (padding rows point at index 0 and are masked)."""
+    counts = keep.sum(axis=1)
+    g = max(1, int(counts.max(initial=0)))
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :g]  # kept indices first, in grid order
+    sub_mask = np.arange(g)[None, :] < counts[:, None]
+    index = np.where(sub_mask, order, 0)
+    points = np.take_along_axis(goals.points, index[..., None], axis=1) * sub_mask[..., None]
+    return GoalBatch(points.astype(np.float32), sub_mask, goals.fallback), index
+
+
+def scatter(sub_log_probs: np.ndarray, index: np.ndarray, sub_mask: np.ndarray, num_goals: int,
+            fill: float) -> np.ndarray:
+    """(B, M, G') log-probabilities of the compacted candidates -> (B, M, G) on the full grid, ``fill`` elsewhere."""
+    b, m, _ = sub_log_probs.shape
+    out = np.full((b, m, num_goals), fill, dtype=sub_log_probs.dtype)
+    bi, gi = np.nonzero(sub_mask)
+    out[bi, :, index[bi, gi]] = sub_log_probs[bi, :, gi]
+    return out

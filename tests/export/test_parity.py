@@ -14,8 +14,9 @@ from densetnt_rt.pipeline import DecodeConfig, decode
 from densetnt_rt.scene.model import VX
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
 
-from densetnt.model import TorchBackend
+from densetnt.model import DenseTNT, TorchBackend
 
+from densetnt_export.bundle import export_bundle
 from densetnt_export.config import BundleConfig
 from densetnt_export.inputs import EXPORT_SIZES, PARITY_SIZES
 from densetnt_export.parity import ParityError, ParityReport, Tolerances, check_parity, compare_scene
@@ -35,7 +36,10 @@ def _scene_parity(kind_or_scene, model, ort):
     if scene is None:
         pytest.skip(f"recorded {kind_or_scene} scene not found under ../shared/data")
     sigs = graph_signatures(model.config)
-    calls, diffs, decoded = compare_scene(scene, "s", TorchBackend(model), ort, sigs, BundleConfig(), 0.1, 80)
+    # every candidate scored (no reach pruning): the large G these tests want, and the untrained model's flat
+    # scores then hold no near-ties that torch and onnxruntime could break differently within tolerance
+    cfg = BundleConfig(decode=DecodeConfig(reach_m=0.0))
+    calls, diffs, decoded = compare_scene(scene, "s", TorchBackend(model), ort, sigs, cfg, 0.1, 80)
     return calls, diffs, decoded
 
 
@@ -85,8 +89,24 @@ def test_export_time_report_covers_every_synthetic_size_and_graph(exported):
     assert any("B=1,P=1,V=1,G=1,M=1,Z=1" in c for c in cases)
 
 
-def test_torch_and_onnxruntime_decode_to_the_same_trajectories(model, ort, scenes):
-    vcfg, gcfg, dcfg = VectoriserConfig(), GoalConfig(), DecodeConfig()
+@pytest.fixture(scope="module")
+def peaky(tmp_path_factory) -> tuple[DenseTNT, OrtBackend]:
+    """A tiny model with its goal logits scaled x50 (peaked like a trained one's) and its bundle: the tiny
+    model's flat scores hold near-ties (1e-6 apart) that torch and onnxruntime may break either way."""
+    m = tiny_model(seed=1)
+    with torch.no_grad():
+        m.scorer.out.weight.mul_(50.0)
+    out = tmp_path_factory.mktemp("peaky") / "vehicle"
+    export_bundle(m, BundleConfig(), out, scenes=[])
+    return m, OrtBackend(read_manifest(out / "model.json"))
+
+
+@pytest.mark.parametrize("variant", ["tiny model, every candidate", "peaky model, reach pruning"])
+def test_torch_and_onnxruntime_decode_to_the_same_trajectories(variant, model, ort, peaky, scenes):
+    vcfg, gcfg = VectoriserConfig(), GoalConfig()
+    dcfg = DecodeConfig(reach_m=0.0) if variant.startswith("tiny") else DecodeConfig()
+    if variant.startswith("peaky"):
+        model, ort = peaky
     for name, scene in scenes:
         obs = scene.observed()
         prep = prepare_scene(obs, vcfg)

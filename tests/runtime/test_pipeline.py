@@ -158,3 +158,12 @@ def test_refined_goals_move_towards_a_peak_between_grid_points():
     np.testing.assert_array_equal(out[0, 1], xy[0, -1])  # the padding pick stays put
     same = refine_goals(lp[None], xy, mask, idx[None], 0.1)[0]  # nothing but the pick within the radius
     np.testing.assert_allclose(same[0, 0], xy[0, pick])
+
+
+def test_targets_share_a_scorer_call_only_while_padding_stays_small():
+    from densetnt_rt.pipeline.pipeline import _chunks
+
+    groups = _chunks(np.array([1000, 8400, 1100, 5000]), 1)
+    assert [g.tolist() for g in groups] == [[0, 2], [3], [1]]  # 1000 + 1100 padded to 2200; 5000, 8400 alone
+    assert [g.tolist() for g in _chunks(np.array([900, 1000, 950]), 1)] == [[0, 2, 1]]
+    assert [g.tolist() for g in _chunks(np.array([900, 1000, 950]), 400)] == [[0], [2], [1]]  # pair bound

@@ -39,26 +39,43 @@ class Decoded:
 # H = 64, so more targets than this allows are scored in several calls (a target's scores do not depend on
 # the others', so this changes no result and no FLOP count; it bounds memory).
 MAX_SCORE_PAIRS = 400_000
+# Targets share a call only while the padded candidates stay within this factor of the real ones: a call pads
+# every target to its largest candidate count, and the graph's work is over the padded ones (8 Waymo targets
+# after reach pruning kept 998 to 8406 candidates each: one call padded them to 2.7x their real count).
+MAX_PADDING = 1.25
+
+
+def _chunks(real_g: np.ndarray, m: int) -> list[np.ndarray]:
+    """Targets grouped for scorer calls: (n_i,) index arrays in increasing candidate count, each group within
+    MAX_SCORE_PAIRS prefix-goal pairs and MAX_PADDING x its real candidates (a single target always fits)."""
+    order = np.argsort(real_g, kind="stable")
+    groups, start = [], 0
+    while start < len(order):
+        stop = start + 1
+        while stop < len(order):
+            g = max(1, int(real_g[order[stop]]))  # the largest so far: counts increase along ``order``
+            n = stop + 1 - start
+            real = max(1, int(real_g[order[start : stop + 1]].sum()))
+            if m * g * n > MAX_SCORE_PAIRS or g * n > MAX_PADDING * real:
+                break
+            stop += 1
+        groups.append(order[start:stop])
+        start = stop
+    return groups
 
 
 def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
-    """(B, M, G) log-probabilities, in chunks of targets of at most MAX_SCORE_PAIRS prefix-goal pairs."""
+    """(B, M, G) log-probabilities, the targets scored in the calls of :func:`_chunks`."""
     b, m = prefixes.shape[:2]
     mask = goals.mask
     real_g = np.where(mask.any(1), mask.shape[1] - np.argmax(mask[:, ::-1], axis=1), 0)  # (B,) last real + 1
     out = np.full((b, m, goals.points.shape[1]), PADDED_LOG_PROB, dtype=np.float32)
-    start = 0
-    while start < b:
-        stop = start + 1
-        while stop < b and m * int(real_g[start : stop + 1].max()) * (stop + 1 - start) <= MAX_SCORE_PAIRS:
-            stop += 1
-        g = max(1, int(real_g[start:stop].max()))
-        sl = slice(start, stop)
-        out[sl, :, :g] = backend.score_goals(
-            np.array([stage], dtype=np.int64), goals.points[sl, :g], goals.mask[sl, :g], feats[sl, stage],
-            pmask[sl], ctx[sl, stage], prefixes[sl].astype(np.float32), pmask_prefix[sl],
+    for rows in _chunks(real_g, m):
+        g = max(1, int(real_g[rows].max()))
+        out[rows, :, :g] = backend.score_goals(
+            np.array([stage], dtype=np.int64), goals.points[rows, :g], goals.mask[rows, :g], feats[rows, stage],
+            pmask[rows], ctx[rows, stage], prefixes[rows].astype(np.float32), pmask_prefix[rows],
         )
-        start = stop
     return out
 
 

@@ -113,7 +113,7 @@ class _Job:
         mc = self.model.config
         ort = OrtBackend(read_manifest(folder / MANIFEST))
         return check_parity(TorchBackend(self.model), ort, graph_signatures(mc), self.config, mc.dt_s,
-                            mc.future_steps, self.scenes, self.tolerances, strict=strict)
+                            mc.future_steps, self.scenes, self.tolerances, strict=strict, horizons_s=mc.horizons_s)
 
 
 def _build(job: _Job, tmp: Path, quantize: str | None, holdout: list[Scene], exporter: str):

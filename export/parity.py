@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import onnx
 
-from densetnt_rt.backend import Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
 from densetnt_rt.predictor import ModelSpec, Predictor
 from densetnt_rt.scene import Scene
 
@@ -121,19 +121,20 @@ def synthetic_calls(reference: Backend, sigs: dict[str, GraphSignature], seed: i
     return calls
 
 
-def _predictor(backend: Backend, cfg: BundleConfig, dt_s: float, future_steps: int) -> Predictor:
-    spec = ModelSpec(cfg.agent_type, backend, cfg.vectoriser, cfg.goals, cfg.decode, dt_s, future_steps, {})
+def _predictor(backend: Backend, cfg: BundleConfig, dt_s: float, future_steps: int,
+               horizons_s: tuple[float, ...]) -> Predictor:
+    spec = ModelSpec(cfg.agent_type, backend, cfg.vectoriser, cfg.goals, cfg.decode, dt_s, future_steps, {}, horizons_s)
     return Predictor({cfg.agent_type: spec})
 
 
 def compare_scene(scene: Scene, name: str, torch_backend: Backend, ort_backend: Backend,
-                  sigs: dict[str, GraphSignature], cfg: BundleConfig, dt_s: float, future_steps: int
-                  ) -> tuple[list[GraphCall], dict[str, float], dict]:
+                  sigs: dict[str, GraphSignature], cfg: BundleConfig, dt_s: float, future_steps: int,
+                  horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> tuple[list[GraphCall], dict[str, float], dict]:
     """Predict ``scene`` on both backends. Returns the torch graph calls, the per-output diffs of replaying them on
     onnxruntime, and the decoded comparison ``{"scene", "targets", "trajectories_m", "same_goals"}``."""
     recorder = RecordingBackend(torch_backend)
-    ref = _predictor(recorder, cfg, dt_s, future_steps).predict(scene, name)
-    got = _predictor(ort_backend, cfg, dt_s, future_steps).predict(scene, name)
+    ref = _predictor(recorder, cfg, dt_s, future_steps, horizons_s).predict(scene, name)
+    got = _predictor(ort_backend, cfg, dt_s, future_steps, horizons_s).predict(scene, name)
     diffs: dict[str, float] = {}
     for call in recorder.calls:
         diffs = _merge(diffs, output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph, call.inputs)))
@@ -144,7 +145,8 @@ def compare_scene(scene: Scene, name: str, torch_backend: Backend, ort_backend: 
 
 def check_parity(torch_backend: Backend, ort_backend: Backend, sigs: dict[str, GraphSignature], cfg: BundleConfig,
                  dt_s: float, future_steps: int, scenes: Sequence[tuple[str, Scene]] = (),
-                 tolerances: Tolerances = Tolerances(), strict: bool = True) -> ParityReport:
+                 tolerances: Tolerances = Tolerances(), strict: bool = True,
+                 horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> ParityReport:
     """Compare the backends on synthetic batches and on ``scenes`` ((name, scene) pairs). With ``strict``,
     raise :class:`ParityError` listing every output beyond tolerance."""
     report = ParityReport(tolerances)
@@ -152,7 +154,8 @@ def check_parity(torch_backend: Backend, ort_backend: Backend, sigs: dict[str, G
         report.add_case(case, "synthetic", output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph,
                                                                                           call.inputs)))
     for name, scene in scenes:
-        _, diffs, decoded = compare_scene(scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps)
+        _, diffs, decoded = compare_scene(scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps,
+                                         horizons_s)
         report.add_case(f"scene {name}", "scene", diffs)
         report.decoded.append(decoded)
     if strict and report.failures():

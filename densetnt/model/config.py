@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from densetnt_rt.backend import NUM_SLOTS, NUM_STAGES
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, NUM_STAGES
 from densetnt_rt.errors import ConfigError
 from densetnt_rt.vectorise import features as F
 
@@ -29,7 +29,7 @@ class ModelConfig:
     goal_heads: int = 1
     future_steps: int = 80
     dt_s: float = 0.1
-    horizons_s: tuple[float, ...] = (3.0, 5.0, 8.0)
+    horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
     coord_scale: float = 0.1
 
     def __post_init__(self) -> None:

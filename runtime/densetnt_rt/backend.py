@@ -31,6 +31,7 @@ import numpy as np
 
 NUM_STAGES = 3
 NUM_SLOTS = 2
+DEFAULT_HORIZONS_S = (3.0, 5.0, 8.0)  # the goal horizons of the three stages (s), unless a model says otherwise
 PADDED_LOG_PROB = -1.0e9  # the log-probability score_goals gives padded candidates
 
 

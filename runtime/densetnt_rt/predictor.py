@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from densetnt_rt.backend import Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
 from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.pipeline import DecodeConfig, decode
@@ -34,7 +34,7 @@ class ModelSpec:
     dt_s: float
     future_steps: int
     info: Mapping
-    horizons_s: tuple[float, ...] = (3.0, 5.0, 8.0)
+    horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt_rt.backend import NUM_SLOTS, PADDED_LOG_PROB, Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
@@ -51,13 +51,13 @@ def _chunks(real_g: np.ndarray, m: int) -> list[np.ndarray]:
     order = np.argsort(real_g, kind="stable")
     groups, start = [], 0
     while start < len(order):
-        stop = start + 1
+        stop, real = start + 1, int(real_g[order[start]])
         while stop < len(order):
-            g = max(1, int(real_g[order[stop]]))  # the largest so far: counts increase along ``order``
-            n = stop + 1 - start
-            real = max(1, int(real_g[order[start : stop + 1]].sum()))
-            if m * g * n > MAX_SCORE_PAIRS or g * n > MAX_PADDING * real:
+            c = int(real_g[order[stop]])  # the largest so far: counts increase along ``order``
+            g, n = max(1, c), stop + 1 - start
+            if m * g * n > MAX_SCORE_PAIRS or g * n > MAX_PADDING * max(1, real + c):
                 break
+            real += c
             stop += 1
         groups.append(order[start:stop])
         start = stop
@@ -96,7 +96,7 @@ def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmas
 
 
 def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,
-           timer=NO_TIMER, horizons_s: tuple[float, ...] = (3.0, 5.0, 8.0)) -> Decoded:
+           timer=NO_TIMER, horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals`` (one encoder call, three scorer
     calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
     ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step; ``horizons_s``: the

@@ -79,20 +79,38 @@ def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, pr
     return out
 
 
+@dataclass(frozen=True)
+class _Stage:
+    """One stage's scores over the candidates it scored (packed to the front of each row).
+
+    log_probs: (B, M, G') float32; goals: the (B, G') scored candidates (points float32, mask bool);
+    index: (B, G') int64 position of each in the full (B, G) grid (masked entries point at 0).
+    """
+
+    log_probs: np.ndarray
+    goals: GoalBatch
+    index: np.ndarray
+
+    def to_grid(self, values: np.ndarray, num_goals: int, fill: float) -> np.ndarray:
+        """(B, G') values of the scored candidates -> (B, G) on the full grid, ``fill`` elsewhere."""
+        return scatter(values[:, None], self.index, self.goals.mask, num_goals, fill)[:, 0]
+
+
 def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix,
-                     starts: np.ndarray, speed_mps: np.ndarray, dt_s: float, cfg: DecodeConfig):
-    """(B, M, G) log-probabilities of one stage and the (B, G) candidates it scored: those in reach of
-    ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M) over ``dt_s`` when ``cfg.reach_m`` > 0, else all."""
+                     starts: np.ndarray, speed_mps: np.ndarray, dt_s: float, cfg: DecodeConfig) -> _Stage:
+    """One stage scored over the candidates in reach of ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M)
+    over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them. The rest count as zero probability and never
+    enter NMS or ranking (which work on the scored candidates only)."""
     args = (feats, pmask, ctx, prefixes, pmask_prefix)
-    if cfg.reach_m <= 0:
-        return _score(backend, stage, goals, *args), goals.mask
-    radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s)
-    keep = reachable(goals.points, goals.mask, starts, radius)
+    keep = goals.mask
+    if cfg.reach_m > 0:
+        radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s)
+        keep = reachable(goals.points, goals.mask, starts, radius)
     if np.array_equal(keep, goals.mask):
-        return _score(backend, stage, goals, *args), goals.mask
+        index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)
+        return _Stage(_score(backend, stage, goals, *args), goals, index)
     sub, index = compact(goals, keep)
-    lp = _score(backend, stage, sub, *args)
-    return scatter(lp, index, sub.mask, goals.points.shape[1], PADDED_LOG_PROB), keep
+    return _Stage(_score(backend, stage, sub, *args), sub, index)
 
 
 def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,
@@ -103,7 +121,6 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     model's three goal horizons."""
     b, n = vectors.size, cfg.goals_per_stage
     h0, h1, h2 = horizons_s
-    pts = goals.points.astype(np.float64)  # (B, G, 2)
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
     with timer.stage("encoder"):
@@ -112,12 +129,11 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
     with timer.stage("scorer 3s"):
-        lp0, live = _score_reachable(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool),
-                                     np.zeros((b, 1, 2)), v0[:, None], h0, cfg)  # (B, 1, G)
+        st0 = _score_reachable(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool),
+                               np.zeros((b, 1, 2)), v0[:, None], h0, cfg)  # (B, 1, G')
     with timer.stage("nms + ranking"):
-        sel0, s0 = _nms(lp0, pts, live, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N)
-        g0 = _goal_points(lp0, pts, live, sel0, cfg)[:, 0]  # (B, N, 2)
-    sel0, s0 = sel0[:, 0], s0[:, 0]  # (B, N)
+        sel0, s0, g0 = _select(st0, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N), (B, 1, N), (B, 1, N, 2)
+    sel0, s0, g0 = sel0[:, 0], s0[:, 0], g0[:, 0]  # (B, N), (B, N), (B, N, 2)
 
     prefixes = np.zeros((b, n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = g0
@@ -125,10 +141,9 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     slot[:, :, 0] = True
     v1 = np.maximum(v0[:, None], np.linalg.norm(g0, axis=-1) / h0)  # (B, N)
     with timer.stage("scorer 5s"):
-        lp1, live = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg)
+        st1 = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg)
     with timer.stage("nms + ranking"):
-        sel1, s1 = _nms(lp1, pts, live, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N)
-        g1 = _goal_points(lp1, pts, live, sel1, cfg)  # (B, N, N, 2)
+        sel1, s1, g1 = _select(st1, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N), (B, N, N, 2)
 
     prefixes = np.zeros((b, n * n, NUM_SLOTS, 2))
     prefixes[:, :, 0] = np.repeat(g0, n, axis=1)
@@ -137,19 +152,28 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     starts = prefixes[:, :, 1]  # (B, N^2, 2)
     v2 = np.maximum(v0[:, None], np.linalg.norm(starts - prefixes[:, :, 0], axis=-1) / (h1 - h0))  # (B, N^2)
     with timer.stage("scorer 8s"):
-        lp2, live = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg)
+        st2 = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg)
     with timer.stage("nms + ranking"):
-        sel2, s2 = _nms(lp2, pts, live, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N)
-        g2 = _goal_points(lp2, pts, live, sel2, cfg).reshape(b, n**3, 2)
-        sets, chosen_scores = _rank(g0, g1, g2, s0, s1, s2, cfg, scale)
+        sel2, s2, g2 = _select(st2, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N), (B, N^2, N, 2)
+        sets, chosen_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
     with timer.stage("completer"):
         traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
     if cfg.snap_final_to_goal:
         traj = traj.copy()
         traj[:, :, -1] = sets[:, :, 2]
     with timer.stage("nms + ranking"):
-        heat = _marginal_8s(s0, s1, lp2, goals.mask)
+        heat = st2.to_grid(_marginal_8s(s0, s1, st2.log_probs, st2.goals.mask), goals.points.shape[1], 0.0)
     return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, heat, (sel0, sel1, sel2))
+
+
+def _select(st: _Stage, n: int, radius: np.ndarray, cfg: DecodeConfig):
+    """NMS of every row of a stage: -> indices into the full grid (B, M, n), scores (B, M, n), goals (B, M, n, 2)."""
+    pts = st.goals.points.astype(np.float64)
+    sel, score = _nms(st.log_probs, pts, st.goals.mask, n, radius, cfg)  # (B, M, n) into the scored candidates
+    goal = _goal_points(st.log_probs, pts, st.goals.mask, sel, cfg)
+    b, m, _ = sel.shape
+    full = np.take_along_axis(st.index, sel.reshape(b, m * n), axis=1).reshape(b, m, n)
+    return full, score, goal
 
 
 def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):

@@ -12,6 +12,8 @@ import numpy as np
 
 from densetnt_rt.goals import GoalBatch
 
+REACH_CHUNK = 1 << 18  # start-candidate pairs per vectorised pass of reachable() (per target)
+
 
 def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, dt_s: float) -> np.ndarray:
     """Radius of the reachable disk around each start point: (B, M) speeds -> (B, M) metres."""
@@ -25,11 +27,15 @@ def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m
     whose candidates is in reach keeps them all (a start point off the grid must still get scored goals).
     """
     keep = np.zeros(mask.shape, dtype=bool)
-    r2 = (radius_m**2).astype(np.float32)
-    p = points.astype(np.float32)
-    for m in range(starts.shape[1]):  # M <= N^2 start points, each a vectorised pass over (B, G)
-        d = p - starts[:, m, None, :].astype(np.float32)  # (B, G, 2)
-        keep |= np.einsum("bgi,bgi->bg", d, d) <= r2[:, m, None]
+    r2 = (radius_m**2).astype(np.float32)  # (B, M)
+    px, py = (np.ascontiguousarray(points[..., i], dtype=np.float32) for i in (0, 1))  # (B, G) each
+    sx, sy = (starts[..., i].astype(np.float32) for i in (0, 1))  # (B, M) each
+    step = max(1, REACH_CHUNK // max(1, points.shape[1]))  # start points per pass: (B, step, G) temporaries
+    for m0 in range(0, starts.shape[1], step):
+        m = slice(m0, m0 + step)
+        dx = px[:, None, :] - sx[:, m, None]  # (B, step, G)
+        dy = py[:, None, :] - sy[:, m, None]
+        keep |= (dx * dx + dy * dy <= r2[:, m, None]).any(axis=1)
     keep &= mask
     none = ~keep.any(axis=1)
     keep[none] = mask[none]

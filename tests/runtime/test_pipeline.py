@@ -92,7 +92,7 @@ def test_three_stage_decode_calls_and_shapes():
     vb, prepared = vectorise_scene(scene, VectoriserConfig())
     gb = sample_goals(prepared, scene.targets, GoalConfig())
     backend = GaussianBackend()
-    cfg = DecodeConfig(goals_per_stage=4, k=5)
+    cfg = DecodeConfig(goals_per_stage=4, k=5, reach_m=0.0)  # every candidate: both targets share each call
     out = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
     assert [c[0] for c in backend.calls] == [0, 1, 2]
     assert [c[1][1] for c in backend.calls] == [1, 4, 16]  # M = 1, N, N^2 prefixes in one call each

@@ -23,7 +23,7 @@ from densetnt.model.config import ModelConfig
 from densetnt.train.typed import build
 
 AGENT_TYPES = ("vehicle", "pedestrian", "cyclist")
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: polylines without a real vector are no longer rows of the vectorised arrays
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,10 @@ def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> Vec
         frame = target_frame(prepared, tid)
         av, am = _agent_vectors(prepared, frame, tid)
         sv, sm = _map_vectors(prepared, frame)
-        rows.append((np.concatenate([av, sv]), np.concatenate([am, sm])))
+        v, m = np.concatenate([av, sv]), np.concatenate([am, sm])
+        real = m.any(axis=1)  # a polyline without one real vector (a map segment with a single point in the
+        real[0] = True  # submap) is padding for every graph: not worth a row. The target stays polyline 0.
+        rows.append((v[real], m[real]))
         frames.append(frame)
         n_agents.append(len(av))
     vectors, vmask, pmask = stack_rows(rows)

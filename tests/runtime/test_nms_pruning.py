@@ -47,3 +47,17 @@ def test_peaky_rows_are_cut_and_flat_rows_are_not():
     keep = keep_relevant(peaky, np.ones((2, g), bool), 6)
     assert keep.shape == (2, max(256, int(negligible_margin_nats(g)) + 1))
     assert set(keep[0]) == set(range(keep.shape[1]))
+
+
+def test_points_shared_by_the_rows_give_the_same_picks_as_repeated_points():
+    rng = np.random.default_rng(3)
+    r, g = 7, 900
+    pts = _grid(g)[None]  # (1, G, 2)
+    lp = rng.normal(0, 2.0, (r, g))
+    lp -= np.log(np.exp(lp).sum(1, keepdims=True))
+    mask = rng.random((r, g)) < 0.9
+    radius = rng.uniform(1.0, 5.0, r)
+    shared = nms_goals(lp, pts, mask, 6, radius)
+    repeated = nms_goals(lp, np.repeat(pts, r, axis=0), mask, 6, radius)
+    assert np.array_equal(shared[0], repeated[0])
+    np.testing.assert_array_equal(shared[1], repeated[1])

@@ -12,8 +12,8 @@ def nms_goals(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Select ``n`` goals per row: take the best, suppress candidates within ``radius_m`` of it, repeat.
 
-    log_probs: (R, G) float log-probabilities; points: (R, G, 2) candidates; mask: (R, G) bool real candidates;
-    radius_m: (R,) suppression radius per row.
+    log_probs: (R, G) float log-probabilities; points: (R, G, 2) candidates, or (1, G, 2) shared by the rows;
+    mask: (R, G) bool real candidates; radius_m: (R,) suppression radius per row.
     Returns idx (R, n) int64 indices of the selected goals and log_score (R, n) float64: with ``score="mass"``
     the log of the probability mass the pick suppresses (itself included), with ``"point"`` its own
     log-probability. When every real candidate is suppressed, the best unselected one is still taken (scored by
@@ -22,8 +22,9 @@ def nms_goals(
     r, g = log_probs.shape
     lp = np.where(mask, log_probs.astype(np.float64), -np.inf)
     prob = np.exp(lp)
-    x = np.ascontiguousarray(points[..., 0], dtype=np.float32)  # (R, G): float32 is exact to ~1 mm at 1e4 m
+    x = np.ascontiguousarray(points[..., 0], dtype=np.float32)  # (R or 1, G): float32 is exact to ~1 mm at 1e4 m
     y = np.ascontiguousarray(points[..., 1], dtype=np.float32)
+    x_rows, y_rows = np.broadcast_to(x, (r, g)), np.broadcast_to(y, (r, g))
     r2 = (np.asarray(radius_m, dtype=np.float64) ** 2).astype(np.float32)[:, None]  # (R, 1)
     free = mask.copy()  # not yet suppressed
     key = lp.copy()  # lp where free, lp + NEG where suppressed, -inf where selected or padding
@@ -37,9 +38,9 @@ def nms_goals(
         pick = np.argmax(key, axis=1)
         ok = np.isfinite(key[rows, pick])
         idx[:, k] = pick
-        np.subtract(x, x[rows, pick][:, None], out=d2)
+        np.subtract(x, x_rows[rows, pick][:, None], out=d2)
         np.square(d2, out=d2)
-        np.subtract(y, y[rows, pick][:, None], out=tmp)
+        np.subtract(y, y_rows[rows, pick][:, None], out=tmp)
         np.square(tmp, out=tmp)
         np.add(d2, tmp, out=d2)
         np.less_equal(d2, r2, out=near)

@@ -67,8 +67,7 @@ def _chunks(real_g: np.ndarray, m: int) -> list[np.ndarray]:
 def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
     """(B, M, G) log-probabilities, the targets scored in the calls of :func:`_chunks`."""
     b, m = prefixes.shape[:2]
-    mask = goals.mask
-    real_g = np.where(mask.any(1), mask.shape[1] - np.argmax(mask[:, ::-1], axis=1), 0)  # (B,) last real + 1
+    real_g = _real_counts(goals.mask)  # (B,)
     out = np.full((b, m, goals.points.shape[1]), PADDED_LOG_PROB, dtype=np.float32)
     for rows in _chunks(real_g, m):
         g = max(1, int(real_g[rows].max()))
@@ -195,21 +194,31 @@ def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
 
 
 def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):
-    """NMS for every (target, prefix) row at once: lp (B, M, G) -> idx (B, M, n), scores (B, M, n). Rows are
-    first cut to their relevant candidates (:func:`~densetnt_rt.pipeline.nms.keep_relevant`)."""
-    b, m, g = lp.shape
-    rows_lp = lp.reshape(b * m, g)
-    rows_mask = np.broadcast_to(mask[:, None], (b, m, g)).reshape(b * m, g)
-    owner = np.repeat(np.arange(b), m)  # (B*M,) target of each row
-    radius_rows = np.repeat(radius, m)
-    keep = keep_relevant(rows_lp, rows_mask, n)
-    if keep is None:  # every candidate matters (the usual case for a trained model's 5 s and 8 s rows)
-        idx, score = nms_goals(rows_lp, pts[owner], rows_mask, n, radius_rows, cfg.goal_score)
-        return idx.reshape(b, m, n), score.reshape(b, m, n)
-    rows = np.arange(b * m)[:, None]
-    idx, score = nms_goals(rows_lp[rows, keep], pts[owner[:, None], keep], rows_mask[rows, keep], n,
-                           radius_rows, cfg.goal_score)
-    return np.take_along_axis(keep, idx, axis=1).reshape(b, m, n), score.reshape(b, m, n)
+    """NMS for every (target, prefix) row: lp (B, M, G) -> idx (B, M, n), scores (B, M, n). Target by target,
+    over its own candidates only (the batch pads every target to the largest count), its M rows first cut to
+    their relevant candidates (:func:`~densetnt_rt.pipeline.nms.keep_relevant`)."""
+    b, m, _ = lp.shape
+    idx = np.zeros((b, m, n), dtype=np.int64)
+    score = np.full((b, m, n), -np.inf)
+    for t, g in enumerate(_real_counts(mask)):
+        rows_lp, rows_mask = lp[t, :, :g], np.broadcast_to(mask[t, :g], (m, g))
+        points = pts[t, None, :g]  # (1, g, 2): shared by the M rows
+        radius_rows = np.full(m, radius[t])
+        keep = keep_relevant(rows_lp, rows_mask, n)
+        if keep is None:  # every candidate matters (the usual case for a trained model's 5 s and 8 s rows)
+            idx[t], score[t] = nms_goals(rows_lp, points, rows_mask, n, radius_rows, cfg.goal_score)
+            continue
+        rows = np.arange(m)[:, None]
+        i, score[t] = nms_goals(rows_lp[rows, keep], points[0][keep], rows_mask[rows, keep], n, radius_rows,
+                                cfg.goal_score)
+        idx[t] = np.take_along_axis(keep, i, axis=1)
+    return idx, score
+
+
+def _real_counts(mask: np.ndarray) -> np.ndarray:
+    """(B,) int64 index after the last real candidate of each target (at least 1): its width without padding."""
+    last = mask.shape[1] - np.argmax(mask[:, ::-1], axis=1)
+    return np.maximum(np.where(mask.any(1), last, 0), 1)
 
 
 def _goal_points(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, sel: np.ndarray, cfg: DecodeConfig) -> np.ndarray:

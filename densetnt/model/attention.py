@@ -11,24 +11,37 @@ import math
 import torch
 from torch import nn
 
+from densetnt.model.layers import linear_2d
+
 
 MASKED_LOGIT = -1.0e9  # added to the logit of a padded key: exp() of it underflows to exactly 0
 
 
-def masked_attention(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, key_mask: torch.Tensor) -> torch.Tensor:
+def masked_attention(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, key_mask: torch.Tensor,
+                     fold_mask: bool = False) -> torch.Tensor:
     """softmax(q k^T / sqrt(d)) v over the keys where ``key_mask`` is True.
 
     q: (..., Nq, D); k, v: (..., Nk, D) with the same leading dims; key_mask: (..., Nk) bool, broadcast over the
     query rows and over leading dims of size 1. Returns (..., Nq, D); a row with no real key is zero.
 
-    The mask enters as an additive bias fused into the q k^T product (one pass over the (Nq, Nk) scores); the
-    softmax weights of padded keys are then exactly zero, and the guard zeroes the rows with no real key.
+    The mask is an additive bias on the logits, MASKED_LOGIT for a padded key, so the softmax weights of padded
+    keys are exactly zero; the guard zeroes the rows with no real key. By default the bias is added to the
+    (Nq, Nk) scores in the q k^T product; ``fold_mask`` instead appends it to every key as one more feature,
+    matched by a 1 appended to every query, so q' k'^T is the biased scores with no separate pass over them.
+    That costs a copy of q and k and pays where the scores are much larger than q and k (many keys: attention
+    over the polylines of a submap), not over a few keys (the vectors of one polyline).
     """
     lead, nq, nk, d = q.shape[:-2], q.shape[-2], k.shape[-2], q.shape[-1]
     bias = torch.zeros(key_mask.shape, dtype=q.dtype, device=q.device).masked_fill(~key_mask, MASKED_LOGIT)
     bias = bias.unsqueeze(-2).expand(*lead, 1, nk).reshape(-1, 1, nk)  # (N, 1, Nk)
     q3 = (q * (1.0 / math.sqrt(d))).reshape(-1, nq, d)
-    scores = torch.baddbmm(bias, q3, k.reshape(-1, nk, d).transpose(1, 2))  # (N, Nq, Nk)
+    k3 = k.reshape(-1, nk, d)
+    if fold_mask:
+        q3 = torch.cat([q3, torch.ones_like(q3[..., :1])], dim=-1)  # (N, Nq, D + 1)
+        k3 = torch.cat([k3, bias.transpose(1, 2)], dim=-1)  # (N, Nk, D + 1)
+        scores = torch.bmm(q3, k3.transpose(1, 2))  # (N, Nq, Nk)
+    else:
+        scores = torch.baddbmm(bias, q3, k3.transpose(1, 2))  # (N, Nq, Nk)
     out = torch.bmm(torch.softmax(scores, dim=-1), v.reshape(-1, nk, v.shape[-1]))  # (N, Nq, Dv)
     has_key = key_mask.any(dim=-1, keepdim=True).unsqueeze(-1).expand(*lead, 1, 1).reshape(-1, 1, 1)
     return (out * has_key.to(out.dtype)).reshape(*lead, nq, v.shape[-1])
@@ -55,6 +68,6 @@ class SelfAttention(nn.Module):
         self.qkv = nn.Linear(hidden_size, 3 * hidden_size)
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        q, k, v = (split_heads(t, self.heads) for t in self.qkv(x).chunk(3, dim=-1))  # (..., nh, N, hs)
+        q, k, v = (split_heads(t, self.heads) for t in linear_2d(self.qkv, x).chunk(3, dim=-1))  # (..., nh, N, hs)
         out = masked_attention(q, k, v, mask.unsqueeze(-2))  # (..., nh, N, hs)
         return merge_heads(out)

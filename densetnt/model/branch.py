@@ -23,9 +23,12 @@ class BranchLinear(nn.Module):
         self.bias = nn.Parameter(torch.empty(branches, out_size).uniform_(-bound, bound)) if bias else None
 
     def select(self, x: torch.Tensor, stage: torch.Tensor) -> torch.Tensor:
-        """x: (..., in), stage: (1,) int64 -> (..., out) with branch ``stage``."""
-        y = torch.matmul(x, self.weight.index_select(0, stage).squeeze(0))
-        return y if self.bias is None else y + self.bias.index_select(0, stage).squeeze(0)
+        """x: (..., in), stage: (1,) int64 -> (..., out) with branch ``stage``. A 2-D (N, in) product, which
+        onnxruntime fuses with the bias into one Gemm."""
+        x2 = x.reshape(-1, x.shape[-1])
+        y = torch.matmul(x2, self.weight.index_select(0, stage).squeeze(0))
+        y = y if self.bias is None else y + self.bias.index_select(0, stage).squeeze(0)
+        return y.reshape(*x.shape[:-1], y.shape[-1])
 
     def every(self, x: torch.Tensor) -> torch.Tensor:
         """x: (B, S, N, in) -> (B, S, N, out), branch s on slice s."""

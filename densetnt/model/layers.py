@@ -6,6 +6,13 @@ import torch
 from torch import nn
 
 
+def linear_2d(layer: nn.Linear, x: torch.Tensor) -> torch.Tensor:
+    """``layer(x)`` for (..., in) -> (..., out) through a 2-D (N, in) product: onnxruntime fuses a 2-D MatMul and
+    its bias Add into one Gemm, and keeps them two passes over the output on more dimensions."""
+    y = layer(x.reshape(-1, x.shape[-1]))
+    return y.reshape(*x.shape[:-1], y.shape[-1])
+
+
 class MLP(nn.Module):
     """One layer: Linear -> LayerNorm -> ReLU. (..., in) -> (..., out)."""
 
@@ -15,7 +22,7 @@ class MLP(nn.Module):
         self.norm = nn.LayerNorm(out_size)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return torch.relu(self.norm(self.linear(x)))
+        return torch.relu(self.norm(linear_2d(self.linear, x)))
 
 
 def masked_max_pool(x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import torch
 
 from densetnt.model.attention import masked_attention
@@ -12,24 +13,37 @@ from densetnt.model.completer import interpolation_weights
 from densetnt.model.layers import masked_max_pool
 
 
-def test_masked_attention_equals_softmax_over_the_real_keys_only():
+@pytest.mark.parametrize("fold_mask", [False, True])
+def test_masked_attention_equals_softmax_over_the_real_keys_only(fold_mask):
     g = torch.Generator().manual_seed(0)
     q, k, v = (torch.randn(2, 5, 8, generator=g) for _ in range(3))
     mask = torch.tensor([[True, False, True, True, False], [False, False, False, False, False]])
-    out = masked_attention(q, k, v, mask)
+    out = masked_attention(q, k, v, mask, fold_mask=fold_mask)
     real = mask[0]
     w = torch.softmax(q[0] @ k[0, real].T / math.sqrt(8), dim=-1)
     torch.testing.assert_close(out[0], w @ v[0, real], atol=1e-6, rtol=0)
     assert torch.all(out[1] == 0)  # no real key: exactly zero, not NaN
 
 
-def test_masked_attention_broadcasts_mask_over_heads():
+@pytest.mark.parametrize("fold_mask", [False, True])
+def test_masked_attention_broadcasts_mask_over_heads(fold_mask):
     q, k, v = torch.randn(2, 3, 4, 6), torch.randn(2, 3, 5, 6), torch.randn(2, 3, 5, 6)
     mask = torch.rand(2, 5) > 0.4
     mask[:, 0] = True
-    out = masked_attention(q, k, v, mask[:, None, :])
+    out = masked_attention(q, k, v, mask[:, None, :], fold_mask=fold_mask)
     for h in range(3):
         torch.testing.assert_close(out[:, h], masked_attention(q[:, h], k[:, h], v[:, h], mask), atol=1e-6, rtol=0)
+
+
+def test_folding_the_mask_into_the_keys_changes_no_result():
+    g = torch.Generator().manual_seed(1)
+    q, k, v = torch.randn(3, 2, 40, 16, generator=g), torch.randn(3, 2, 300, 16, generator=g), torch.randn(3, 2, 300, 16, generator=g)
+    mask = torch.rand(3, 300, generator=g) > 0.3
+    mask[2] = False  # a row of queries with no real key
+    a = masked_attention(q, k, v, mask[:, None, :])
+    b = masked_attention(q, k, v, mask[:, None, :], fold_mask=True)
+    torch.testing.assert_close(a, b, atol=1e-6, rtol=1e-5)
+    assert torch.all(b[2] == 0)
 
 
 def test_masked_max_pool():

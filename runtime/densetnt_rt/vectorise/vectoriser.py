@@ -52,8 +52,8 @@ def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> Vec
 
 def in_submap(local: np.ndarray, config: VectoriserConfig) -> np.ndarray:
     """(..., 2) local points -> (...) bool, inside the submap circle."""
-    d = local - np.array([0.0, config.center_ahead_m])
-    return (d * d).sum(-1) <= config.radius_m**2
+    dx, dy = local[..., 0], local[..., 1] - config.center_ahead_m  # not a sum over a last axis of 2: slow
+    return dx * dx + dy * dy <= config.radius_m**2
 
 
 def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):

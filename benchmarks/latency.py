@@ -57,10 +57,12 @@ def pin_two_cores() -> str:
     return "not pinned (no sched_setaffinity)"
 
 
-def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: bool) -> tuple[dict, object, Path]:
+def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: bool,
+                   decode_sets: list[str] = ()) -> tuple[dict, object, Path]:
     """{name: Predictor} for onnxruntime fp32 (and int8) and eager torch with the same weights: those of
-    ``checkpoint`` (a vehicle training checkpoint) or seeded random ones in the default pack's architecture;
-    also the model and the fp32 bundle path."""
+    ``checkpoint`` (a vehicle training checkpoint, decoded with its config's decode section plus
+    ``decode_sets``) or seeded random ones in the default pack's architecture and decoding; also the model and
+    the fp32 bundle path."""
     import torch
 
     from densetnt.model import DenseTNT, ModelConfig
@@ -74,7 +76,7 @@ def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: b
 
     if checkpoint is not None:
         model, cfg = model_from_checkpoint(checkpoint)
-        bcfg = BundleConfig.from_train_config(cfg)
+        bcfg = BundleConfig.from_train_config(cfg, list(decode_sets))
         mcfg = model.config.to_dict()
     else:
         pack = read_manifest(PACK_MODEL)
@@ -272,6 +274,8 @@ def main() -> None:
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--throughput-scenes", type=int, default=500)
     ap.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint (default: random weights)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="decode override for the --checkpoint's bundle, as `densetnt export --set`")
     ap.add_argument("--quantize", action="store_true", help="also time an int8 bundle")
     ap.add_argument("--smoke", action="store_true", help="seconds: a tiny model, 2 cases, 3 runs (for CI)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "latency")
@@ -285,7 +289,7 @@ def main() -> None:
     pinned = pin_two_cores()
     with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
         work = Path(tmp)
-        predictors, model, bundle = build_backends(work, args.checkpoint, args.quantize, args.smoke)
+        predictors, model, bundle = build_backends(work, args.checkpoint, args.quantize, args.smoke, args.sets)
         cases = make_cases(SHARED, smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
         rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}

@@ -41,5 +41,5 @@ class GoalEncoder(nn.Module):
         f = self.mlp1.every(self.mlp0.every(goals * self.coord_scale))  # (B, S, Z, H)
         q = split_heads(self.q.every(f), self.heads)  # (B, S, nh, Z, hs)
         k, v = (split_heads(t, self.heads) for t in self.kv.every(elements).chunk(2, dim=-1))
-        a = masked_attention(q, k, v, polyline_mask[:, None, None, :], fold_mask=True)  # (B, S, nh, Z, hs)
+        a = masked_attention(q, k, v, polyline_mask[:, None, None, :])  # (B, S, nh, Z, hs): Z << P, bias is cheaper
         return f, merge_heads(a)

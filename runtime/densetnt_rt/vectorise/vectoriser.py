@@ -40,10 +40,7 @@ def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> Vec
         frame = target_frame(prepared, tid)
         av, am = _agent_vectors(prepared, frame, tid)
         sv, sm = _map_vectors(prepared, frame)
-        v, m = np.concatenate([av, sv]), np.concatenate([am, sm])
-        real = m.any(axis=1)  # a polyline without one real vector (a map segment with a single point in the
-        real[0] = True  # submap) is padding for every graph: not worth a row. The target stays polyline 0.
-        rows.append((v[real], m[real]))
+        rows.append((np.concatenate([av, sv]), np.concatenate([am, sm])))
         frames.append(frame)
         n_agents.append(len(av))
     vectors, vmask, pmask = stack_rows(rows)
@@ -100,7 +97,9 @@ def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
     """(S_b, V, F) vectors and (S_b, V) mask of the map segments with a point inside the submap."""
     cfg = prepared.config
     local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
-    keep = (in_submap(local, cfg) & prepared.seg_mask).any(axis=1)
+    # a segment with a point in the submap and at least one real vector (a single real point is padding for
+    # every graph: not worth a row)
+    keep = (in_submap(local, cfg) & prepared.seg_mask).any(axis=1) & prepared.seg_mask[:, 1:].any(axis=1)
     local, pmask, attr = local[keep], prepared.seg_mask[keep], prepared.seg_attr[keep]
     q = local.shape[1]
     v_dim = cfg.max_vectors

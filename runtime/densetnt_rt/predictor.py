@@ -1,6 +1,6 @@
 """``Predictor``: scene in, K world-frame trajectories per target out. Vectorise, sample goals, run the graphs
 with the three-stage decoding, transform back. Targets are routed to the bundle of their agent type and the
-targets of one type are batched into one call per graph."""
+targets of one type share the vectoriser's map work, then go through the graphs one at a time (decode)."""
 
 from __future__ import annotations
 

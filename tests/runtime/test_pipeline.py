@@ -92,10 +92,10 @@ def test_three_stage_decode_calls_and_shapes():
     vb, prepared = vectorise_scene(scene, VectoriserConfig())
     gb = sample_goals(prepared, scene.targets, GoalConfig())
     backend = GaussianBackend()
-    cfg = DecodeConfig(goals_per_stage=4, k=5, reach_m=0.0)  # every candidate: both targets share each call
+    cfg = DecodeConfig(goals_per_stage=4, k=5, reach_m=0.0)  # every candidate
     out = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
-    assert [c[0] for c in backend.calls] == [0, 1, 2]
-    assert [c[1][1] for c in backend.calls] == [1, 4, 16]  # M = 1, N, N^2 prefixes in one call each
+    assert [c[0] for c in backend.calls] == [0, 1, 2] * 2  # target by target
+    assert [c[1][1] for c in backend.calls] == [1, 4, 16] * 2  # M = 1, N, N^2 prefixes in one call each
     assert out.trajectories.shape == (2, 5, 80, 2) and out.goal_sets.shape == (2, 5, 3, 2)
     np.testing.assert_allclose(out.probabilities.sum(1), 1.0)
     assert (np.diff(out.log_scores, axis=1) <= 1e-12).all()  # ranked best first
@@ -125,21 +125,24 @@ def test_decode_ranking_is_the_product_of_stage_scores():
         assert out.log_scores[0, kk] == pytest.approx(total, rel=1e-5)
 
 
-def test_scoring_in_chunks_of_targets_changes_nothing(monkeypatch):
-    import densetnt_rt.pipeline.pipeline as pipeline_module
-
+def test_a_batch_decodes_target_by_target_as_each_target_alone():
     scene = replace(straight_road_scene(length_m=300.0), targets=("1", "2"))
     vb, prepared = vectorise_scene(scene, VectoriserConfig())
     gb = sample_goals(prepared, scene.targets, GoalConfig())
     cfg = DecodeConfig(goals_per_stage=4, k=5)
-    whole = decode(GaussianBackend(), vb, gb, np.array([10.0, 5.0]), cfg)
-    monkeypatch.setattr(pipeline_module, "MAX_SCORE_PAIRS", 1)  # one target per call
     backend = GaussianBackend()
-    split = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
-    assert [c[0] for c in backend.calls] == [0, 0, 1, 1, 2, 2] and all(c[1][0] == 1 for c in backend.calls)
-    np.testing.assert_array_equal(whole.goal_sets, split.goal_sets)
-    np.testing.assert_allclose(whole.probabilities, split.probabilities, rtol=1e-6)
-    np.testing.assert_allclose(whole.heatmap, split.heatmap, rtol=1e-5, atol=1e-12)
+    whole = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
+    assert [c[0] for c in backend.calls] == [0, 1, 2, 0, 1, 2] and all(c[1][0] == 1 for c in backend.calls)
+    for t, speed in enumerate((10.0, 5.0)):
+        alone = decode(GaussianBackend(), vb.row(t), gb.take(t), np.array([speed]), cfg)
+        g = alone.heatmap.shape[1]
+        assert g == int(gb.mask[t].sum())  # trimmed to its own candidates
+        np.testing.assert_array_equal(whole.goal_sets[t], alone.goal_sets[0])
+        np.testing.assert_array_equal(whole.probabilities[t], alone.probabilities[0])
+        np.testing.assert_array_equal(whole.heatmap[t, :g], alone.heatmap[0])
+        assert (whole.heatmap[t, g:] == 0).all()
+        for i in range(3):
+            np.testing.assert_array_equal(whole.stage_goals[i][t], alone.stage_goals[i][0])
 
 
 def test_refined_goals_move_towards_a_peak_between_grid_points():
@@ -158,12 +161,3 @@ def test_refined_goals_move_towards_a_peak_between_grid_points():
     np.testing.assert_array_equal(out[0, 1], xy[0, -1])  # the padding pick stays put
     same = refine_goals(lp[None], xy, mask, idx[None], 0.1)[0]  # nothing but the pick within the radius
     np.testing.assert_allclose(same[0, 0], xy[0, pick])
-
-
-def test_targets_share_a_scorer_call_only_while_padding_stays_small():
-    from densetnt_rt.pipeline.pipeline import _chunks
-
-    groups = _chunks(np.array([1000, 8400, 1100, 5000]), 1)
-    assert [g.tolist() for g in groups] == [[0, 2], [3], [1]]  # 1000 + 1100 padded to 2200; 5000, 8400 alone
-    assert [g.tolist() for g in _chunks(np.array([900, 1000, 950]), 1)] == [[0, 2, 1]]
-    assert [g.tolist() for g in _chunks(np.array([900, 1000, 950]), 400)] == [[0], [2], [1]]  # pair bound

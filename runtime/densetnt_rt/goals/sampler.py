@@ -30,6 +30,11 @@ class GoalBatch:
         """(G_b, 2) float32 real candidates of target ``b``."""
         return self.points[b, self.mask[b]]
 
+    def take(self, b: int) -> "GoalBatch":
+        """Target ``b`` alone, trimmed to its own candidates (real ones come first): (1, G_b, 2)."""
+        g = max(1, int(self.mask[b].sum()))
+        return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1])
+
 
 def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: GoalConfig) -> GoalBatch:
     """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch."""

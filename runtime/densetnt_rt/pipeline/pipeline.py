@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
@@ -35,47 +35,12 @@ class Decoded:
     stage_goals: tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-# Prefix-goal pairs per scorer call: the graph holds a (B, M, G, H) float32 hidden tensor, about 100 MB at
-# H = 64, so more targets than this allows are scored in several calls (a target's scores do not depend on
-# the others', so this changes no result and no FLOP count; it bounds memory).
-MAX_SCORE_PAIRS = 400_000
-# Targets share a call only while the padded candidates stay within this factor of the real ones: a call pads
-# every target to its largest candidate count, and the graph's work is over the padded ones (8 Waymo targets
-# after reach pruning kept 998 to 8406 candidates each: one call padded them to 2.7x their real count).
-MAX_PADDING = 1.25
-
-
-def _chunks(real_g: np.ndarray, m: int) -> list[np.ndarray]:
-    """Targets grouped for scorer calls: (n_i,) index arrays in increasing candidate count, each group within
-    MAX_SCORE_PAIRS prefix-goal pairs and MAX_PADDING x its real candidates (a single target always fits)."""
-    order = np.argsort(real_g, kind="stable")
-    groups, start = [], 0
-    while start < len(order):
-        stop, real = start + 1, int(real_g[order[start]])
-        while stop < len(order):
-            c = int(real_g[order[stop]])  # the largest so far: counts increase along ``order``
-            g, n = max(1, c), stop + 1 - start
-            if m * g * n > MAX_SCORE_PAIRS or g * n > MAX_PADDING * max(1, real + c):
-                break
-            real += c
-            stop += 1
-        groups.append(order[start:stop])
-        start = stop
-    return groups
-
-
 def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
-    """(B, M, G) log-probabilities, the targets scored in the calls of :func:`_chunks`."""
-    b, m = prefixes.shape[:2]
-    real_g = _real_counts(goals.mask)  # (B,)
-    out = np.full((b, m, goals.points.shape[1]), PADDED_LOG_PROB, dtype=np.float32)
-    for rows in _chunks(real_g, m):
-        g = max(1, int(real_g[rows].max()))
-        out[rows, :, :g] = backend.score_goals(
-            np.array([stage], dtype=np.int64), goals.points[rows, :g], goals.mask[rows, :g], feats[rows, stage],
-            pmask[rows], ctx[rows, stage], prefixes[rows].astype(np.float32), pmask_prefix[rows],
-        )
-    return out
+    """(1, M, G) log-probabilities of one target's candidates under each of its M prefixes."""
+    return backend.score_goals(
+        np.array([stage], dtype=np.int64), goals.points, goals.mask, feats[:, stage], pmask, ctx[:, stage],
+        prefixes.astype(np.float32), pmask_prefix,
+    )
 
 
 @dataclass(frozen=True)
@@ -114,10 +79,35 @@ def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmas
 
 def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,
            timer=NO_TIMER, horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> Decoded:
-    """Run the whole algorithm for the B targets of ``vectors`` / ``goals`` (one encoder call, three scorer
-    calls, one completer call). speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
-    ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step; ``horizons_s``: the
-    model's three goal horizons."""
+    """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call, three
+    scorer calls and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the
+    reach; ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step;
+    ``horizons_s``: the model's three goal horizons.
+
+    Targets go through the graphs one at a time, each trimmed to its own polylines and candidates: a call that
+    batches them pads every target to the largest one, and on two cores one call for 8 targets of the Waymo
+    fixture was slower than 8 calls (A/B, two processes alternated, AMD EPYC: encoder 246 vs 135 ms, end to end
+    615 vs 492 ms; 8 targets on the 50-lane synthetic scene 399 vs 284 ms); it also bounds the
+    memory of a call by one target's.
+    """
+    parts = [_decode_target(backend, vectors.row(b), goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
+             for b in range(vectors.size)]
+    return _concat(parts, goals.points.shape[1])
+
+
+def _concat(parts: list[Decoded], num_goals: int) -> Decoded:
+    """One :class:`Decoded` per target -> the batch's, heatmaps padded with zeros to ``num_goals``."""
+    heat = np.zeros((len(parts), num_goals))
+    for b, d in enumerate(parts):
+        heat[b, : d.heatmap.shape[1]] = d.heatmap[0]
+    cat = lambda name: np.concatenate([getattr(d, name) for d in parts])  # noqa: E731
+    stages = tuple(np.concatenate([d.stage_goals[i] for d in parts]) for i in range(3))
+    return Decoded(cat("trajectories"), cat("probabilities"), cat("goal_sets"), cat("log_scores"), heat, stages)
+
+
+def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray,
+                   cfg: DecodeConfig, timer, horizons_s: tuple[float, ...]) -> Decoded:
+    """:func:`decode` of one target (a batch of size 1, trimmed to its own polylines and candidates)."""
     b, n = vectors.size, cfg.goals_per_stage
     h0, h1, h2 = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)

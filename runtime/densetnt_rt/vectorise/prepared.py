@@ -62,22 +62,18 @@ def prepare_scene(scene: Scene, config: VectoriserConfig, target_ids: Sequence[s
     boxes = region_boxes(scene, target_ids, config)
     chunk = config.points_per_segment - 1
     lanes = scene.map.lanes
-    lane_pts, lane_owner, lane_k = resample_polylines(
-        [l.centerline for l in lanes], config.point_spacing_m, boxes, chunk
-    )
-    polys, attrs, owners, ks = [lane_pts], [_lane_attrs(scene)], [lane_owner], [lane_k]
+    polylines, attrs = [l.centerline for l in lanes], [_lane_attrs(scene)]
     for kind, items, closed in _other_polylines(scene, config):
-        pts, own, k = resample_polylines([_close(p) if closed else p for p in items], config.point_spacing_m, boxes, chunk)
+        polylines += [_close(p) if closed else p for p in items]
         a = np.zeros((len(items), F.NUM_FEATURES), dtype=np.float32)
         a[:, F.KIND + F.KINDS.index(kind)] = 1.0
-        polys.append(pts)
-        owners.append(own + sum(len(x) for x in attrs))
-        ks.append(k)
         attrs.append(a)
-    all_pts = np.concatenate(polys)
-    all_owner = np.concatenate(owners)
+    # one pass over every map polyline (lanes first): a call per kind cost ~0.3 ms of numpy overhead each
+    all_pts, all_owner, all_k = resample_polylines(polylines, config.point_spacing_m, boxes, chunk)
+    n_lane = int(np.searchsorted(all_owner, len(lanes)))  # sorted by (owner, k): the lanes' points come first
+    lane_pts, lane_owner, lane_k = all_pts[:n_lane], all_owner[:n_lane], all_k[:n_lane]
     all_attr = np.concatenate(attrs)
-    idx, mask, seg_owner = cut_segments(all_owner, np.concatenate(ks), config.points_per_segment)
+    idx, mask, seg_owner = cut_segments(all_owner, all_k, config.points_per_segment)
     widths = np.array(
         [l.width_m if l.width_m is not None else DEFAULT_LANE_WIDTH_M[l.type] for l in lanes], dtype=np.float64
     )

@@ -1,13 +1,14 @@
 """CPU latency of the runtime on two cores, per stage and end to end, against the same model and the same numpy
 pipeline with eager PyTorch in place of onnxruntime, in one run.
 
-    python benchmarks/latency.py [--checkpoint CKPT] [--runs 100] [--runs-multi N] [--throughput-scenes 500] [--quantize]
-                                 [--out DIR] [--smoke]
+    python benchmarks/latency.py [--bundle DIR | --checkpoint CKPT] [--set KEY=VALUE] [--runs 100] [--runs-multi N]
+                                 [--throughput-scenes 500] [--quantize] [--out DIR] [--smoke]
 
-The model is a vehicle training checkpoint (benchmarks/learning.py trains one with the default pack's recipe) or,
-without one, seeded random weights in the default pack's architecture; this run exports it, so torch and
-onnxruntime run identical weights. The graphs' cost does not depend on the weights, NMS's does (a trained
-model's peaky scores leave few candidates worth suppressing), so quote numbers from a trained checkpoint. Cases: the real Waymo fixture scene (../shared/data, converted) when present, and
+The model is the shipped pack's vehicle bundle (its torch weights come from the bundle's weights.npz), another
+bundle (--bundle), or a vehicle training checkpoint (--checkpoint); --smoke uses seeded random weights in a tiny
+architecture. This run exports it, so torch and onnxruntime run identical weights, and decodes with the
+bundle's (or the checkpoint config's) decode section plus --set overrides. Cases: the real Waymo fixture scene
+(../shared/data, converted) when present, and
 a synthetic scene whose map is tiled to roughly 50, 200, 800 and 3000 lane polylines with 10 to 250 agents;
 1 target and 8 targets each. Reported per case and backend: end to end (in-memory scene to world-frame
 predictions) p50 / p90 / p99 / min / max over --runs timed runs after warm-up, p50 of every stage (scene load =
@@ -57,21 +58,24 @@ def pin_two_cores() -> str:
     return "not pinned (no sched_setaffinity)"
 
 
-def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: bool,
+def build_backends(work: Path, checkpoint: Path | None, bundle: Path | None, quantize: bool, smoke: bool,
                    decode_sets: list[str] = ()) -> tuple[dict, object, Path]:
     """{name: Predictor} for onnxruntime fp32 (and int8) and eager torch with the same weights: those of
-    ``checkpoint`` (a vehicle training checkpoint, decoded with its config's decode section plus
-    ``decode_sets``) or seeded random ones in the default pack's architecture and decoding; also the model and
-    the fp32 bundle path."""
+    ``checkpoint`` (a vehicle training checkpoint) or ``bundle`` (a bundle folder with weights.npz; default the
+    shipped pack's vehicle bundle), or with ``smoke`` seeded random ones in a tiny architecture; decoded with the
+    source's decode section plus ``decode_sets``. Also returns the model and the fp32 bundle path."""
     import torch
 
     from densetnt.model import DenseTNT, ModelConfig
     from densetnt.train.checkpoint import model_from_checkpoint
-    from densetnt.train.config import DataConfig
+    from densetnt.train.config import DataConfig, apply_overrides
     from densetnt.train.evaluation import torch_predictor
+    from densetnt.train.typed import build
     from densetnt_export.bundle import export_bundle
     from densetnt_export.config import BundleConfig
+    from densetnt_export.weights import model_from_bundle
     from densetnt_rt.model.manifest import read_manifest
+    from densetnt_rt.pipeline import DecodeConfig
     from densetnt_rt.predictor import Predictor
 
     if checkpoint is not None:
@@ -79,13 +83,16 @@ def build_backends(work: Path, checkpoint: Path | None, quantize: bool, smoke: b
         bcfg = BundleConfig.from_train_config(cfg, list(decode_sets))
         mcfg = model.config.to_dict()
     else:
-        pack = read_manifest(PACK_MODEL)
-        mcfg = dict(pack.raw["model"])
+        pack = read_manifest((bundle or PACK_MODEL.parent) / "model.json")
         if smoke:
-            mcfg.update(hidden_size=16, subgraph_depth=1)
-        torch.manual_seed(0)
-        model = DenseTNT(ModelConfig.from_dict(mcfg))
-        bcfg = BundleConfig(agent_type="vehicle", vectoriser=pack.vectoriser, goals=pack.goals, decode=pack.decode)
+            mcfg = dict(pack.raw["model"], hidden_size=16, subgraph_depth=1)
+            torch.manual_seed(0)
+            model = DenseTNT(ModelConfig.from_dict(mcfg))
+        else:
+            model = model_from_bundle(pack.folder)
+            mcfg = model.config.to_dict()
+        decode = build(DecodeConfig, apply_overrides(pack.decode.to_dict(), list(decode_sets)), "decode")
+        bcfg = BundleConfig(agent_type="vehicle", vectoriser=pack.vectoriser, goals=pack.goals, decode=decode)
     model.eval()
     bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
     if quantize:  # the int8 export measures its metric change on held-back synthetic validation scenes
@@ -273,9 +280,11 @@ def main() -> None:
     ap.add_argument("--runs-multi", type=int, help="timed runs of the 8-target cases [--runs]")
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--throughput-scenes", type=int, default=500)
-    ap.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint (default: random weights)")
+    src = ap.add_mutually_exclusive_group()
+    src.add_argument("--bundle", type=Path, help="a vehicle bundle with weights.npz (default: the shipped pack's)")
+    src.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint instead of a bundle")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                    help="decode override for the --checkpoint's bundle, as `densetnt export --set`")
+                    help="decode override, as `densetnt export --set`")
     ap.add_argument("--quantize", action="store_true", help="also time an int8 bundle")
     ap.add_argument("--smoke", action="store_true", help="seconds: a tiny model, 2 cases, 3 runs (for CI)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "latency")
@@ -289,7 +298,8 @@ def main() -> None:
     pinned = pin_two_cores()
     with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
         work = Path(tmp)
-        predictors, model, bundle = build_backends(work, args.checkpoint, args.quantize, args.smoke, args.sets)
+        predictors, model, bundle = build_backends(work, args.checkpoint, args.bundle, args.quantize, args.smoke,
+                                                    args.sets)
         cases = make_cases(SHARED, smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
         rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}

@@ -1,4 +1,5 @@
-"""``export_bundle``: a torch model + its configs -> a checked bundle folder (three graphs + model.json).
+"""``export_bundle``: a torch model + its configs -> a checked bundle folder (three graphs + model.json, and the
+torch weights for comparisons, weights.npz).
 
 Everything is written into a temporary sibling of the output folder, checked there (ONNX checker, onnxruntime vs
 torch parity, the runtime's own manifest/sha256/signature checks), and only then renamed into place, so a crash
@@ -31,6 +32,7 @@ from densetnt_export.parity import ParityReport, Tolerances, check_onnx, check_p
 from densetnt_export.probe_scenes import probe_scenes
 from densetnt_export.quantize import QUANTIZE_MODES, quantization_record, quantize_graph
 from densetnt_export.signature import graph_signatures
+from densetnt_export.weights import write_weights
 from densetnt_export.wrappers import graph_modules
 
 
@@ -142,8 +144,9 @@ def _build(job: _Job, tmp: Path, quantize: str | None, holdout: list[Scene], exp
         quant["float32_parity"] = {"max_abs_diff": parity.max_abs_diff, "decoded": parity.decoded}
         timings["quantize"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - start
+    weights = write_weights(job.model, tmp)
     doc = job.manifest(graphs, quantize or "float32", parity=(int8_parity or parity).to_dict(), quantization=quant,
-                       timings_s=timings)
+                       timings_s=timings, weights=weights)
     write_manifest(tmp, doc)
     OrtBackend(read_manifest(tmp / MANIFEST))  # the runtime's own checks, on the final files
     return doc, parity, int8_parity

@@ -68,12 +68,14 @@ def graph_entry(sig: GraphSignature, file: str, sha256: str, opset: int, exporte
 
 def build_manifest(model_config: ModelConfig, config: BundleConfig, mid: str, graphs: dict[str, dict[str, Any]],
                    precision: str = "float32", parity: dict | None = None, quantization: dict | None = None,
-                   source: dict | None = None, timings_s: dict[str, float] | None = None) -> dict[str, Any]:
+                   source: dict | None = None, timings_s: dict[str, float] | None = None,
+                   weights: dict | None = None) -> dict[str, Any]:
     """The whole ``model.json`` document.
 
     Besides what the runtime reads (schema, agent_type, dt_s, horizons_s, future_steps, vectoriser, goals, decode,
     graphs) it records the model config, the model id, the producing versions, the measured onnxruntime-vs-torch
-    differences (``parity``), the int8 metric change (``quantization``) and where the weights came from. N per
+    differences (``parity``), the int8 metric change (``quantization``), where the weights came from and the
+    file holding them for torch (``weights``). N per
     stage, K and the NMS radii live in ``decode`` only, so that they cannot disagree.
     """
     doc: dict[str, Any] = {
@@ -93,7 +95,7 @@ def build_manifest(model_config: ModelConfig, config: BundleConfig, mid: str, gr
         "producer": versions(),
     }
     for key, value in (("parity", parity), ("quantization", quantization), ("source", source),
-                       ("timings_s", timings_s)):
+                       ("timings_s", timings_s), ("weights", weights)):
         if value is not None:
             doc[key] = value
     return doc

@@ -77,7 +77,7 @@ def test_a_bundle_is_never_overwritten_silently_and_no_temporary_folder_is_left(
         export_bundle(tiny_model(), BundleConfig(), out)
     assert list(tmp_path.iterdir()) == [out] and list(out.iterdir()) == []
     assert [p.name for p in exported.path.parent.iterdir()] == [exported.path.name]
-    assert sorted(p.name for p in exported.path.iterdir()) == sorted([f"{g}.onnx" for g in GRAPHS] + ["model.json"])
+    assert sorted(p.name for p in exported.path.iterdir()) == sorted([f"{g}.onnx" for g in GRAPHS] + ["model.json", "weights.npz"])
 
 
 def _reuse_graphs(bundle, monkeypatch):

@@ -80,7 +80,7 @@ def test_int8_export_from_a_checkpoint_records_the_holdout_metric_change(checkpo
     props = {p.key: p.value for p in onnx.load(str(out / "encoder.onnx")).metadata_props}
     assert props["densetnt.precision"] == "int8"
     assert sorted(p.name for p in out.iterdir()) == ["completer.onnx", "encoder.onnx", "goal_scorer.onnx",
-                                                     "model.json"]
+                                                     "model.json", "weights.npz"]
     scene = load_scene(next(held.iterdir()))
     for p in Predictor.load(out).predict(scene):
         assert p.trajectories.shape == (4, 80, 2) and np.isfinite(p.trajectories).all()

@@ -93,6 +93,11 @@ def resample_polylines(
     empty = np.zeros((0, 2)), np.zeros((0,), np.int64), np.zeros((0,), np.int64)
     if len(polylines) == 0:
         return empty
+    if boxes is not None:
+        near = _near_boxes(polylines, np.asarray(boxes, float))  # the rest cannot touch a box
+        if len(near) < len(polylines):
+            out, owner, k = resample_polylines([polylines[i] for i in near], spacing_m, boxes, chunk)
+            return out, near[owner], k
     pts, vowner, same, s_local, length = _arc_lengths(polylines)
     n_out = np.maximum(1, np.round(length / spacing_m).astype(np.int64)) + 1
     step = length / (n_out - 1)  # (N,) actual spacing
@@ -109,6 +114,22 @@ def resample_polylines(
     s = offset[owner] + np.minimum(k * step[owner], length[owner])
     out = np.stack([np.interp(s, xp, pts[:, 0]), np.interp(s, xp, pts[:, 1])], axis=1)
     return out, owner, k
+
+
+def _near_boxes(polylines: Sequence[np.ndarray], boxes: np.ndarray) -> np.ndarray:
+    """(N',) int64 increasing indices of the polylines whose bounding box overlaps one of ``boxes`` ((R, 4)):
+    a cheap first cut, so that the far side of a large map never reaches the arc-length and clipping passes."""
+    counts = np.array([len(p) for p in polylines])
+    pts = np.concatenate([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polylines])
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])  # 1-D reductions: faster than axis 0
+    lo_x, hi_x = np.minimum.reduceat(x, first), np.maximum.reduceat(x, first)
+    lo_y, hi_y = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
+    overlap = (
+        (lo_x[:, None] <= boxes[None, :, 2]) & (hi_x[:, None] >= boxes[None, :, 0])
+        & (lo_y[:, None] <= boxes[None, :, 3]) & (hi_y[:, None] >= boxes[None, :, 1])
+    )
+    return np.flatnonzero(overlap.any(1))
 
 
 def _ranges_in_boxes(pts, vowner, same, s_local, step, n_out, boxes, chunk):

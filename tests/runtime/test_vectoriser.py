@@ -128,3 +128,20 @@ def test_future_states_are_never_read():
     a, _ = vectorise_scene(scene, VectoriserConfig())
     b, _ = vectorise_scene(scene.observed(), VectoriserConfig())
     np.testing.assert_array_equal(a.vectors, b.vectors)
+
+
+def test_polylines_far_from_every_box_are_skipped_and_the_rest_keep_their_index():
+    from densetnt_rt.vectorise.polylines import resample_polylines
+
+    near_a = np.array([[0.0, 0.0], [10.0, 0.0]])
+    far = np.array([[500.0, 500.0], [510.0, 500.0], [520.0, 505.0]])
+    near_b = np.array([[0.0, 5.0], [0.0, 15.0]])
+    boxes = np.array([[-20.0, -20.0, 20.0, 20.0]])
+    pts, owner, k = resample_polylines([near_a, far, near_b], 1.0, boxes)
+    assert sorted(set(owner.tolist())) == [0, 2]  # indices into the input, the far one skipped
+    alone, alone_owner, alone_k = resample_polylines([near_a, near_b], 1.0, boxes)
+    np.testing.assert_allclose(pts, alone, atol=1e-9)
+    np.testing.assert_array_equal(k, alone_k)
+    np.testing.assert_array_equal(owner, np.array([0, 2])[alone_owner])
+    none = resample_polylines([far], 1.0, boxes)
+    assert all(len(a) == 0 for a in none)

@@ -14,10 +14,14 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def _arc_lengths(polylines: Sequence[np.ndarray]):
-    counts = np.array([len(p) for p in polylines])
-    pts = np.concatenate([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polylines])
-    owner = np.repeat(np.arange(len(polylines)), counts)
+def _stack(polylines: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Every vertex in one (V, 2) float64 array, and the (N,) int64 vertex count of each polyline."""
+    counts = np.array([len(p) for p in polylines], dtype=np.int64)
+    return np.concatenate([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polylines]), counts
+
+
+def _arc_lengths(pts: np.ndarray, counts: np.ndarray):
+    owner = np.repeat(np.arange(len(counts)), counts)
     same = owner[1:] == owner[:-1]
     step = np.zeros(len(pts))
     step[1:] = np.where(same, np.linalg.norm(np.diff(pts, axis=0), axis=1), 0.0)
@@ -93,19 +97,23 @@ def resample_polylines(
     empty = np.zeros((0, 2)), np.zeros((0,), np.int64), np.zeros((0,), np.int64)
     if len(polylines) == 0:
         return empty
+    pts, counts = _stack(polylines)
+    index = np.arange(len(counts))  # input index of each polyline kept
     if boxes is not None:
-        near = _near_boxes(polylines, np.asarray(boxes, float))  # the rest cannot touch a box
-        if len(near) < len(polylines):
-            out, owner, k = resample_polylines([polylines[i] for i in near], spacing_m, boxes, chunk)
-            return out, near[owner], k
-    pts, vowner, same, s_local, length = _arc_lengths(polylines)
+        boxes = np.asarray(boxes, float)
+        near = _near_boxes(pts, counts, boxes)  # the rest cannot touch a box
+        if not near.any():
+            return empty
+        if not near.all():
+            pts, counts, index = pts[np.repeat(near, counts)], counts[near], index[near]
+    pts, vowner, same, s_local, length = _arc_lengths(pts, counts)
     n_out = np.maximum(1, np.round(length / spacing_m).astype(np.int64)) + 1
     step = length / (n_out - 1)  # (N,) actual spacing
     if boxes is None:
-        owner = np.repeat(np.arange(len(polylines)), n_out)
+        owner = np.repeat(np.arange(len(counts)), n_out)
         k = np.arange(len(owner)) - np.repeat(np.cumsum(n_out) - n_out, n_out)
     else:
-        owner, k = _ranges_in_boxes(pts, vowner, same, s_local, step, n_out, np.asarray(boxes, float), chunk)
+        owner, k = _ranges_in_boxes(pts, vowner, same, s_local, step, n_out, boxes, chunk)
         if len(owner) == 0:
             return empty
     # global arc length: polylines laid end to end with a 1 m gap so np.interp never mixes two of them
@@ -113,14 +121,13 @@ def resample_polylines(
     xp = s_local + offset[vowner]
     s = offset[owner] + np.minimum(k * step[owner], length[owner])
     out = np.stack([np.interp(s, xp, pts[:, 0]), np.interp(s, xp, pts[:, 1])], axis=1)
-    return out, owner, k
+    return out, index[owner], k
 
 
-def _near_boxes(polylines: Sequence[np.ndarray], boxes: np.ndarray) -> np.ndarray:
-    """(N',) int64 increasing indices of the polylines whose bounding box overlaps one of ``boxes`` ((R, 4)):
-    a cheap first cut, so that the far side of a large map never reaches the arc-length and clipping passes."""
-    counts = np.array([len(p) for p in polylines])
-    pts = np.concatenate([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polylines])
+def _near_boxes(pts: np.ndarray, counts: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(N,) bool: the polylines (vertices ``pts`` (V, 2), ``counts`` (N,)) whose bounding box overlaps one of
+    ``boxes`` ((R, 4)); a cheap first cut, so that the far side of a large map never reaches the arc-length and
+    clipping passes."""
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])  # 1-D reductions: faster than axis 0
     lo_x, hi_x = np.minimum.reduceat(x, first), np.maximum.reduceat(x, first)
@@ -129,7 +136,7 @@ def _near_boxes(polylines: Sequence[np.ndarray], boxes: np.ndarray) -> np.ndarra
         (lo_x[:, None] <= boxes[None, :, 2]) & (hi_x[:, None] >= boxes[None, :, 0])
         & (lo_y[:, None] <= boxes[None, :, 3]) & (hi_y[:, None] >= boxes[None, :, 1])
     )
-    return np.flatnonzero(overlap.any(1))
+    return overlap.any(1)
 
 
 def _ranges_in_boxes(pts, vowner, same, s_local, step, n_out, boxes, chunk):

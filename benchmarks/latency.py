@@ -68,14 +68,12 @@ def build_backends(work: Path, checkpoint: Path | None, bundle: Path | None, qua
 
     from densetnt.model import DenseTNT, ModelConfig
     from densetnt.train.checkpoint import model_from_checkpoint
-    from densetnt.train.config import DataConfig, apply_overrides
+    from densetnt.train.config import DataConfig
     from densetnt.train.evaluation import torch_predictor
-    from densetnt.train.typed import build
     from densetnt_export.bundle import export_bundle
     from densetnt_export.config import BundleConfig
     from densetnt_export.weights import model_from_bundle
     from densetnt_rt.model.manifest import read_manifest
-    from densetnt_rt.pipeline import DecodeConfig
     from densetnt_rt.predictor import Predictor
 
     if checkpoint is not None:
@@ -91,8 +89,7 @@ def build_backends(work: Path, checkpoint: Path | None, bundle: Path | None, qua
         else:
             model = model_from_bundle(pack.folder)
             mcfg = model.config.to_dict()
-        decode = build(DecodeConfig, apply_overrides(pack.decode.to_dict(), list(decode_sets)), "decode")
-        bcfg = BundleConfig(agent_type="vehicle", vectoriser=pack.vectoriser, goals=pack.goals, decode=decode)
+        bcfg = BundleConfig.from_manifest(pack, list(decode_sets))
     model.eval()
     bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
     if quantize:  # the int8 export measures its metric change on held-back synthetic validation scenes

@@ -32,6 +32,17 @@ def test_nms_takes_suppressed_goals_when_nothing_else_is_left_and_flags_missing_
     assert np.isfinite(score[0, :3]).all() and score[0, 3] == -np.inf
 
 
+def test_nms_takes_the_suppressed_goals_best_first():
+    # one pick suppresses everything; the rest are then taken by probability, not by index
+    pts = np.zeros((1, 4, 2))
+    lp = np.log(np.array([[0.4, 0.1, 0.3, 0.2]]))
+    for score in ("point", "mass"):
+        idx, s = nms_goals(lp, pts, np.ones((1, 4), bool), 4, np.array([5.0]), score=score)
+        assert idx.tolist() == [[0, 2, 3, 1]]
+        expected = [1.0, 0.3, 0.2, 0.1] if score == "mass" else [0.4, 0.3, 0.2, 0.1]
+        np.testing.assert_allclose(np.exp(s[0]), expected)
+
+
 def test_joint_score_is_the_product_of_stage_probabilities():
     s0 = np.log(np.array([[0.6, 0.4]]))
     s1 = np.log(np.array([[[0.7, 0.3], [0.5, 0.5]]]))

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-NEG = np.float64(-1e30)
-
 
 def nms_goals(
     log_probs: np.ndarray, points: np.ndarray, mask: np.ndarray, n: int, radius_m: np.ndarray, score: str = "mass"
@@ -26,17 +24,23 @@ def nms_goals(
     y = np.ascontiguousarray(points[..., 1], dtype=np.float32)
     x_rows, y_rows = np.broadcast_to(x, (r, g)), np.broadcast_to(y, (r, g))
     r2 = (np.asarray(radius_m, dtype=np.float64) ** 2).astype(np.float32)[:, None]  # (R, 1)
-    free = mask.copy()  # not yet suppressed
-    key = lp.copy()  # lp where free, lp + NEG where suppressed, -inf where selected or padding
+    # key: lp where free, -inf where suppressed, selected or padding; left: lp until selected (the fallback). A
+    # separate array, not lp plus a large negative constant: lp + 1e30 is 1e30 for every lp in float64, which
+    # would order the fallback picks by index instead of by probability.
+    key, left = lp.copy(), lp.copy()
     idx = np.zeros((r, n), dtype=np.int64)
     out = np.full((r, n), -np.inf)
     rows = np.arange(r)
     near = np.empty((r, g), dtype=bool)
+    newly = np.empty((r, g), dtype=bool)
     d2 = np.empty((r, g), dtype=np.float32)
     tmp = np.empty((r, g), dtype=np.float32)
     for k in range(n):
         pick = np.argmax(key, axis=1)
-        ok = np.isfinite(key[rows, pick])
+        spent = key[rows, pick] == -np.inf  # every real candidate suppressed: the best one not yet selected
+        if spent.any():
+            pick[spent] = np.argmax(left[spent], axis=1)
+        ok = left[rows, pick] > -np.inf
         idx[:, k] = pick
         np.subtract(x, x_rows[rows, pick][:, None], out=d2)
         np.square(d2, out=d2)
@@ -44,16 +48,17 @@ def nms_goals(
         np.square(tmp, out=tmp)
         np.add(d2, tmp, out=d2)
         np.less_equal(d2, r2, out=near)
-        newly = near & free  # suppressed by this pick (it absorbs their mass)
-        newly[rows, pick] = True
         if score == "mass":
+            np.greater(key, -np.inf, out=newly)
+            np.logical_and(newly, near, out=newly)  # free and suppressed by this pick: it absorbs their mass
+            newly[rows, pick] = True
             mass = np.sum(prob, axis=1, where=newly)
             out[:, k] = np.where(ok, np.log(np.maximum(mass, 1e-300)), -np.inf)
         else:
             out[:, k] = np.where(ok, lp[rows, pick], -np.inf)
-        key[newly] += NEG
-        free &= ~near
+        np.copyto(key, -np.inf, where=near)
         key[rows, pick] = -np.inf
+        left[rows, pick] = -np.inf
     return idx, out
 
 

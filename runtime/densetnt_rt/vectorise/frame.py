@@ -23,15 +23,18 @@ class TargetFrame:
 
     def to_local(self, points: np.ndarray) -> np.ndarray:
         """(..., 2) world points -> (..., 2) float64 local points."""
-        return (np.asarray(points, dtype=np.float64) - self.origin) @ self.rotation.T
+        pts = np.asarray(points, dtype=np.float64)
+        return ((pts.reshape(-1, 2) - self.origin) @ self.rotation.T).reshape(pts.shape)  # one 2-D product
 
     def dir_to_local(self, vectors: np.ndarray) -> np.ndarray:
         """(..., 2) world directions (velocities) -> (..., 2) local directions."""
-        return np.asarray(vectors, dtype=np.float64) @ self.rotation.T
+        v = np.asarray(vectors, dtype=np.float64)
+        return (v.reshape(-1, 2) @ self.rotation.T).reshape(v.shape)
 
     def to_world(self, points: np.ndarray) -> np.ndarray:
         """(..., 2) local points -> (..., 2) float64 world points."""
-        return np.asarray(points, dtype=np.float64) @ self.rotation + self.origin
+        pts = np.asarray(points, dtype=np.float64)
+        return (pts.reshape(-1, 2) @ self.rotation + self.origin).reshape(pts.shape)
 
     def heading_to_local(self, heading_rad: np.ndarray) -> np.ndarray:
         return np.asarray(heading_rad) + (np.pi / 2 - self.heading_rad)

@@ -21,15 +21,19 @@ def _stack(polylines: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _arc_lengths(pts: np.ndarray, counts: np.ndarray):
+    """For vertices ``pts`` (V, 2) of polylines with ``counts`` (N,): owner (V,) int64, same (V - 1,) bool (vertex
+    i and i + 1 belong to one polyline), step (V,) float64 length of the edge ending at each vertex (0 at a
+    polyline's first), s_local (V,) arc length from the polyline's start, and length (N,)."""
     owner = np.repeat(np.arange(len(counts)), counts)
     same = owner[1:] == owner[:-1]
+    dx, dy = np.diff(pts[:, 0]), np.diff(pts[:, 1])  # columns: a norm over a last axis of 2 is ~5x slower
     step = np.zeros(len(pts))
-    step[1:] = np.where(same, np.linalg.norm(np.diff(pts, axis=0), axis=1), 0.0)
+    step[1:] = np.where(same, np.sqrt(dx * dx + dy * dy), 0.0)
     first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     s_cum = np.cumsum(step)
     s_local = s_cum - s_cum[first][owner]
     length = s_local[np.cumsum(counts) - 1]
-    return pts, owner, same, s_local, length
+    return owner, same, step, s_local, length
 
 
 LONG_SEGMENT_M = 50.0  # segments longer than this are clipped exactly against the boxes
@@ -49,15 +53,16 @@ def _clip(a: np.ndarray, b: np.ndarray, boxes: np.ndarray) -> tuple[np.ndarray, 
     return t0 <= t1, t0, t1
 
 
-def _segment_box_pairs(a: np.ndarray, b: np.ndarray, boxes: np.ndarray):
-    """Segments touching a box: (segment index, t0, t1) per (segment, box) pair; short segments are taken whole
-    when their bounding box overlaps, long ones are clipped exactly."""
+def _segment_box_pairs(a: np.ndarray, b: np.ndarray, seg_len_m: np.ndarray, boxes: np.ndarray):
+    """Segments a[i] -> b[i] ((E, 2), lengths ``seg_len_m`` (E,)) touching a box: (segment index, t0, t1) per
+    (segment, box) pair; short segments are taken whole when their bounding box overlaps, long ones are clipped
+    exactly."""
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     overlap = (
         (lo[:, None, 0] <= boxes[None, :, 2]) & (hi[:, None, 0] >= boxes[None, :, 0])
         & (lo[:, None, 1] <= boxes[None, :, 3]) & (hi[:, None, 1] >= boxes[None, :, 1])
     )
-    long = np.linalg.norm(b - a, axis=1) > LONG_SEGMENT_M
+    long = seg_len_m > LONG_SEGMENT_M
     short = np.flatnonzero(~long & overlap.any(1))  # taken whole: one range per segment
     seg, box = np.nonzero(overlap & long[:, None])  # clipped exactly against each box
     ok, t0, t1 = _clip(a[seg], b[seg], boxes[box])
@@ -71,9 +76,9 @@ def _segment_box_pairs(a: np.ndarray, b: np.ndarray, boxes: np.ndarray):
 
 def _merge_ranges(own: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Merge overlapping or touching integer ranges [lo, hi] of the same owner."""
-    order = np.lexsort((lo, own))
-    own, lo, hi = own[order], lo[order], hi[order]
     big = int(hi.max()) + 2
+    order = np.argsort(own * big + lo, kind="stable")  # by (own, lo): one key sorts ~2x faster than lexsort
+    own, lo, hi = own[order], lo[order], hi[order]
     run_max = np.maximum.accumulate(own * big + hi)
     start = np.ones(len(own), bool)
     start[1:] = own[1:] * big + lo[1:] > run_max[:-1] + 1
@@ -106,14 +111,14 @@ def resample_polylines(
             return empty
         if not near.all():
             pts, counts, index = pts[np.repeat(near, counts)], counts[near], index[near]
-    pts, vowner, same, s_local, length = _arc_lengths(pts, counts)
+    vowner, same, vstep, s_local, length = _arc_lengths(pts, counts)
     n_out = np.maximum(1, np.round(length / spacing_m).astype(np.int64)) + 1
     step = length / (n_out - 1)  # (N,) actual spacing
     if boxes is None:
         owner = np.repeat(np.arange(len(counts)), n_out)
         k = np.arange(len(owner)) - np.repeat(np.cumsum(n_out) - n_out, n_out)
     else:
-        owner, k = _ranges_in_boxes(pts, vowner, same, s_local, step, n_out, boxes, chunk)
+        owner, k = _ranges_in_boxes(pts, counts, vowner, same, vstep, s_local, step, n_out, boxes, chunk)
         if len(owner) == 0:
             return empty
     # global arc length: polylines laid end to end with a 1 m gap so np.interp never mixes two of them
@@ -139,15 +144,20 @@ def _near_boxes(pts: np.ndarray, counts: np.ndarray, boxes: np.ndarray) -> np.nd
     return overlap.any(1)
 
 
-def _ranges_in_boxes(pts, vowner, same, s_local, step, n_out, boxes, chunk):
-    """(owner, k) of the resampled points in chunk-aligned runs touching the boxes, unique and sorted."""
+def _ranges_in_boxes(pts, counts, vowner, same, vstep, s_local, step, n_out, boxes, chunk):
+    """(owner, k) of the resampled points in chunk-aligned runs touching the boxes, unique and sorted.
+
+    pts (V, 2), counts (N,), vowner, same, vstep, s_local: as from :func:`_arc_lengths`; step (N,) resampled spacing and
+    n_out (N,) resampled point count of each polyline."""
     j = np.flatnonzero(same)  # segment: vertex j -> j + 1 of one polyline
-    single = np.setdiff1d(np.arange(vowner.max() + 1), vowner[j + 1])  # polylines of one vertex
     j_end = j + 1
+    seg_len = vstep[j_end]
+    single = np.flatnonzero(counts == 1)  # polylines of one vertex: a zero-length segment
     if len(single):
-        first = np.searchsorted(vowner, single)
+        first = (np.cumsum(counts) - counts)[single]
         j, j_end = np.concatenate([j, first]), np.concatenate([j_end, first])
-    seg, t0, t1 = _segment_box_pairs(pts[j], pts[j_end], boxes)
+        seg_len = np.concatenate([seg_len, np.zeros(len(first))])
+    seg, t0, t1 = _segment_box_pairs(pts[j], pts[j_end], seg_len, boxes)
     if len(seg) == 0:
         return np.zeros((0,), np.int64), np.zeros((0,), np.int64)
     js, je = j[seg], j_end[seg]

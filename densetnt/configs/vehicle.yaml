@@ -32,5 +32,11 @@ max_val_scenes: 32
 # validation split (400 scenes, seeds 100000-100399, 1725 vehicle targets): against (2.0, 3.6, 6.0) these lowered
 # minFDE and miss rate at every horizon (minFDE@8s 5.19 -> 4.73 m, MR@8s 0.314 -> 0.298, mAP 0.262 -> 0.267);
 # (3.0, 5.4, 9.0) traded 3 s misses for 8 s distance. Cyclists were mixed with them and keep the defaults.
+# Reach pruning as the kinematics of a car: the current speed plus up to 2 m/s^2 of acceleration, plus 5 m
+# (instead of the default 5 m + 1.5 v dt, which a car starting from standstill leaves after 5 m): the true 3 / 5 /
+# 8 s positions fall outside the reach for 0.2 % of the validation targets instead of 4.1 % (1000 scenes, seeds
+# 100400-101399, 3470 targets), and the synthetic splits' metrics stay within 0.5 % (README, Decoding).
 decode:
   nms_radius_m: [2.5, 4.5, 7.5]
+  reach_speed_factor: 1.0
+  reach_accel_mps2: 2.0

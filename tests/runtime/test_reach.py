@@ -20,6 +20,13 @@ def test_reach_radius_grows_with_speed_and_time():
     np.testing.assert_allclose(reach_radius_m(5.0, 2.0, np.array([[0.0, 10.0]]), 3.0), [[5.0, 65.0]])
 
 
+def test_reach_radius_lets_a_standing_target_accelerate():
+    # 2 m/s^2 from standstill covers 9 m in 3 s: without the term a stopped car could not get past 5 m
+    np.testing.assert_allclose(reach_radius_m(5.0, 1.0, np.array([[0.0, 10.0]]), 3.0, 2.0), [[14.0, 44.0]])
+    with pytest.raises(ConfigError):
+        DecodeConfig(reach_accel_mps2=-1.0)
+
+
 def test_reachable_keeps_the_union_of_the_disks_around_the_start_points():
     pts = np.array([[[0.0, 0.0], [4.0, 0.0], [10.0, 0.0], [21.0, 0.0], [0.0, 0.0]]], np.float32)
     mask = np.array([[True, True, True, True, False]])
@@ -93,6 +100,17 @@ def test_decoding_in_a_short_reach_keeps_each_stage_near_its_start():
     assert (np.linalg.norm(g[:, 0], axis=-1) <= 10.0 + 1e-6).all()
     v1 = np.maximum(2.0, np.linalg.norm(g[:, 0], axis=-1) / 3.0)
     assert (np.linalg.norm(g[:, 1] - g[:, 0], axis=-1) <= 4.0 + 2.0 * v1 + 1e-6).all()
+
+
+def test_the_acceleration_term_widens_every_stage_of_decoding():
+    scene = replace(straight_road_scene(length_m=300.0), targets=("1",))
+    vb, prepared = vectorise_scene(scene, VectoriserConfig())
+    gb = sample_goals(prepared, scene.targets, GoalConfig())
+    cfg = DecodeConfig(goals_per_stage=3, k=3, reach_m=4.0, reach_speed_factor=1.0)
+    plain, accel = CountingBackend(), CountingBackend()
+    decode(plain, vb, gb, np.array([0.0]), cfg)  # standing: 4 m disks at every stage
+    decode(accel, vb, gb, np.array([0.0]), replace(cfg, reach_accel_mps2=2.0))  # 13 / 8 / 13 m and more
+    assert all(a > p for a, p in zip(accel.goal_counts, plain.goal_counts))
 
 
 def test_negative_reach_is_a_config_error():

@@ -21,8 +21,9 @@ class DecodeConfig:
     trajectory point by the 8 s goal (as the official implementation does). ``refine_radius_m`` > 0 moves each
     selected goal to the probability-weighted mean of the candidates within that radius (a sub-grid position
     for a peak between grid points); 0 keeps the candidates themselves. ``reach_m`` > 0 scores, at each stage,
-    only the candidates within ``reach_m + reach_speed_factor * v * dt`` of the stage's start points (the
-    target, then the previous stage's goals; :mod:`~densetnt_rt.pipeline.reach`); 0 scores every candidate.
+    only the candidates within ``reach_m + reach_speed_factor * v * dt + reach_accel_mps2 / 2 * dt^2`` of the
+    stage's start points (the target, then the previous stage's goals; :mod:`~densetnt_rt.pipeline.reach`); 0
+    scores every candidate. Without the acceleration term a standing target cannot get past ``reach_m`` in 3 s.
     The default (5 m + 1.5 v dt) moved no minFDE of the synthetic validation split by more than 0.03 m against
     scoring every candidate, in either direction (1725 vehicle targets: minFDE@8s 4.728 -> 4.704; 279 pedestrian,
     192 cyclist targets), while the Waymo fixture's first target had 23 / 19 / 2.0x fewer candidates scored at
@@ -40,6 +41,7 @@ class DecodeConfig:
     refine_radius_m: float = 0.0
     reach_m: float = 5.0
     reach_speed_factor: float = 1.5
+    reach_accel_mps2: float = 0.0
 
     def __post_init__(self) -> None:
         if self.goals_per_stage < 1 or self.k < 1:
@@ -50,8 +52,8 @@ class DecodeConfig:
             raise ConfigError("decode: nms_radius_m needs 3 non-negative radii")
         if self.refine_radius_m < 0:
             raise ConfigError("decode: refine_radius_m must be >= 0")
-        if self.reach_m < 0 or self.reach_speed_factor < 0:
-            raise ConfigError("decode: reach_m and reach_speed_factor must be >= 0")
+        if self.reach_m < 0 or self.reach_speed_factor < 0 or self.reach_accel_mps2 < 0:
+            raise ConfigError("decode: reach_m, reach_speed_factor and reach_accel_mps2 must be >= 0")
         if self.goal_score not in ("mass", "point"):
             raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
         object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))

@@ -68,7 +68,7 @@ def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmas
     args = (feats, pmask, ctx, prefixes, pmask_prefix)
     keep = goals.mask
     if cfg.reach_m > 0:
-        radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s)
+        radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
         keep = reachable(goals.points, goals.mask, starts, radius)
     if np.array_equal(keep, goals.mask):
         index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)

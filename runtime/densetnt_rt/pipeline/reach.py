@@ -1,7 +1,8 @@
 """Reachable candidates: each stage scores only the candidates its prefixes can reach in the stage's time.
 
 A stage starting from the goals of the previous stage (the target itself for the 3 s stage) keeps the candidates
-within ``reach_m + reach_speed_factor * v * dt_s`` of at least one of those start points, v the larger of the
+within ``reach_m + reach_speed_factor * v * dt_s + reach_accel_mps2 / 2 * dt_s^2`` of at least one of those start
+points, v the larger of the
 target's current speed and the prefix's mean speed over its last interval. The rest of the grid is never fed to
 the scorer (whose cost is linear in the candidate count), and counts as zero probability.
 """
@@ -15,9 +16,11 @@ from densetnt_rt.goals import GoalBatch
 REACH_CHUNK = 1 << 18  # start-candidate pairs per vectorised pass of reachable() (per target)
 
 
-def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, dt_s: float) -> np.ndarray:
-    """Radius of the reachable disk around each start point: (B, M) speeds -> (B, M) metres."""
-    return reach_m + speed_factor * np.asarray(speed_mps, dtype=np.float64) * dt_s
+def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, dt_s: float,
+                   accel_mps2: float = 0.0) -> np.ndarray:
+    """Radius of the reachable disk around each start point, ``reach_m + speed_factor * v * dt + accel_mps2 / 2 *
+    dt^2``: (B, M) speeds -> (B, M) metres."""
+    return reach_m + speed_factor * np.asarray(speed_mps, dtype=np.float64) * dt_s + 0.5 * accel_mps2 * dt_s**2
 
 
 def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:

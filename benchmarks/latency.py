@@ -146,14 +146,16 @@ def time_load(case: Case, runs: int, work: Path) -> dict[str, float]:
     return {**percentiles(ms), "bytes": path.stat().st_size}
 
 
-def graph_flops(model, predictor, case: Case) -> dict[str, float]:
-    """FLOPs of each graph call of one prediction, counted by torch from the shapes of the calls made."""
+def graph_flops(model, predictor, case: Case) -> tuple[dict[str, float], dict[str, int]]:
+    """FLOPs of each graph call of one prediction, counted by torch from the shapes of the calls made, and the
+    shapes of the first target: polylines P, vectors per polyline V and candidates scored at 8 s G."""
     from torch.utils.flop_counter import FlopCounterMode
 
     from densetnt.model.torch_backend import TorchBackend
 
     spec = predictor.models["vehicle"]
     counts: dict[str, float] = {}
+    shapes: dict[str, int] = {}
 
     class Counting(TorchBackend):
         def _count(self, name, fn, *args):
@@ -163,9 +165,13 @@ def graph_flops(model, predictor, case: Case) -> dict[str, float]:
             return out
 
         def encode(self, *a):
+            shapes.setdefault("P", int(a[0].shape[1]))
+            shapes.setdefault("V", int(a[0].shape[2]))
             return self._count("encoder", super().encode, *a)
 
         def score_goals(self, stage, *a):
+            if int(stage[0]) == 2:
+                shapes.setdefault("G", int(a[0].shape[1]))
             return self._count(f"scorer {(3, 5, 8)[int(stage[0])]}s", super().score_goals, stage, *a)
 
         def complete(self, *a):
@@ -176,19 +182,48 @@ def graph_flops(model, predictor, case: Case) -> dict[str, float]:
         predictor.predict(case.scene)
     finally:
         predictor.models["vehicle"] = spec
-    return counts
+    return counts, shapes
+
+
+def gemm_gflops(m: int, k: int, n: int, seconds: float = 0.2) -> float:
+    """Best fp32 GFLOP/s of numpy's BLAS on an (m, k) @ (k, n) product on this process's threads, over 7 timed
+    batches of about ``seconds`` / 7 each."""
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((m, k), dtype=np.float32), rng.standard_normal((k, n), dtype=np.float32)
+    out = np.empty((m, n), dtype=np.float32)
+    np.matmul(a, b, out=out)
+    flop = 2.0 * m * k * n
+    start = time.perf_counter()
+    np.matmul(a, b, out=out)
+    reps = max(1, int(seconds / 7 / max(time.perf_counter() - start, 1e-6)))
+    best = 0.0
+    for _ in range(7):
+        start = time.perf_counter()
+        for _ in range(reps):
+            np.matmul(a, b, out=out)
+        best = max(best, flop * reps / (time.perf_counter() - start) / 1e9)
+    return best
 
 
 def matmul_peak_gflops() -> float:
     """Best fp32 GFLOP/s of a 1024^3 numpy matmul on this process's threads (the achievable peak)."""
-    a = np.random.default_rng(0).standard_normal((1024, 1024), dtype=np.float32)
-    a @ a
-    best = 0.0
-    for _ in range(10):
-        start = time.perf_counter()
-        a @ a
-        best = max(best, 2 * 1024**3 / (time.perf_counter() - start) / 1e9)
-    return best
+    return gemm_gflops(1024, 1024, 1024, seconds=1.0)
+
+
+def product_rates(shapes: dict[str, int], hidden: int) -> dict[str, dict]:
+    """numpy's BLAS on the graphs' main products for a target of ``shapes`` (P polylines of V vectors, G
+    candidates at 8 s) and hidden size ``hidden``: {name: {"mkn": [m, k, n], "gflops": rate}}. Those products
+    with nothing between them are the most any runtime gets from the shapes."""
+    p, v, g, h = shapes["P"], shapes["V"], shapes["G"], hidden
+    products = {
+        "sub-graph MLP (P V, H) @ (H, H)": (p * v, h, h),
+        "sub-graph qkv (P V, H) @ (H, 3H)": (p * v, h, 3 * h),
+        "global q k^T (P, H) @ (H, P)": (p, h, p),
+        "global attention x V (P, P) @ (P, H)": (p, p, h),
+        "goal-to-map q k^T (G, H) @ (H, P)": (g, h, p),
+        "goal-to-map attention x V (G, P) @ (P, H)": (g, p, h),
+    }
+    return {name: {"mkn": list(mkn), "gflops": gemm_gflops(*mkn)} for name, mkn in products.items()}
 
 
 def run_measured(cmd: list[str]) -> tuple[float, float]:
@@ -308,9 +343,12 @@ def main() -> None:
                 runs = args.runs if case.info["targets"] == 1 else (args.runs_multi or args.runs)
                 rows[case.name]["backends"][name] = time_case(p, case, runs, args.warmup)
         for case in cases:
-            rows[case.name]["flops"] = graph_flops(model, predictors["torch eager"], case)
+            rows[case.name]["flops"], rows[case.name]["shapes"] = graph_flops(model, predictors["torch eager"], case)
         result["cases"] = rows
         result["matmul_peak_gflops"] = matmul_peak_gflops()
+        first = rows[cases[0].name]
+        result["products"] = {"case": cases[0].name, "shapes": first["shapes"],
+                              "rates": product_rates(first["shapes"], model.config.hidden_size)}
         result["cold_start"] = cold_start(bundle, work, cases[0], 1 if args.smoke else 3)
         result["throughput"] = throughput(bundle, work, args.throughput_scenes)
     result["seconds"] = time.perf_counter() - start

@@ -41,6 +41,15 @@ def render(result: dict, stages: tuple[str, ...]) -> str:
             share = f / (o[g] / 1e3) / 1e9 / peak if o[g] > 0 else 0.0
             cells.append(f"{f / 1e9:.2f} ({100 * share:.0f}%)")
         out.append(f"| {name} | " + " | ".join(cells) + " |")
+    prod = result.get("products")
+    if prod:
+        sh = prod["shapes"]
+        out += ["", f"numpy's BLAS alone on the graphs' main products, for the first target of {prod['case']} "
+                f"(P = {sh['P']} polylines of V = {sh['V']} vectors, G = {sh['G']} candidates at 8 s), against the "
+                f"{peak:.0f} GFLOP/s peak:", "", "| product | m x k @ k x n | GFLOP/s | share of peak |", "|---|---|---|---|"]
+        for name, r in prod["rates"].items():
+            m, k, n = r["mkn"]
+            out.append(f"| {name} | {m} x {k} @ {k} x {n} | {r['gflops']:.0f} | {100 * r['gflops'] / peak:.0f}% |")
     out += ["", "Cold start (process start to the first prediction of one scene, best of 3) and peak RSS:", "",
             "| process | seconds | peak RSS (MB) |", "|---|---|---|"]
     for name, r in result["cold_start"].items():

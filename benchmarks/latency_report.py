@@ -46,7 +46,8 @@ def render(result: dict, stages: tuple[str, ...]) -> str:
         sh = prod["shapes"]
         out += ["", f"numpy's BLAS alone on the graphs' main products, for the first target of {prod['case']} "
                 f"(P = {sh['P']} polylines of V = {sh['V']} vectors, G = {sh['G']} candidates at 8 s), against the "
-                f"{peak:.0f} GFLOP/s peak:", "", "| product | m x k @ k x n | GFLOP/s | share of peak |", "|---|---|---|---|"]
+                f"{peak:.0f} GFLOP/s peak:", "",
+                "| product | m x k @ k x n | GFLOP/s | share of peak |", "|---|---|---|---|"]
         for name, r in prod["rates"].items():
             m, k, n = r["mkn"]
             out.append(f"| {name} | {m} x {k} @ {k} x {n} | {r['gflops']:.0f} | {100 * r['gflops'] / peak:.0f}% |")

@@ -108,8 +108,8 @@ def test_the_acceleration_term_widens_every_stage_of_decoding():
     gb = sample_goals(prepared, scene.targets, GoalConfig())
     cfg = DecodeConfig(goals_per_stage=3, k=3, reach_m=4.0, reach_speed_factor=1.0)
     plain, accel = CountingBackend(), CountingBackend()
-    decode(plain, vb, gb, np.array([0.0]), cfg)  # standing: 4 m disks at every stage
-    decode(accel, vb, gb, np.array([0.0]), replace(cfg, reach_accel_mps2=2.0))  # 13 / 8 / 13 m and more
+    decode(plain, vb, gb, np.array([0.0]), cfg)  # standing: 4 m around the target at 3 s
+    decode(accel, vb, gb, np.array([0.0]), replace(cfg, reach_accel_mps2=2.0))  # 13 m at 3 s, +4 m at 5 s, +9 m at 8 s
     assert all(a > p for a, p in zip(accel.goal_counts, plain.goal_counts))
 
 

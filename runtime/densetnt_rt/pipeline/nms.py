@@ -19,15 +19,15 @@ def nms_goals(
     """
     r, g = log_probs.shape
     lp = np.where(mask, log_probs.astype(np.float64), -np.inf)
-    prob = np.exp(lp)
+    prob = np.exp(lp) if score == "mass" else None
     x = np.ascontiguousarray(points[..., 0], dtype=np.float32)  # (R or 1, G): float32 is exact to ~1 mm at 1e4 m
     y = np.ascontiguousarray(points[..., 1], dtype=np.float32)
     x_rows, y_rows = np.broadcast_to(x, (r, g)), np.broadcast_to(y, (r, g))
     r2 = (np.asarray(radius_m, dtype=np.float64) ** 2).astype(np.float32)[:, None]  # (R, 1)
-    # key: lp where free, -inf where suppressed, selected or padding; left: lp until selected (the fallback). A
-    # separate array, not lp plus a large negative constant: lp + 1e30 is 1e30 for every lp in float64, which
-    # would order the fallback picks by index instead of by probability.
-    key, left = lp.copy(), lp.copy()
+    # key: lp where free, -inf where suppressed, selected or padding; left (lp itself, no longer needed whole): lp
+    # until selected, the fallback. A separate array, not lp plus a large negative constant: lp + 1e30 is 1e30 for
+    # every lp in float64, which would order the fallback picks by index instead of by probability.
+    key, left = lp.copy(), lp
     idx = np.zeros((r, n), dtype=np.int64)
     out = np.full((r, n), -np.inf)
     rows = np.arange(r)
@@ -55,7 +55,7 @@ def nms_goals(
             mass = np.sum(prob, axis=1, where=newly)
             out[:, k] = np.where(ok, np.log(np.maximum(mass, 1e-300)), -np.inf)
         else:
-            out[:, k] = np.where(ok, lp[rows, pick], -np.inf)
+            out[:, k] = np.where(ok, left[rows, pick], -np.inf)
         np.copyto(key, -np.inf, where=near)
         key[rows, pick] = -np.inf
         left[rows, pick] = -np.inf

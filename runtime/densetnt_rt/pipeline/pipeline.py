@@ -12,7 +12,7 @@ from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
-from densetnt_rt.pipeline.reach import compact, reach_radius_m, reachable, scatter
+from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_radius_m, reachable, scatter
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
 
@@ -128,7 +128,7 @@ def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, spe
     prefixes[:, :, 0] = g0
     slot = np.zeros((b, n, NUM_SLOTS), bool)
     slot[:, :, 0] = True
-    v1 = np.maximum(v0[:, None], np.linalg.norm(g0, axis=-1) / h0)  # (B, N)
+    v1 = interval_speed_mps(v0[:, None], 0.0, g0, h0)  # (B, N)
     with timer.stage("scorer 5s"):
         st1 = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg)
     with timer.stage("nms + ranking"):
@@ -139,7 +139,7 @@ def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, spe
     prefixes[:, :, 1] = g1.reshape(b, n * n, 2)
     slot = np.ones((b, n * n, NUM_SLOTS), bool)
     starts = prefixes[:, :, 1]  # (B, N^2, 2)
-    v2 = np.maximum(v0[:, None], np.linalg.norm(starts - prefixes[:, :, 0], axis=-1) / (h1 - h0))  # (B, N^2)
+    v2 = interval_speed_mps(v0[:, None], prefixes[:, :, 0], starts, h1 - h0)  # (B, N^2)
     with timer.stage("scorer 8s"):
         st2 = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg)
     with timer.stage("nms + ranking"):

@@ -2,9 +2,9 @@
 
 A stage starting from the goals of the previous stage (the target itself for the 3 s stage) keeps the candidates
 within ``reach_m + reach_speed_factor * v * dt_s + reach_accel_mps2 / 2 * dt_s^2`` of at least one of those start
-points, v the larger of the
-target's current speed and the prefix's mean speed over its last interval. The rest of the grid is never fed to
-the scorer (whose cost is linear in the candidate count), and counts as zero probability.
+points, v the larger of the target's current speed and the prefix's mean speed over its last interval
+(:func:`interval_speed_mps`). The rest of the grid is never fed to the scorer (whose cost is linear in the candidate
+count), and counts as zero probability.
 """
 
 from __future__ import annotations
@@ -21,6 +21,12 @@ def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, d
     """Radius of the reachable disk around each start point, ``reach_m + speed_factor * v * dt + accel_mps2 / 2 *
     dt^2``: (B, M) speeds -> (B, M) metres."""
     return reach_m + speed_factor * np.asarray(speed_mps, dtype=np.float64) * dt_s + 0.5 * accel_mps2 * dt_s**2
+
+
+def interval_speed_mps(speed_mps: np.ndarray, start: np.ndarray, end: np.ndarray, dt_s: float) -> np.ndarray:
+    """The v of the next stage's reach: the larger of the current speed ``speed_mps`` (broadcast) and the mean
+    speed from ``start`` to ``end`` ((..., 2) points) over ``dt_s``. -> (...) float64 m/s."""
+    return np.maximum(speed_mps, np.linalg.norm(np.asarray(end) - start, axis=-1) / dt_s)
 
 
 def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:

@@ -147,8 +147,8 @@ def _near_boxes(pts: np.ndarray, counts: np.ndarray, boxes: np.ndarray) -> np.nd
 def _ranges_in_boxes(pts, counts, vowner, same, vstep, s_local, step, n_out, boxes, chunk):
     """(owner, k) of the resampled points in chunk-aligned runs touching the boxes, unique and sorted.
 
-    pts (V, 2), counts (N,), vowner, same, vstep, s_local: as from :func:`_arc_lengths`; step (N,) resampled spacing and
-    n_out (N,) resampled point count of each polyline."""
+    pts (V, 2), counts (N,), vowner, same, vstep, s_local: as from :func:`_arc_lengths`; step (N,) resampled
+    spacing and n_out (N,) resampled point count of each polyline."""
     j = np.flatnonzero(same)  # segment: vertex j -> j + 1 of one polyline
     j_end = j + 1
     seg_len = vstep[j_end]

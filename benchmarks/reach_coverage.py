@@ -1,0 +1,87 @@
+"""How often a target's TRUE future leaves the reach pruning's disks: the 3 s position against the disk around the
+target, the 5 s one against the disk around the true 3 s position, the 8 s one around the true 5 s position, with
+the runtime's own radius and speed rules (densetnt_rt.pipeline.reach) and a bundle's decode config.
+
+    python benchmarks/reach_coverage.py --data DIR [--data DIR ...] [--agent-type vehicle] [--real]
+        [--bundle BUNDLE] [--set KEY=VALUE ...]
+
+A target whose true position lies outside can still be predicted near it (NMS picks and the completer are not
+confined), but no scored goal lies there. Prints the fraction outside per stage and in any stage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from densetnt_rt.backend import DEFAULT_HORIZONS_S
+from densetnt_rt.model.pack import default_pack, find_manifests
+from densetnt_rt.pipeline import DecodeConfig
+from densetnt_rt.pipeline.reach import interval_speed_mps, reach_radius_m
+from densetnt_rt.scene import Scene, load_scene
+
+
+def true_stages(scenes: Iterable[Scene], agent_type: str) -> tuple[np.ndarray, np.ndarray]:
+    """Targets of ``agent_type`` with a valid current state and valid 3 / 5 / 8 s states: current speeds (T,) and
+    positions (T, 4, 2) now and at the three horizons."""
+    speeds, points = [], []
+    for scene in scenes:
+        c = scene.current_index
+        steps = [round(h / scene.dt_s) for h in DEFAULT_HORIZONS_S]
+        for tid in scene.targets:
+            track = scene.track(tid)
+            idx = [c] + [c + s for s in steps]
+            if track.type != agent_type or idx[-1] >= len(track.states) or not track.valid[idx].all():
+                continue
+            speeds.append(float(np.hypot(*track.states[c, 3:5])))
+            points.append(track.states[idx, :2])
+    return np.array(speeds).reshape(-1), np.array(points).reshape(-1, 4, 2)
+
+
+def outside(speeds: np.ndarray, points: np.ndarray, cfg: DecodeConfig) -> dict[str, float]:
+    """Fraction of the targets whose true position leaves each stage's disk, and any of them."""
+    h = (0.0, *DEFAULT_HORIZONS_S)
+    out, any_stage, v = {}, np.zeros(len(speeds), bool), speeds
+    for s in range(3):
+        dt = h[s + 1] - h[s]
+        if s > 0:
+            v = interval_speed_mps(speeds, points[:, s - 1], points[:, s], h[s] - h[s - 1])
+        radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, v, dt, cfg.reach_accel_mps2)
+        miss = np.linalg.norm(points[:, s + 1] - points[:, s], axis=-1) > radius
+        out[f"{h[s + 1]:.0f}s"] = float(miss.mean()) if len(miss) else float("nan")
+        any_stage |= miss
+    out["any"] = float(any_stage.mean()) if len(any_stage) else float("nan")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, action="append", default=[], help="folder of densetnt.scene/1 files")
+    ap.add_argument("--real", action="store_true", help="also the real Waymo scenes in ../shared/data")
+    ap.add_argument("--agent-type", default="vehicle")
+    ap.add_argument("--bundle", type=Path, default=None, help="bundle or pack (default: the shipped pack)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], help="decode override KEY=VALUE (JSON value)")
+    args = ap.parse_args()
+    manifests = {m.agent_type: m for m in find_manifests(args.bundle or default_pack())}
+    cfg = manifests[args.agent_type].decode
+    cfg = dataclasses.replace(cfg, **{k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.sets)})
+    sources = {str(d): [load_scene(f) for f in sorted(d.glob("*.json*"))] for d in args.data}
+    if args.real:
+        from common import real_scenes
+
+        sources["real Waymo"] = real_scenes()[1]
+    print(f"reach {cfg.reach_m} m + {cfg.reach_speed_factor} v dt + {cfg.reach_accel_mps2} / 2 dt^2 "
+          f"({args.agent_type})\n\n| scenes | targets | outside at 3s | 5s | 8s | any |\n|---|---|---|---|---|---|")
+    for name, scenes in sources.items():
+        speeds, points = true_stages(scenes, args.agent_type)
+        o = outside(speeds, points, cfg)
+        print(f"| {name} | {len(speeds)} | {o['3s']:.3f} | {o['5s']:.3f} | {o['8s']:.3f} | {o['any']:.3f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -7,12 +7,17 @@ speed, longitudinal acceleration and yaw rate (centred differences over +-0.2 s)
 heading error to the nearest same-direction lane centreline (vehicles), the share of futures that turn
 (> 30 deg) over 8 s (Waymo) / 6 s (AV2), the lateral spread of final positions in the target frame for
 vehicles at 4-15 m/s (futures given similar histories), and map statistics (lane segment length, lane
-width, junction lanes per km of lane). Writes realism.md (quantile table) and realism.png (histograms).
+width, junction lanes per km of lane). Travel: for every vehicle valid now and at the horizon (parked ones too),
+the straight-line distance from its current position to its position 3, 5 and 8 s later, median per bin of its
+current speed (AV2 scenes hold 6 s of future: 3 s and 5 s only). Real: every scene of the four real sets
+(densetnt.realdata). Writes realism.md (tables), realism.json (the same numbers), realism.png (histograms) and
+travel.png (median travel per speed bin and horizon).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from collections import defaultdict
@@ -27,22 +32,23 @@ ROOT = Path(__file__).resolve().parents[1]
 HALF_WINDOW = 2  # steps each side for finite differences (0.2 s at 10 Hz)
 CHECKED = ("speed_mps", "accel_mps2", "yaw_rate_radps", "lane_offset_m")
 TYPES = ("vehicle", "pedestrian", "cyclist")
+REAL_SOURCES = {"waymo": ("waymo",), "waymo_gd": ("waymo_gd_tune", "waymo_gd_report"), "av2": ("av2",)}
+SPEED_BINS_MPS = (0.0, 1.0, 5.0, 10.0, np.inf)  # current-speed bins of the travel table: [lo, hi)
+TRAVEL_HORIZONS_S = (3.0, 5.0, 8.0)
+TRAVEL_TOLERANCE = 0.15  # synthetic median within 15 % of the real one
+TRAVEL_MIN_TRACKS = 10  # judged only where both sides have this many tracks
 
 
 def real_scenes(data: Path) -> dict[str, list[Scene]]:
-    """Real scenes by source ("waymo", "av2"), read with the project's readers; empty when unavailable."""
-    out: dict[str, list[Scene]] = {"waymo": [], "av2": []}
+    """Every real scene by source ("waymo": the fixtures, "waymo_gd": both GPUDrive halves, "av2"), read with
+    densetnt.realdata's named sets; empty lists when the data or the readers are unavailable."""
     try:
-        from densetnt.readers import av2, waymo
+        from densetnt.realdata import read_real_set
+
+        return {src: [s for name in sets for s in read_real_set(name, data)] for src, sets in REAL_SOURCES.items()}
     except ImportError as e:  # readers not installed
         print(f"readers unavailable ({e}); synthetic statistics only", file=sys.stderr)
-        return out
-    for name, mod, sub in (("waymo", waymo, ["waymo"]), ("av2", av2, ["av2", "av2_sensor"])):
-        for folder in sub:
-            if (data / folder).is_dir():
-                for f in mod.find_inputs([data / folder]):
-                    out[name].extend(mod.read_file(f))
-    return out
+        return {src: [] for src in REAL_SOURCES}
 
 
 def moving_tracks(scene: Scene):
@@ -221,6 +227,90 @@ def histograms(synth: dict, pooled: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def vehicle_travel(scenes: list[Scene]) -> tuple[dict[tuple[int, float], list[float]], np.ndarray]:
+    """Straight-line travel of every vehicle track valid at the current step and at each horizon step.
+
+    Returns ({(bin, horizon_s): travel_m values}, now_per_bin (B,) int: vehicles valid at the current step
+    per bin); bin b holds current speeds (m/s, from the track's velocity) in
+    [SPEED_BINS_MPS[b], SPEED_BINS_MPS[b + 1]). A horizon past a scene's last step is skipped."""
+    travel_m: dict[tuple[int, float], list[float]] = defaultdict(list)
+    now_per_bin = np.zeros(len(SPEED_BINS_MPS) - 1, dtype=np.int64)
+    for sc in scenes:
+        c = sc.current_index
+        for t in sc.tracks:
+            if t.type != "vehicle" or not t.valid[c]:
+                continue
+            speed_mps = float(np.hypot(t.states[c, 3], t.states[c, 4]))
+            b = int(np.searchsorted(SPEED_BINS_MPS, speed_mps, side="right")) - 1
+            now_per_bin[b] += 1
+            for h_s in TRAVEL_HORIZONS_S:
+                end = c + int(round(h_s / sc.dt_s))
+                if end < sc.num_steps and t.valid[end]:
+                    travel_m[(b, h_s)].append(float(np.hypot(*(t.states[end, :2] - t.states[c, :2]))))
+    return travel_m, now_per_bin
+
+
+def travel_rows(real: list[Scene], synth: list[Scene]) -> list[dict]:
+    """One row per speed bin and horizon: counts, medians (m), ratio and the 15 % check."""
+    (rt, rn), (st, sn) = vehicle_travel(real), vehicle_travel(synth)
+    rows = []
+    for b in range(len(SPEED_BINS_MPS) - 1):
+        lo, hi = SPEED_BINS_MPS[b], SPEED_BINS_MPS[b + 1]
+        for h_s in TRAVEL_HORIZONS_S:
+            r, s = rt.get((b, h_s), []), st.get((b, h_s), [])
+            rm = float(np.median(r)) if r else None
+            sm = float(np.median(s)) if s else None
+            ratio = sm / rm if rm and sm is not None else None
+            judged = len(r) >= TRAVEL_MIN_TRACKS and len(s) >= TRAVEL_MIN_TRACKS and ratio is not None
+            rows.append({"bin": f"{lo:g}-{hi:g} m/s" if np.isfinite(hi) else f">= {lo:g} m/s", "horizon_s": h_s,
+                         "real_share": float(rn[b] / max(rn.sum(), 1)), "synth_share": float(sn[b] / max(sn.sum(), 1)),
+                         "real_n": len(r), "real_median_m": rm, "synth_n": len(s), "synth_median_m": sm,
+                         "ratio": ratio, "within": (abs(ratio - 1.0) <= TRAVEL_TOLERANCE) if judged else None})
+    return rows
+
+
+def travel_table(rows: list[dict]) -> str:
+    def f(x, fmt):
+        return "-" if x is None else format(x, fmt)
+
+    lines = ["| current speed | horizon | real share | synthetic share | real n | real median m | synthetic n | "
+             "synthetic median m | ratio synthetic/real | within 15 % |", "|" + "---|" * 10]
+    for r in rows:
+        within = "" if r["within"] is None else ("yes" if r["within"] else "NO")
+        if r["ratio"] is None and min(r["real_n"], r["synth_n"]) >= TRAVEL_MIN_TRACKS:
+            within = "n/a (real median 0)"
+        lines.append(f"| {r['bin']} | {r['horizon_s']:g} s | {r['real_share']:.2f} | {r['synth_share']:.2f} | "
+                     f"{r['real_n']} | {f(r['real_median_m'], '.1f')} | {r['synth_n']} | "
+                     f"{f(r['synth_median_m'], '.1f')} | {f(r['ratio'], '.2f')} | {within} |")
+    return "\n".join(lines)
+
+
+def travel_plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    bins = list(dict.fromkeys(r["bin"] for r in rows))
+    fig, axes = plt.subplots(1, len(bins), figsize=(4 * len(bins), 3.8))
+    for ax, name in zip(np.atleast_1d(axes), bins):
+        mine = [r for r in rows if r["bin"] == name]
+        x = np.arange(len(mine))
+        for dx, key, n, label, color in ((-0.2, "real_median_m", "real_n", "real", "tab:orange"),
+                                         (0.2, "synth_median_m", "synth_n", "synthetic", "tab:blue")):
+            ax.bar(x + dx, [r[key] or 0.0 for r in mine], 0.4, label=label, color=color)
+            for xi, r in zip(x, mine):
+                ax.annotate(f"n={r[n]}", (xi + dx, r[key] or 0.0), xytext=(0, 2), textcoords="offset points",
+                            ha="center", fontsize=6)
+        ax.set_xticks(x, [f"{r['horizon_s']:g} s" for r in mine])
+        ax.set_title(f"vehicles now at {name}", fontsize=9)
+        ax.set_ylabel("median travel (m)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-n", type=int, default=200, help="number of synthetic scenes")
@@ -236,20 +326,43 @@ def main(argv: list[str] | None = None) -> int:
     real = real_scenes(args.data)
     synth = collect(synth_scenes)
     per_source = {name: collect(sc) for name, sc in real.items() if sc}
-    pooled = collect([s for sc in real.values() for s in sc])
+    all_real = [s for sc in real.values() for s in sc]
+    pooled = collect(all_real)
     text = table(synth, per_source, pooled)
+    rows = travel_rows(all_real, synth_scenes)
     counts = ", ".join(f"{name}: {len(sc)}" for name, sc in real.items())
     header = (f"# Realism: synthetic vs real scenes\n\nsynthetic: {args.n} scenes (seed {args.seed}, "
               f"{rate:.1f} scenes/s generated on one core); real: {counts}\n\n")
+    travel_text = ("## Vehicle travel by current speed\n\nMedian straight-line distance (m) from the current "
+                   "position to the position at the horizon, every vehicle track valid at both steps (parked ones "
+                   "too); share: of the vehicles valid now, the share in each bin. Judged where both sides have >= "
+                   f"{TRAVEL_MIN_TRACKS} tracks and the real median is not 0 (most real vehicles below 1 m/s are "
+                   "parked, their recorded positions constant, so no ratio exists there).\n\n" + travel_table(rows))
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "realism.md").write_text(header + text + "\n")
+    (args.out / "realism.md").write_text(header + text + "\n\n" + travel_text + "\n")
+    report = {"synthetic": {"scenes": args.n, "seed": args.seed}, "real": {n: len(sc) for n, sc in real.items()},
+              "quantiles": _quantile_rows(synth, per_source, pooled), "travel": rows}
+    (args.out / "realism.json").write_text(json.dumps(report, indent=1) + "\n")
     histograms(synth, pooled, args.out / "realism.png")
+    travel_plot(rows, args.out / "travel.png")
     if args.scenes_png:
         from densetnt.synth.preview import save_grid
 
         save_grid(synth_scenes[:6], args.out / "scenes.png")
-    print(header + text)
+    print(header + text + "\n\n" + travel_text)
     return 0
+
+
+def _quantile_rows(synth: dict, per_source: dict[str, dict], pooled: dict) -> list[dict]:
+    """The quantile table's numbers: p10 / p50 / p90 (or the mean of a share) per statistic and side."""
+    out = []
+    for key in sorted(set(synth) | set(pooled), key=lambda k: (k[1], k[0])):
+        sides = {"synthetic": synth, **per_source, "real": pooled}
+        share = key[0].startswith("turn_share") or key[0] in ("off_lane_share", "junction_lane_share")
+        out.append({"statistic": key[0], "type": key[1], **{
+            name: (float(np.mean(d[key])) if d.get(key) else None) if share else quantiles(d.get(key, []))
+            for name, d in sides.items()}})
+    return out
 
 
 if __name__ == "__main__":

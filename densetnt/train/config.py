@@ -20,6 +20,7 @@ from densetnt_rt.goals import GoalConfig
 from densetnt_rt.vectorise import VectoriserConfig
 
 from densetnt.model.config import ModelConfig
+from densetnt.train.augment import AugmentConfig
 from densetnt.train.typed import build
 
 AGENT_TYPES = ("vehicle", "pedestrian", "cyclist")
@@ -35,7 +36,7 @@ class DataConfig:
     goals.mode = "sparse" trains the TNT baseline (lane anchors) with the same model.
     ``train_max_goals`` > 0 scores at most that many candidates per training target (a sampled softmax: the
     candidates nearest the true goals, their closest neighbours and a fixed random rest); validation and
-    deployment always score every candidate."""
+    deployment always score every candidate. ``augment``: training-time map augmentation (AugmentConfig)."""
 
     agent_type: str = "vehicle"
     source: Literal["files", "synth"] = "files"
@@ -50,6 +51,7 @@ class DataConfig:
     train_max_goals: int = 0
     vectoriser: VectoriserConfig = field(default_factory=VectoriserConfig)
     goals: GoalConfig = field(default_factory=GoalConfig)
+    augment: AugmentConfig = field(default_factory=AugmentConfig)
 
     def __post_init__(self) -> None:
         if self.agent_type not in AGENT_TYPES:
@@ -62,7 +64,7 @@ class DataConfig:
     def cache_key(self, model: ModelConfig) -> str:
         """Hash of everything that changes a cached sample (16 hex digits)."""
         doc = {"version": CACHE_VERSION, "agent_type": self.agent_type, "vectoriser": self.vectoriser.to_dict(),
-               "goals": self.goals.to_dict(), "future_steps": model.future_steps, "dt_s": model.dt_s,
+               "goals": self.goals.to_dict(), "augment": self.augment.to_dict(), "future_steps": model.future_steps, "dt_s": model.dt_s,
                "horizons_s": list(model.horizons_s)}
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -96,7 +98,8 @@ class TrainConfig:
     each rank runs it in chunks of ``micro_batch_size`` targets with gradient accumulation (0: no chunking),
     which bounds memory without changing the recipe. ``max_val_scenes`` validation scenes are also decoded by
     the runtime pipeline each epoch (0: teacher-forced validation only); ``decode`` holds DecodeConfig
-    overrides for that."""
+    overrides for that. ``init_weights``: a checkpoint (``.pt``) or a bundle's ``weights.npz`` whose weights
+    start the run (fine-tuning; the optimiser starts fresh); ignored on ``--resume``."""
 
     model: ModelConfig = field(default_factory=ModelConfig)
     data: DataConfig = field(default_factory=DataConfig)
@@ -112,6 +115,7 @@ class TrainConfig:
     max_val_scenes: int = 32
     decode: dict[str, Any] = field(default_factory=dict)
     tensorboard: bool = False
+    init_weights: str | None = None
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1 or self.log_every_steps < 1:

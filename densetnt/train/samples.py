@@ -21,6 +21,7 @@ from densetnt_rt.vectorise import prepare_scene, vectorise_targets
 from densetnt_rt.vectorise.frame import TargetFrame
 
 from densetnt.model.config import ModelConfig
+from densetnt.train.augment import augment_scene
 from densetnt.train.config import DataConfig
 
 
@@ -85,6 +86,7 @@ def scene_samples(scene: Scene, data: DataConfig, model: ModelConfig) -> dict[st
     out = {"target_ids": np.array(tids, dtype=np.str_), "scene_id": np.array(scene.scenario_id, dtype=np.str_)}
     if not tids:
         return out
+    scene = augment_scene(scene, data.augment, tids)
     prepared = prepare_scene(scene.observed(), data.vectoriser)
     vb = vectorise_targets(prepared, tids)
     gb = sample_goals(prepared, tids, data.goals)

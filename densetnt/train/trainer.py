@@ -8,6 +8,7 @@ import contextlib
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 from torch.utils.data import DistributedSampler
 
@@ -34,6 +35,15 @@ def make_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Opti
     return torch.optim.Adam(model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
 
 
+def initial_state(path: str | Path) -> dict[str, torch.Tensor]:
+    """The model state dict of a checkpoint (``.pt``) or of a bundle's ``weights.npz``."""
+    path = Path(path)
+    if path.suffix == ".npz":
+        with np.load(path) as z:
+            return {k: torch.from_numpy(z[k].copy()) for k in z.files}
+    return load_checkpoint(path)["model"]
+
+
 class Trainer:
     def __init__(self, cfg: TrainConfig, info: DistInfo, resume: bool = False) -> None:
         self.cfg, self.info, self.out = cfg, info, Path(cfg.out_dir)
@@ -45,6 +55,8 @@ class Trainer:
         self.epoch, self.step, self.best = 0, 0, float("inf")
         if resume:
             self._resume()
+        elif cfg.init_weights:
+            self.model.load_state_dict(initial_state(cfg.init_weights))
         self.net = wrap_model(self.model, info)
         self.train_set, self.val_set = build_datasets(cfg, info)
         self.micro, self.accum = cfg.per_rank_batch(info.world_size)

@@ -20,6 +20,12 @@ class GoalConfig:
     sparse (TNT): points on lane centrelines every ``sparse_spacing_m``.
     A target with no candidate in its submap gets the fallback: grid points within ``fallback_radius_m`` of its
     constant-velocity path over ``fallback_horizon_s``.
+    Kinematic envelope (``envelope_horizon_s`` > 0, dense mode): whatever the map holds, every cell of
+    the ``envelope_spacing_m`` grid (a multiple of ``spacing_m``) that the target can reach within the horizon
+    along an arc from its current pose with bounded curvature (lateral acceleration ``envelope_lat_accel_mps2``
+    at its current speed, turning radius >= ``envelope_min_turn_radius_m``) and arc length <= v t + a t^2 / 2
+    (``envelope_accel_mps2``), widened by ``envelope_margin_m`` + ``envelope_margin_per_m`` per metre travelled.
+    It covers the futures the map does not hold: map tiles that end, parking lots, lanes the map omits.
     """
 
     mode: Literal["dense", "sparse"] = "dense"
@@ -30,12 +36,26 @@ class GoalConfig:
     free_space_radius_m: float = 0.0
     fallback_radius_m: float = 15.0
     fallback_horizon_s: float = 8.0
+    envelope_horizon_s: float = 0.0
+    envelope_spacing_m: float = 2.0
+    envelope_accel_mps2: float = 2.0
+    envelope_lat_accel_mps2: float = 2.5
+    envelope_min_turn_radius_m: float = 5.0
+    envelope_margin_m: float = 1.0
+    envelope_margin_per_m: float = 0.03
 
     def __post_init__(self) -> None:
         if self.mode not in ("dense", "sparse"):
             raise ConfigError(f"goals: mode must be 'dense' or 'sparse', got {self.mode!r}")
         if self.spacing_m <= 0 or self.sparse_spacing_m <= 0 or self.fallback_radius_m <= 0:
             raise ConfigError("goals: spacings and fallback_radius_m must be positive")
+        if self.envelope_horizon_s > 0:
+            ratio = self.envelope_spacing_m / self.spacing_m
+            if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+                raise ConfigError("goals: envelope_spacing_m must be a whole multiple of spacing_m")
+            if min(self.envelope_lat_accel_mps2, self.envelope_min_turn_radius_m) <= 0 or min(
+                    self.envelope_accel_mps2, self.envelope_margin_m, self.envelope_margin_per_m) < 0:
+                raise ConfigError("goals: envelope accelerations, turn radius and margins must be positive")
 
     @classmethod
     def for_agent_type(cls, agent_type: str, **overrides: Any) -> "GoalConfig":

@@ -12,7 +12,8 @@ from densetnt_rt.goals.grid import grid_in_disk, grid_in_polygon, grid_near_segm
 from densetnt_rt.scene.model import VX
 from densetnt_rt.vectorise.frame import TargetFrame
 from densetnt_rt.vectorise.prepared import PreparedScene
-from densetnt_rt.vectorise.vectoriser import in_submap, target_frame
+from densetnt_rt.goals.envelope import envelope_cells
+from densetnt_rt.vectorise.vectoriser import in_submap, submap_distance_m, target_frame
 
 
 MAX_HALF_WIDTH_M = 10.0  # wider "lanes" are map errors; the vectoriser's region margin covers this reach
@@ -54,21 +55,20 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
 
 def _target_candidates(prepared: PreparedScene, target_id: str, frame: TargetFrame,
                        config: GoalConfig) -> tuple[np.ndarray, bool]:
-    """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's and the free-space
-    disk's cells deduplicated and clipped in one pass; the fallback's and the disk's when the map has none."""
+    """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's, the free-space
+    disk's and the kinematic envelope's cells deduplicated and clipped in one pass; the fallback's, the disk's
+    and the envelope's when the map has none."""
     s = config.spacing_m
-    disk = _free_space_cells(config)
+    free = [_free_space_cells(config), _envelope_cells(prepared, target_id, frame, config)]
     if config.mode == "sparse":
         pts = _sparse(prepared, frame, config)
         if len(pts):
             return pts, False
     else:
         map_cells = _dense_cells(prepared, frame, config)
-        pts = _finish([*map_cells, disk], s, prepared)
-        # all of pts may be the disk's: only then is it worth asking whether the map gave anything at all
-        if len(pts) > in_submap(disk * s, prepared.config).sum() or len(_finish(map_cells, s, prepared)):
-            return pts, False
-    pts = _finish([_fallback_cells(prepared, target_id, frame, config), disk], s, prepared)
+        if len(_finish(map_cells, s, prepared, frame)):
+            return _finish([*map_cells, *free], s, prepared, frame), False
+    pts = _finish([_fallback_cells(prepared, target_id, frame, config), *free], s, prepared, frame)
     return (pts if len(pts) else np.zeros((1, 2), dtype=np.float32)), True
 
 
@@ -77,7 +77,7 @@ def sample_target_goals(prepared: PreparedScene, frame: TargetFrame, config: Goa
     free-space disk; may be empty (the target then takes the fallback)."""
     if config.mode == "sparse":
         return _sparse(prepared, frame, config)
-    return _finish(_dense_cells(prepared, frame, config), config.spacing_m, prepared)
+    return _finish(_dense_cells(prepared, frame, config), config.spacing_m, prepared, frame)
 
 
 def _free_space_cells(config: GoalConfig) -> np.ndarray:
@@ -88,11 +88,20 @@ def _free_space_cells(config: GoalConfig) -> np.ndarray:
     return grid_in_disk(np.zeros(2), config.free_space_radius_m, config.spacing_m)
 
 
+def _envelope_cells(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
+    """(N, 2) int64 cells of the target's kinematic envelope (none when ``envelope_horizon_s`` is 0 or in sparse
+    mode)."""
+    if config.mode != "dense" or config.envelope_horizon_s <= 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    i = prepared.agent_ids.index(target_id)
+    speed_mps = float(np.hypot(*prepared.hist[i, -1, VX : VX + 2]))
+    return envelope_cells(speed_mps, config)
+
+
 def _dense_cells(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> list[np.ndarray]:
     """(N_i, 2) int64 grid cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks."""
     vcfg, s = prepared.config, config.spacing_m
     margin = s * np.sqrt(2.0) / 2.0
-    centre = np.array([0.0, vcfg.center_ahead_m])
     cells = []
     if len(prepared.lane_points):
         pts = frame.to_local(prepared.lane_points)
@@ -101,7 +110,7 @@ def _dense_cells(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig
         a, b = pts[:-1][same], pts[1:][same]
         half_width = np.minimum(0.5 * prepared.lane_width_m[owner[:-1][same]], MAX_HALF_WIDTH_M)
         reach = half_width + margin
-        near = np.linalg.norm(0.5 * (a + b) - centre, axis=1) <= vcfg.radius_m + reach + s
+        near = submap_distance_m(0.5 * (a + b), vcfg, frame.submap_extra_m) <= vcfg.radius_m + reach + s
         cells.append(grid_near_segments(a[near], b[near], reach[near], s))
     polygons = []
     if config.include_driveways:
@@ -110,7 +119,7 @@ def _dense_cells(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig
         polygons += [p.points for p in prepared.scene.map.crosswalks]
     for poly in polygons:
         local = frame.to_local(poly)
-        if np.linalg.norm(local - centre, axis=1).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
+        if submap_distance_m(local, vcfg, frame.submap_extra_m).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
             cells.append(grid_in_polygon(local, s))
     return cells
 
@@ -121,7 +130,7 @@ def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> 
         return np.zeros((0, 2), dtype=np.float32)
     step = max(1, int(round(config.sparse_spacing_m / prepared.config.point_spacing_m)))
     pts = frame.to_local(prepared.lane_points[prepared.lane_k % step == 0])
-    pts = pts[in_submap(pts, prepared.config)]
+    pts = pts[in_submap(pts, prepared.config, frame.submap_extra_m)]
     q = np.round(pts / 0.1).astype(np.int64)  # dedupe anchors of overlapping lanes at 10 cm
     _, keep = np.unique(q, axis=0, return_index=True)
     return pts[np.sort(keep)].astype(np.float32)
@@ -129,7 +138,7 @@ def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> 
 
 def fallback_goals(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
     """(G, 2) float32 grid points within ``fallback_radius_m`` of the constant-velocity path (never empty)."""
-    out = _finish([_fallback_cells(prepared, target_id, frame, config)], config.spacing_m, prepared)
+    out = _finish([_fallback_cells(prepared, target_id, frame, config)], config.spacing_m, prepared, frame)
     return out if len(out) else np.zeros((1, 2), dtype=np.float32)
 
 
@@ -142,8 +151,9 @@ def _fallback_cells(prepared: PreparedScene, target_id: str, frame: TargetFrame,
     return grid_near_segments(np.zeros((1, 2)), end[None], np.array([config.fallback_radius_m]), config.spacing_m)
 
 
-def _finish(cells: list[np.ndarray], spacing_m: float, prepared: PreparedScene) -> np.ndarray:
+def _finish(cells: list[np.ndarray], spacing_m: float, prepared: PreparedScene, frame: TargetFrame) -> np.ndarray:
+    """(G, 2) float32 local points of the unique ``cells`` inside the target's submap."""
     if not cells:
         return np.zeros((0, 2), dtype=np.float32)
     pts = unique_cells(np.concatenate(cells)) * spacing_m
-    return pts[in_submap(pts, prepared.config)].astype(np.float32)
+    return pts[in_submap(pts, prepared.config, frame.submap_extra_m)].astype(np.float32)

@@ -16,6 +16,11 @@ class VectoriserConfig:
     (0, 30 m)). Lanes and other map polylines are resampled every ``point_spacing_m`` and cut into segments of
     ``points_per_segment`` points that share their end points, so a segment has ``points_per_segment - 1``
     vectors. Agents keep their last ``history_steps`` observed states.
+
+    With ``submap_horizon_s`` > 0 the circle is stretched forward, by target speed, into a capsule (the points
+    within ``radius_m`` of the segment from (0, ``center_ahead_m``) to (0, ``center_ahead_m`` + extra)) whose
+    front edge lies ``speed * submap_horizon_s * submap_speed_factor + submap_margin_m`` ahead, so that a fast
+    car's endpoint is inside (a 30 m/s car covers 240 m in 8 s; the circle reaches 110 m). 0 keeps the circle.
     """
 
     radius_m: float = 80.0
@@ -26,6 +31,9 @@ class VectoriserConfig:
     include_road_edges: bool = True
     include_road_lines: bool = True
     include_crosswalks: bool = True
+    submap_horizon_s: float = 0.0
+    submap_speed_factor: float = 1.2
+    submap_margin_m: float = 20.0
 
     def __post_init__(self) -> None:
         if self.radius_m <= 0 or self.point_spacing_m <= 0:
@@ -34,6 +42,15 @@ class VectoriserConfig:
             raise ConfigError("vectoriser: history_steps must be >= 1")
         if self.points_per_segment < 2:
             raise ConfigError("vectoriser: points_per_segment must be >= 2")
+        if self.submap_horizon_s < 0 or self.submap_speed_factor < 0 or self.submap_margin_m < 0:
+            raise ConfigError("vectoriser: submap_horizon_s, submap_speed_factor and submap_margin_m must be >= 0")
+
+    def submap_extra_m(self, speed_mps: float) -> float:
+        """How far (m) the submap's capsule reaches beyond the circle's front for a target at ``speed_mps``."""
+        if self.submap_horizon_s <= 0:
+            return 0.0
+        front_m = speed_mps * self.submap_horizon_s * self.submap_speed_factor + self.submap_margin_m
+        return max(0.0, front_m - (self.center_ahead_m + self.radius_m))
 
     @property
     def max_vectors(self) -> int:

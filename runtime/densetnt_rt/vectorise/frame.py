@@ -9,10 +9,12 @@ import numpy as np
 
 @dataclass(frozen=True)
 class TargetFrame:
-    """origin: (2,) float64 world position; heading_rad: the target's heading in the world frame."""
+    """origin: (2,) float64 world position; heading_rad: the target's heading in the world frame;
+    submap_extra_m: how far this target's submap reaches beyond the circle's front (see VectoriserConfig)."""
 
     origin: np.ndarray
     heading_rad: float
+    submap_extra_m: float = 0.0
 
     @property
     def rotation(self) -> np.ndarray:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt_rt.scene.model import AGENT_TYPES, LANE_TYPES, Scene
+from densetnt_rt.scene.model import AGENT_TYPES, LANE_TYPES, VX, VY, Scene
 from densetnt_rt.vectorise import features as F
 from densetnt_rt.vectorise.config import VectoriserConfig
 from densetnt_rt.vectorise.polylines import cut_segments, resample_polylines
@@ -43,15 +43,16 @@ class PreparedScene:
 
 
 def region_boxes(scene: Scene, target_ids: Sequence[str], config: VectoriserConfig) -> np.ndarray:
-    """(R, 4) float64 world boxes (xmin, ymin, xmax, ymax) around each target's submap circle, grown by
-    ``REGION_MARGIN_M`` so that goal sampling near the circle sees every lane point it needs."""
+    """(R, 4) float64 world boxes (xmin, ymin, xmax, ymax) around each target's submap (circle or capsule),
+    grown by ``REGION_MARGIN_M`` so that goal sampling near its edge sees every lane point it needs."""
     c = scene.current_index
     boxes = []
+    r = config.radius_m + REGION_MARGIN_M
     for tid in target_ids:
-        x, y, heading = scene.track(tid).states[c, :3]
-        cx, cy = x + config.center_ahead_m * np.cos(heading), y + config.center_ahead_m * np.sin(heading)
-        r = config.radius_m + REGION_MARGIN_M
-        boxes.append([cx - r, cy - r, cx + r, cy + r])
+        x, y, heading, vx, vy = scene.track(tid).states[c, [0, 1, 2, VX, VY]]
+        ahead = np.array([config.center_ahead_m, config.center_ahead_m + config.submap_extra_m(np.hypot(vx, vy))])
+        cx, cy = x + ahead * np.cos(heading), y + ahead * np.sin(heading)
+        boxes.append([cx.min() - r, cy.min() - r, cx.max() + r, cy.max() + r])
     return np.array(boxes, dtype=np.float64).reshape(-1, 4)
 
 

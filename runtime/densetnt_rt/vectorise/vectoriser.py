@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from densetnt_rt.scene.model import HEADING, VALID, VX, Scene
+from densetnt_rt.scene.model import HEADING, VALID, VX, VY, Scene
 from densetnt_rt.vectorise import features as F
 from densetnt_rt.vectorise.batch import VectorBatch, stack_rows
 from densetnt_rt.vectorise.config import VectoriserConfig
@@ -30,7 +30,8 @@ def target_frame(prepared: PreparedScene, target_id: str) -> TargetFrame:
     now = prepared.hist[i, -1]
     if now[VALID] < 0.5:
         raise ValueError(f"target {target_id!r} has no valid state at the current step")
-    return TargetFrame(origin=now[:2].copy(), heading_rad=float(now[HEADING]))
+    extra_m = prepared.config.submap_extra_m(float(np.hypot(now[VX], now[VY])))
+    return TargetFrame(origin=now[:2].copy(), heading_rad=float(now[HEADING]), submap_extra_m=extra_m)
 
 
 def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> VectorBatch:
@@ -47,10 +48,19 @@ def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> Vec
     return VectorBatch(vectors, vmask, pmask, np.array(n_agents, dtype=np.int64), tuple(frames), tuple(target_ids))
 
 
-def in_submap(local: np.ndarray, config: VectoriserConfig) -> np.ndarray:
-    """(..., 2) local points -> (...) bool, inside the submap circle."""
-    dx, dy = local[..., 0], local[..., 1] - config.center_ahead_m  # not a sum over a last axis of 2: slow
-    return dx * dx + dy * dy <= config.radius_m**2
+def in_submap(local: np.ndarray, config: VectoriserConfig, extra_m: float = 0.0) -> np.ndarray:
+    """(..., 2) local points -> (...) bool, inside the submap: the circle, stretched ``extra_m`` forward into a
+    capsule (``TargetFrame.submap_extra_m``)."""
+    return submap_distance_m(local, config, extra_m) <= config.radius_m
+
+
+def submap_distance_m(local: np.ndarray, config: VectoriserConfig, extra_m: float = 0.0) -> np.ndarray:
+    """(..., 2) local points -> (...) float64 distance to the submap's axis (the circle's centre, or the
+    capsule's centre segment from (0, center_ahead_m) to (0, center_ahead_m + extra_m))."""
+    y = local[..., 1]
+    dy = y - np.clip(y, config.center_ahead_m, config.center_ahead_m + extra_m)
+    dx = local[..., 0]  # not a sum over a last axis of 2: slow
+    return np.sqrt(dx * dx + dy * dy)
 
 
 def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
@@ -85,7 +95,7 @@ def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
     out[~mask] = 0.0
     last = local[np.arange(a_count), np.where(count > 0, order[np.arange(a_count), count - 1], 0)]
     ti = prepared.agent_ids.index(target_id)
-    keep = (count > 0) & in_submap(last, cfg)
+    keep = (count > 0) & in_submap(last, cfg, frame.submap_extra_m)
     keep[ti] = False
     idx = np.concatenate([[ti], np.flatnonzero(keep)])
     out = out[idx]
@@ -99,7 +109,7 @@ def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
     local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
     # a segment with a point in the submap and at least one real vector (a single real point is padding for
     # every graph: not worth a row)
-    keep = (in_submap(local, cfg) & prepared.seg_mask).any(axis=1) & prepared.seg_mask[:, 1:].any(axis=1)
+    keep = (in_submap(local, cfg, frame.submap_extra_m) & prepared.seg_mask).any(axis=1) & prepared.seg_mask[:, 1:].any(axis=1)
     local, pmask, attr = local[keep], prepared.seg_mask[keep], prepared.seg_attr[keep]
     q = local.shape[1]
     v_dim = cfg.max_vectors

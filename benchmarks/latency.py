@@ -39,9 +39,11 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import ROOT, SHARED  # noqa: E402
+from common import ROOT  # noqa: E402
 from latency_cases import Case, make_cases  # noqa: E402
 from latency_report import render, plot_curve  # noqa: E402
+
+from densetnt.realdata import real_data_root  # noqa: E402
 
 PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
 HOLDOUT_SEED = 100000  # synthetic validation seeds (training uses 0-2999, the accuracy test split 200000 on)
@@ -332,7 +334,7 @@ def main() -> None:
         work = Path(tmp)
         predictors, model, bundle = build_backends(work, args.checkpoint, args.bundle, args.quantize, args.smoke,
                                                     args.sets)
-        cases = make_cases(SHARED, smoke=args.smoke)
+        cases = make_cases(real_data_root(), smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
         rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}
         # backend by backend, onnxruntime first: torch's OpenMP threads spin for a while after each op and

@@ -22,9 +22,9 @@ class Case:
     info: dict
 
 
-def make_cases(shared: Path, smoke: bool = False) -> list[Case]:
+def make_cases(shared: Path | None, smoke: bool = False) -> list[Case]:
     scenes = []
-    if (shared / WAYMO_FIXTURE).is_file() and not smoke:
+    if shared is not None and (shared / WAYMO_FIXTURE).is_file() and not smoke:
         from densetnt.readers.waymo import read_file
 
         scenes.append(("waymo fixture", next(iter(read_file(shared / WAYMO_FIXTURE)))))

@@ -23,13 +23,14 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, real_scenes, synth_test_scenes, table
+from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, synth_test_scenes, table
 from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.pipeline import DecodeConfig
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.progress import Progress
 from densetnt_rt.scene import Scene
 
+from densetnt.realdata import read_real_set
 from densetnt.train.evaluation import evaluate_predictor, torch_predictor
 from densetnt.train.recipes import recipe_args
 from densetnt.train.samples import training_targets
@@ -116,7 +117,7 @@ def main() -> None:
     result = {"args": {k: str(v) for k, v in vars(args).items()}, "train_seconds": train_s,
               "synthetic": evaluate(predictors, focal(test, args.agent_type, args.targets_per_scene),
                                     args.agent_type, "synthetic")}
-    _, waymo = real_scenes()
+    waymo = read_real_set("waymo")
     if waymo:
         result["waymo"] = evaluate(predictors, waymo, args.agent_type, "waymo")
     args.out.mkdir(parents=True, exist_ok=True)

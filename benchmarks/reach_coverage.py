@@ -72,9 +72,9 @@ def main() -> None:
     cfg = dataclasses.replace(cfg, **{k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.sets)})
     sources = {str(d): [load_scene(f) for f in sorted(d.glob("*.json*"))] for d in args.data}
     if args.real:
-        from common import real_scenes
+        from densetnt.realdata import read_real_set
 
-        sources["real Waymo"] = real_scenes()[1]
+        sources["real Waymo"] = read_real_set("waymo")
     print(f"reach {cfg.reach_m} m + {cfg.reach_speed_factor} v dt + {cfg.reach_accel_mps2} / 2 dt^2 "
           f"({args.agent_type})\n\n| scenes | targets | outside at 3s | 5s | 8s | any |\n|---|---|---|---|---|---|")
     for name, scenes in sources.items():

@@ -12,6 +12,7 @@ from densetnt_rt.metrics.argoverse import (
     batch_argoverse_metrics,
     top_k_modes,
 )
+from densetnt_rt.metrics.coverage import COVERAGE_RADII_M, goal_coverage, nearest_candidate_distance_m
 from densetnt_rt.metrics.displacement import (
     batch_min_ade_fde_av1,
     batch_min_ade_fde_av2,
@@ -31,6 +32,7 @@ from densetnt_rt.metrics.overlap import (
     most_likely_overlap,
     trajectory_headings,
 )
+from densetnt_rt.metrics.smoothness import endpoint_spread_m, rms_jerk_mps3
 from densetnt_rt.metrics.trajectory_type import TrajectoryType, classify_trajectory
 from densetnt_rt.metrics.waymo import WaymoSampleResult, evaluate_waymo_sample
 from densetnt_rt.metrics.waymo_map import MapAccumulator, average_precision, sample_outcomes
@@ -46,6 +48,7 @@ from densetnt_rt.metrics.waymo_miss import (
 )
 
 __all__ = [
+    "COVERAGE_RADII_M",
     "OVERALL",
     "WAYMO_MISS_THRESHOLDS",
     "AgentBoxes",
@@ -68,8 +71,10 @@ __all__ = [
     "boxes_overlap",
     "classify_trajectory",
     "displacement_errors",
+    "endpoint_spread_m",
     "evaluate_waymo_sample",
     "finite_mean",
+    "goal_coverage",
     "has_overlap",
     "horizon_step",
     "lateral_longitudinal",
@@ -78,6 +83,8 @@ __all__ = [
     "min_ade_fde_av2",
     "mode_matches",
     "most_likely_overlap",
+    "nearest_candidate_distance_m",
+    "rms_jerk_mps3",
     "sample_outcomes",
     "speed_scale",
     "trajectory_headings",

@@ -87,15 +87,3 @@ def with_moving_targets(scene, future_steps: int, min_travel_m: float = 2.0):
             targets.append(t.id)
     return replace(scene, targets=tuple(targets))
 
-
-def write_tune_scenes(out_dir: Path, future_steps: int = 80, root: Path | None = None) -> int:
-    """Write the tune half's scenes, every moving track a target, as scene files; returns how many targets."""
-    from densetnt_rt.scene.io import save_scene
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    count = 0
-    for scene in read_real_set(TUNE_SET, root):
-        scene = with_moving_targets(scene, future_steps)
-        count += len(scene.targets)
-        save_scene(scene, out_dir / f"{scene.scenario_id}.json.gz")
-    return count

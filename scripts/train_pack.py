@@ -1,6 +1,7 @@
 """Train, export and install the default model pack (one bundle per agent type) in one command.
 
     python scripts/train_pack.py [--scenes 3000,1500,1500] [--epochs 3,3,3] [--out runs/pack] [--goals sparse]
+                                 [--init-from PACK] [--real-repeat 4]
 
 Steps, each with its own progress bar: generate synthetic train/validation scenes with the project's generator
 (`densetnt synth --target-type T`: every scene of type T's set holds a target of that type, so the rarer
@@ -11,6 +12,11 @@ baseline pack (lane anchors) with the same data and recipe and does not install 
 --sparse compares the two).
 
 Seeds: training scenes from 0, validation from 100000; the benchmarks' test split starts at 200000.
+
+Real scenes (densetnt.realdata): when present, the tune half of waymo_gd (every moving track a target) joins each
+type's training set, ``--real-repeat`` times (oversampled: it is ~200 vehicle targets against ~12,000
+synthetic ones); the report half, the Waymo fixtures and Argoverse 2 are never trained on. ``--init-from PACK``
+starts each type from that pack's bundle weights (weights.npz) instead of random weights.
 
 The CPU-scaled recipe (densetnt/train/recipes.py, shared with benchmarks/learning.py) keeps the paper's
 optimiser and shrinks the model and the candidates scored per training target so that a pack trains in well
@@ -26,10 +32,10 @@ import sys
 import time
 from pathlib import Path
 
+from densetnt.realdata import real_data_root, with_moving_targets, read_real_set, TUNE_SET
 from densetnt.train.recipes import recipe_args
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "data"
 PACK = ROOT / "runtime" / "densetnt_rt" / "models" / "default"
 TYPES = ("vehicle", "pedestrian", "cyclist")
 
@@ -49,6 +55,25 @@ def per_type(value: str) -> dict[str, int]:
     return dict(zip(TYPES, parts))
 
 
+def write_real_tune(data: Path, repeat: int) -> None:
+    """The real tune half (every moving track a target) as scene files in ``data/TYPE/train/real/``, ``repeat``
+    copies each (the copies differ only in their file name)."""
+    from dataclasses import replace
+
+    from densetnt_rt.scene.io import save_scene
+
+    scenes = [with_moving_targets(s, future_steps=80) for s in read_real_set(TUNE_SET)]
+    for agent in TYPES:
+        folder = data / agent / "train" / "real"
+        folder.mkdir(parents=True, exist_ok=True)
+        for scene in scenes:
+            if not any(scene.track(t).type == agent for t in scene.targets):
+                continue
+            for r in range(repeat):
+                save_scene(replace(scene, scenario_id=f"{scene.scenario_id}-r{r}"), folder / f"{scene.scenario_id}-r{r}.json.gz")
+    print(f"real tune half: {len(scenes)} scenes x {repeat} into {data}/TYPE/train/real", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenes", default="3000,1500,1500", help="synthetic training scenes per type (vehicle, "
@@ -61,6 +86,9 @@ def main() -> None:
     ap.add_argument("--no-install", action="store_true", help="do not copy the bundles into the runtime")
     ap.add_argument("--goals", choices=("dense", "sparse"), default="dense",
                     help="sparse: the TNT baseline pack (never installed)")
+    ap.add_argument("--init-from", type=Path, default=None, help="pack whose bundle weights start each type")
+    ap.add_argument("--real-repeat", type=int, default=4, help="copies of the real tune half in each training set "
+                    "(0: synthetic only)")
     args = ap.parse_args()
     sets = [f"optim.lr_step_epochs={args.lr_step_epochs}", f"data.goals.mode={args.goals}"]
     start = time.perf_counter()
@@ -74,17 +102,21 @@ def main() -> None:
             run(synth + ["-n", str(scenes[agent]), "--seed", "0", "-o", str(data / agent / "train")])
             run(synth + ["-n", str(args.val_scenes), "--seed", "100000", "-o", str(data / agent / "val")])
     parity = [str(data / "vehicle" / "val")]
-    if SHARED.is_dir():  # real recorded scenes also check onnxruntime against torch (never trained on)
+    shared = real_data_root()
+    if shared is not None:  # real recorded scenes also check onnxruntime against torch (never trained on)
         real = args.out / "real"
-        run(exe + ["convert", "--from", "waymo", str(SHARED / "waymo"), "-o", str(real)])
-        run(exe + ["convert", "--from", "av2", str(SHARED / "av2"), "-o", str(real)])
+        run(exe + ["convert", "--from", "waymo", str(shared / "waymo"), "-o", str(real)])
+        run(exe + ["convert", "--from", "av2", str(shared / "av2"), "-o", str(real)])
         parity.insert(0, str(real))
+        if args.real_repeat > 0:
+            write_real_tune(data, args.real_repeat)
     bundles = []
     for agent in TYPES:
         run_dir = args.out / agent
+        init = ["--set", f"init_weights={args.init_from / agent / 'weights.npz'}"] if args.init_from else []
         run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / agent / "train"),
                    "--val-dir", str(data / agent / "val"), "--cache-dir", str(args.out / "cache"), "-o", str(run_dir),
-                   "--epochs", str(epochs[agent]), *recipe_args(sets)])
+                   "--epochs", str(epochs[agent]), *recipe_args(sets), *init])
         bundle = args.out / "bundles" / agent
         run(exe + ["export", str(run_dir / "best.pt"), "-o", str(bundle), "--force", "--max-scenes", "6",
                    *[a for s in parity for a in ("--scenes", s)]])

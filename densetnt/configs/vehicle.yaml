@@ -14,8 +14,17 @@ data:
   source: files
   num_workers: 2
   # goal candidates: every key not given here takes GoalConfig.for_agent_type("vehicle")
+  # real roads (issue 17): the submap reaches the 8 s endpoint of a fast target (capsule), goal candidates
+  # include the kinematic envelope (futures the map does not hold), and training drops map attributes (30 %
+  # of scenes) and the map around a target's future (15 %) as other map sources and real map tiles do
+  vectoriser:
+    submap_horizon_s: 8.0
   goals:
     mode: dense
+    envelope_horizon_s: 8.0
+  augment:
+    map_attribute_dropout: 0.3
+    map_element_dropout: 0.15
 optim:
   lr: 0.001
   lr_step_epochs: 5

@@ -79,14 +79,13 @@ def strip_map_attributes(scene: Scene) -> Scene:
 
 
 def drop_map_near(scene: Scene, points: np.ndarray, radius_m: float) -> Scene:
-    """Without the lanes, road lines and road edges that have a vertex within ``radius_m`` of any of
-    ``points`` ((N, 2) float64 world)."""
+    """Without the lanes, road lines and road edges that pass within ``radius_m`` of any of ``points``
+    ((N, 2) float64 world)."""
     if len(points) == 0:
         return scene
 
     def far(xy: np.ndarray) -> bool:
-        d2 = ((xy[:, None, :] - points[None, :, :]) ** 2).sum(-1)
-        return bool(d2.min() > radius_m * radius_m)
+        return bool(_distance_to_polyline_m(points, xy).min() > radius_m)
 
     m = scene.map
     lanes = tuple(l for l in m.lanes if far(l.centerline))
@@ -95,6 +94,17 @@ def drop_map_near(scene: Scene, points: np.ndarray, radius_m: float) -> Scene:
     new_map = replace(m, lanes=lanes, road_lines=tuple(p for p in m.road_lines if far(p.points)),
                       road_edges=tuple(p for p in m.road_edges if far(p.points)))
     return replace(scene, map=new_map, signals=signals)
+
+
+def _distance_to_polyline_m(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """(N,) distance of each of ``points`` ((N, 2)) to the segments of ``polyline`` ((P, 2), P >= 1)."""
+    a, b = polyline[:-1], polyline[1:]
+    if len(a) == 0:
+        return np.linalg.norm(points - polyline[0], axis=1)
+    ab = b - a  # (S, 2)
+    ap = points[:, None, :] - a[None]  # (N, S, 2)
+    t = np.clip((ap * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(ap - t[..., None] * ab, axis=-1).min(axis=1)
 
 
 def _last_valid_xy(scene: Scene, track_id: str) -> np.ndarray | None:

@@ -24,6 +24,8 @@ class DecodeConfig:
     only the candidates within ``reach_m + reach_speed_factor * v * dt + reach_accel_mps2 / 2 * dt^2`` of the
     stage's start points (the target, then the previous stage's goals; :mod:`~densetnt_rt.pipeline.reach`); 0
     scores every candidate. Without the acceleration term a standing target cannot get past ``reach_m`` in 3 s.
+    ``smooth_degree`` > 0 projects each completed trajectory onto polynomials of that degree in time through the
+    current position and (weighted) its goal set (:mod:`~densetnt_rt.pipeline.smooth`); 0 keeps the completer's.
     The default (5 m + 1.5 v dt) moved no minFDE of the synthetic validation split by more than 0.03 m against
     scoring every candidate, in either direction (1725 vehicle targets: minFDE@8s 4.728 -> 4.704; 279 pedestrian,
     192 cyclist targets), while the Waymo fixture's first target had 23 / 19 / 2.0x fewer candidates scored at
@@ -42,6 +44,7 @@ class DecodeConfig:
     reach_m: float = 5.0
     reach_speed_factor: float = 1.5
     reach_accel_mps2: float = 0.0
+    smooth_degree: int = 0
 
     def __post_init__(self) -> None:
         if self.goals_per_stage < 1 or self.k < 1:
@@ -54,6 +57,8 @@ class DecodeConfig:
             raise ConfigError("decode: refine_radius_m must be >= 0")
         if self.reach_m < 0 or self.reach_speed_factor < 0 or self.reach_accel_mps2 < 0:
             raise ConfigError("decode: reach_m, reach_speed_factor and reach_accel_mps2 must be >= 0")
+        if not 0 <= self.smooth_degree <= 12:
+            raise ConfigError("decode: smooth_degree must be within 0-12 (0: off)")
         if self.goal_score not in ("mass", "point"):
             raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
         object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))

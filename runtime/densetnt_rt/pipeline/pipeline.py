@@ -13,6 +13,7 @@ from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_radius_m, reachable, scatter
+from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
 
@@ -147,6 +148,10 @@ def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, spe
         sets, chosen_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
     with timer.stage("completer"):
         traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
+    if cfg.smooth_degree > 0:
+        steps = traj.shape[2]
+        goal_steps = tuple(int(round(h / h2 * steps)) - 1 for h in horizons_s)
+        traj = smooth_trajectories(traj, sets, goal_steps, cfg.smooth_degree)
     if cfg.snap_final_to_goal:
         traj = traj.copy()
         traj[:, :, -1] = sets[:, :, 2]

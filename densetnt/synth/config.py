@@ -67,25 +67,25 @@ class LateralConfig:
 class DriverConfig:
     """Intelligent-driver-model parameters, sampled per vehicle."""
 
-    accel_mps2: Range = (1.1, 2.2)
-    decel_mps2: Range = (1.3, 2.2)
-    brake_start_mps2: Range = (0.5, 1.15)
+    accel_mps2: Range = (1.4, 2.4)
+    decel_mps2: Range = (1.5, 2.5)
+    brake_start_mps2: Range = (0.8, 1.6)
     headway_s: Range = (1.0, 2.0)
     min_gap_m: Range = (1.5, 3.0)
-    speed_factor: Range = (0.7, 1.0)
-    lat_accel_mps2: Range = (1.6, 3.0)
+    speed_factor: Range = (0.88, 1.15)
+    lat_accel_mps2: Range = (2.0, 3.4)
     accel_noise_mps2: float = 0.25
     max_decel_mps2: float = 7.0
-    stop_wait_s: Range = (0.5, 2.0)
-    p_rolling_stop: float = 0.25
-    gap_time_s: Range = (3.0, 5.5)
+    stop_wait_s: Range = (0.3, 1.2)
+    p_rolling_stop: float = 0.35
+    gap_time_s: Range = (2.5, 4.5)
 
 
 @dataclass(frozen=True)
 class TrafficConfig:
     """Vehicle population and route choice."""
 
-    vehicles_per_lane_km: Range = (8.0, 45.0)
+    vehicles_per_lane_km: Range = (6.0, 32.0)
     max_vehicles: int = 90
     turn_weights: Mapping[str, float] = field(
         default_factory=lambda: {"straight": 0.58, "left": 0.19, "right": 0.2, "uturn": 0.03})
@@ -134,7 +134,7 @@ class ObserveConfig:
     heading_noise_rad: Range = (0.001, 0.006)
     pedestrian_heading_noise_rad: Range = (0.005, 0.02)
     velocity_noise_mps: Range = (0.01, 0.05)
-    range_m: Range = (60.0, 95.0)
+    range_m: Range = (70.0, 110.0)
     p_dropout_per_track: float = 0.12
     dropout_steps: tuple[int, int] = (1, 6)
     p_late_appearance: float = 0.08

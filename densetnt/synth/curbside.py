@@ -46,6 +46,22 @@ def _drivable(curve: np.ndarray) -> bool:
     return bool(np.all(turn <= (seg[1:] + seg[:-1]) / 2 / MIN_RADIUS_M + 1e-9))
 
 
+def _on_ground(curve: np.ndarray, lane, driveways) -> bool:
+    """Whether every point of a (P, 2) curve off ``lane`` (beyond its width plus a parking strip, 2.6 m) lies in
+    a driveway polygon: a car leaving a driveway spot cuts no corner over the curb."""
+    d = np.min(np.hypot(curve[:, None, 0] - lane.centerline[None, :, 0], curve[:, None, 1] - lane.centerline[None, :, 1]),
+               axis=1)
+    off = curve[d - lane.width_m > 2.4]
+    inside = np.zeros(len(off), dtype=bool)
+    for poly in driveways:
+        a, b = poly.points, np.roll(poly.points, -1, axis=0)
+        cross = (a[None, :, 1] > off[:, None, 1]) != (b[None, :, 1] > off[:, None, 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[None, :, 0] + (off[:, None, 1] - a[None, :, 1]) * (b - a)[None, :, 0] / (b - a)[None, :, 1]
+        inside |= (cross & (off[:, None, 0] < x)).sum(axis=1) % 2 == 1
+    return bool(inside.all())
+
+
 def _facing(spot: ParkingSpot, direction: np.ndarray) -> float:
     """The spot's heading or its reverse, whichever points along ``direction`` (2,)."""
     return spot.heading if np.dot(unit(spot.heading), direction) >= 0 else spot.heading + np.pi
@@ -120,7 +136,7 @@ def pull_out(ix: RouteIndex, car: ParkedCar, spot: ParkingSpot, duration_s: floa
     route = build_route(ix, raw, rng, cfg.lateral, 1.0)
     h_start = _facing(spot, route.xy[0] - car.position if spot.in_driveway else t)
     curve = _curve(car.position, h_start, route.xy[0], float(route.heading[0]))
-    if not _drivable(curve):
+    if not _drivable(curve) or (spot.in_driveway and not _on_ground(curve, lane, net.driveways)):
         return None
     spawn = LaneSpawn("vehicle", lane.index, s_join, 0.0, car.length_m, car.width_m)
     return spawn, join_from(route, curve, _off_lane_limit(spot), float(lane.s_cum[k]))

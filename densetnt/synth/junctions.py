@@ -79,10 +79,10 @@ def choose_control(rng: np.random.Generator, arms: list[Arm]) -> str:
     if top == 3:
         p = {"signal": 0.85 if low >= 2 else 0.55, "minor_stop": 0.4, "all_stop": 0.05}
     elif top == 2:
-        p = {"signal": 0.35, "all_stop": 0.35, "minor_stop": 0.3} if low == 2 else \
-            {"signal": 0.15, "all_stop": 0.3, "minor_stop": 0.55}
+        p = {"signal": 0.4, "all_stop": 0.12, "minor_stop": 0.48} if low == 2 else \
+            {"signal": 0.15, "all_stop": 0.1, "minor_stop": 0.75}
     else:
-        p = {"all_stop": 0.5, "minor_stop": 0.2, "none": 0.3}
+        p = {"all_stop": 0.3, "minor_stop": 0.35, "none": 0.35}
     names = list(p)
     w = np.array([p[k] for k in names])
     return names[int(rng.choice(len(names), p=w / w.sum()))]
@@ -167,7 +167,8 @@ def build_junction(net: RoadNetwork, rng: np.random.Generator, cfg: MapConfig, n
     if groups:
         protected = [any(e.has_pocket for a, e in zip(arms, ends) if a.group == g) and rng.random() < 0.55
                      for g in range(groups)]
-        net.signal_plans[node] = make_plan(rng, groups, protected)
+        major = [any(a.major for a in arms if a.group == g) for g in range(groups)]
+        net.signal_plans[node] = make_plan(rng, groups, protected, major)
 
 
 def _connector(net: RoadNetwork, cfg: MapConfig, node: int, a: int, b: int, turn: str, arm: Arm,

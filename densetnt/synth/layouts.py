@@ -17,8 +17,8 @@ from densetnt.synth.geometry import arc, hermite, resample, unit
 MPH = 0.44704
 # road class -> (lane-count weights for 1, 2, 3 lanes, speed limits in mph)
 CLASSES = {
-    "arterial": ((0.15, 0.6, 0.25), (30, 35, 35, 40, 45)),
-    "collector": ((0.55, 0.45, 0.0), (25, 30, 35)),
+    "arterial": ((0.15, 0.6, 0.25), (35, 40, 45, 50, 55)),
+    "collector": ((0.55, 0.45, 0.0), (25, 30, 35, 40)),
     "local": ((1.0, 0.0, 0.0), (20, 25, 25, 30)),
 }
 CLASS_RANK = {"arterial": 3, "collector": 2, "local": 1}
@@ -212,7 +212,7 @@ def _roundabout(rng, cfg):
 
 
 def _bend(rng, cfg):
-    length = float(rng.uniform(220.0, 360.0))
+    length = float(rng.uniform(300.0, 480.0))
     n = 60
     x = np.linspace(-length / 2, length / 2, n)
     amp = float(rng.uniform(5.0, 45.0)) * float(rng.choice([-1.0, 1.0]))

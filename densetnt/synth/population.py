@@ -16,12 +16,16 @@ from densetnt.synth.observe import Truth
 from densetnt.synth.pedestrians import WalkPlan, crossing_allowed, simulate_walkers
 from densetnt.synth.route import ROUTE_DS_M, Route, build_route
 from densetnt.synth.routes import RouteIndex, plan_route
-from densetnt.synth.traffic import TrafficSim, lane_facts
+from densetnt.synth.signals import closed_for_s, open_for_s
+from densetnt.synth.traffic import G_GREEN, G_OPEN, G_RED, G_STOP, STOP_MARGIN_M, TrafficSim, _gate_kinds, lane_facts
 from densetnt.synth.world import World
 
 SPAWN_RADIUS_M = 140.0
 KEEP_RADIUS_M = 75.0
 BLOCK_RADIUS_M = 3.5
+START_DECEL_MPS2 = 1.2  # vehicles start no faster than lets them stop comfortably at a closed entry ahead
+DISCHARGE_S = 30.0  # a queue left from the last red may still be pulling away this long into the green
+START_UP_S = 1.3  # each driver of a queue pulling away starts this long after the one ahead
 DEPART_BY_S = 6.0  # parked cars that pull out leave before this recorded time (the future shows them going)
 
 
@@ -119,13 +123,65 @@ def mover_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: Sy
     cl = np.array([c.lane for c in walkers.crossings], dtype=np.int64)
     cs = np.array([c.s_m for c in walkers.crossings])
     v0 = np.array([_start_speed(r, f, sp.length_m / 2) for r, f, sp in zip(routes, drivers.v_factor, spawns)])
-    v0 *= rng.uniform(0.5, 1.0, len(routes)) * (depart_s == -np.inf)
-    sim = TrafficSim(routes, drivers, facts, np.zeros(len(routes)), v0, codes, crossing_blocked(walkers), cl, cs,
+    v0 *= rng.uniform(0.85, 1.0, len(routes)) * (depart_s == -np.inf)
+    s0, v0 = _steady_start(net, routes, spawns, drivers, v0, np.isfinite(depart_s) | np.isfinite(park_s),
+                           _gate_kinds(codes[:1], facts)[0], float(clock.sim[0]), rng)
+    sim = TrafficSim(routes, drivers, facts, s0, v0, codes, crossing_blocked(walkers), cl, cs,
                      rng, clock.sim_dt_s, t.driver.max_decel_mps2, park_s, depart_s)
     s, v, alive = sim.run(clock.sim)
     s, v, alive = clock.resample(s), clock.resample(v), clock.resample_mask(alive)
     return [_route_truth(sp.kind, sp.length_m, sp.width_m, r, s[:, i], v[:, i], alive[:, i])
             for i, (sp, r) in enumerate(zip(spawns, routes))], parked
+
+
+def _steady_start(net, routes: list[Route], spawns: list, drivers, v0: np.ndarray, special: np.ndarray,
+                  gate_kind: np.ndarray, t0_s: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Start traffic as if it had been running: vehicles that would have reached a red light (during its red so
+    far) or a stop sign (in the last few seconds) wait there, packed behind the stop line; those that would have
+    queued during the last red of a light now green pull away one after the other; the others approaching
+    an entry that is not open or green start slow enough to stop there; a vehicle behind
+    another on its lane starts no faster than its gap allows (gap - min gap over the headway).
+
+    v0: (N,) speeds drawn so far; special: (N,) parked cars about to pull out or cars about to pull in (left as
+    they are); gate_kind: (L + 1,) G_* code of every lane at the first simulated time. Returns s0 (N,) route arc
+    lengths (a queued vehicle moves up to its place in the queue) and v0 (N,)."""
+    s0, v0 = np.zeros(len(routes)), v0.copy()
+    approach: dict[int, list[tuple[float, int, int]]] = {}  # incoming lane -> (front distance, agent, gate lane)
+    for i, (r, sp) in enumerate(zip(routes, spawns)):
+        if sp.kind == "vehicle" and not special[i] and r.gates:
+            gs, gl = r.gates[0]
+            lane_in = int(r.lane[max(0, min(int((gs - 1.0) / ROUTE_DS_M), len(r.lane) - 1))])
+            approach.setdefault(lane_in, []).append((gs - sp.length_m / 2, i, gl))
+    for items in approach.values():
+        items.sort()
+        tail, queue_open, ahead = STOP_MARGIN_M, True, None  # ahead: (front distance, length, speed)
+        for k, (dist, i, gl) in enumerate(items):
+            length, kind = spawns[i].length_m, gate_kind[gl]
+            green_s, red_s = open_for_s(net, gl, t0_s)
+            if queue_open and green_s < DISCHARGE_S and red_s > 0 and dist - tail < max(v0[i], 6.0) * red_s:
+                # queued during the last red, the queue now pulling away: one driver after the other
+                moving_s = max(green_s - START_UP_S * (k + 1), 0.0)
+                a, cruise = float(drivers.accel[i]), max(v0[i], 6.0)
+                v0[i] = min(a * moving_s, cruise)
+                s0[i] = max(dist - tail, 0.0) + v0[i] ** 2 / (2 * a) + cruise * max(moving_s - cruise / a, 0.0)
+                tail = max(tail, dist) + length + float(drivers.min_gap[i])
+                ahead = (dist - s0[i], length, v0[i])
+                continue
+            if queue_open and kind in (G_RED, G_STOP):
+                waited = closed_for_s(net, gl, t0_s) if kind == G_RED else float(rng.uniform(0.0, 4.0))
+                if dist - tail < max(v0[i], 6.0) * waited:  # it would have reached the end of the queue by now
+                    s0[i], v0[i] = max(dist - tail, 0.0), 0.0
+                    tail = max(tail, dist) + length + float(drivers.min_gap[i])
+                    ahead = (dist - s0[i], length, 0.0)
+                    continue
+            queue_open = False
+            if kind not in (G_OPEN, G_GREEN):  # an entry it may have to stop at: stoppable at START_DECEL_MPS2
+                v0[i] = min(v0[i], float(np.sqrt(2.0 * START_DECEL_MPS2 * max(dist - tail, 0.0))))
+            if ahead is not None:
+                room = dist - ahead[0] - ahead[1] - float(drivers.min_gap[i])
+                v0[i] = min(v0[i], ahead[2] + max(room, 0.0) / float(drivers.headway[i]))
+            ahead = (dist, length, v0[i])
+    return s0, v0
 
 
 def _curbside(ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, clock: Clock, spawns: list, routes: list,
@@ -180,8 +236,5 @@ def parked_truths(parked: list[ParkedCar], steps: int) -> list[Truth]:
 
 
 def _start_speed(route: Route, speed_factor: float, half_length_m: float) -> float:
-    """A starting speed the route's first speed limit and the next junction entry allow (stoppable at 1 m/s^2)."""
-    v = min(route.limit_mps[0] * speed_factor, 15.0)
-    if route.gates:
-        v = min(v, float(np.sqrt(2.0 * 1.0 * max(route.gates[0][0] - half_length_m - 1.5, 0.0))))
-    return v
+    """A starting speed the route's first speed limit allows (junction entries: :func:`_steady_start`)."""
+    return min(route.limit_mps[0] * speed_factor, 25.0)

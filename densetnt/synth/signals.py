@@ -53,14 +53,62 @@ class SignalPlan:
         return CAUTION
 
 
-def make_plan(rng: np.random.Generator, groups: int, protected: list[bool]) -> SignalPlan:
-    """A random fixed-time plan for ``groups`` phase groups; ``protected[g]``: a leading left-turn arrow."""
+def closed_for_s(net, lane_index: int, t_s: float) -> float:
+    """How long the signal of connector lane ``lane_index`` has shown stop at time ``t_s`` (s; 0 when it shows
+    anything else or has no signal)."""
+    lane = net.lanes[lane_index]
+    plan = net.signal_plans.get(lane.node)
+    if plan is None or lane.signal_group < 0:
+        return 0.0
+    t = (t_s + plan.offset_s) % plan.cycle_s
+    starts = np.concatenate([[0.0], np.cumsum([p[0] for p in plan.phases])])
+    k = plan.phase_at(t_s)
+    total, back = t - starts[k], 0
+    while plan.state(k, lane.signal_group, lane.turn) in CLOSED and back < len(plan.phases):
+        back += 1
+        k = (k - 1) % len(plan.phases)
+        if plan.state(k, lane.signal_group, lane.turn) not in CLOSED:
+            return float(total)
+        total += plan.phases[k][0]
+    return float(total) if back else 0.0
+
+
+def open_for_s(net, lane_index: int, t_s: float) -> tuple[float, float]:
+    """(how long the signal of ``lane_index`` has not shown stop at ``t_s``, how long it showed stop before
+    that), in s; (0, 0) when it shows stop now or has no signal."""
+    lane = net.lanes[lane_index]
+    plan = net.signal_plans.get(lane.node)
+    if plan is None or lane.signal_group < 0 or plan.state(plan.phase_at(t_s), lane.signal_group, lane.turn) in CLOSED:
+        return 0.0, 0.0
+    t = (t_s + plan.offset_s) % plan.cycle_s
+    k = plan.phase_at(t_s)
+    elapsed = t - float(np.sum([p[0] for p in plan.phases[:k]]))
+    for _ in range(len(plan.phases)):
+        k = (k - 1) % len(plan.phases)
+        if plan.state(k, lane.signal_group, lane.turn) in CLOSED:
+            break
+        elapsed += plan.phases[k][0]
+    red = 0.0
+    for _ in range(len(plan.phases)):
+        if plan.state(k, lane.signal_group, lane.turn) not in CLOSED:
+            break
+        red += plan.phases[k][0]
+        k = (k - 1) % len(plan.phases)
+    return float(elapsed), float(red)
+
+
+def make_plan(rng: np.random.Generator, groups: int, protected: list[bool],
+              major: list[bool] | None = None) -> SignalPlan:
+    """A random fixed-time plan for ``groups`` phase groups; ``protected[g]``: a leading left-turn arrow;
+    ``major[g]``: the group serves the major road, whose green lasts longer (most of the cycle, as on real
+    arterials)."""
     phases: list[tuple[float, int, int]] = []
     for g in range(groups):
         if protected[g]:
             phases.append((float(rng.uniform(6.0, 12.0)), PROTECTED_LEFT, g))
             phases.append((3.0, LEFT_AMBER, g))
-        phases.append((float(rng.uniform(12.0, 32.0)), GREEN, g))
+        green = (25.0, 55.0) if major is not None and major[g] else (12.0, 30.0)
+        phases.append((float(rng.uniform(*green)), GREEN, g))
         phases.append((float(rng.uniform(3.0, 4.5)), AMBER_PHASE, g))
         phases.append((float(rng.uniform(1.0, 2.5)), ALL_RED, g))
     cycle = sum(p[0] for p in phases)

@@ -82,7 +82,8 @@ class TrafficSim:
 
     park_s: (N,) route arc length where an agent comes to rest and stays (a parking spot; inf: drives on to
     the route's end and leaves); depart_s: (N,) simulated time before which an agent stands still (a parked
-    car about to pull out; -inf: none)."""
+    car about to pull out; -inf: none). A start speed v0 above the route's speed cap where the agent starts (curve
+    and braking envelope) is lowered to it: a driver who had been driving would not be faster there."""
 
     def __init__(self, routes: list[Route], drivers: Drivers, facts: LaneFacts, s0: np.ndarray, v0: np.ndarray,
                  signal_codes: np.ndarray, blocked: np.ndarray, crossing_lane: np.ndarray, crossing_s: np.ndarray,
@@ -99,7 +100,9 @@ class TrafficSim:
         self.cross_s = off + crossing_s  # NaN where the route misses the crossing
         self.kind = _gate_kinds(signal_codes, facts)
         self.blocked = blocked
-        self.s, self.v = s0.astype(np.float64).copy(), v0.astype(np.float64).copy()
+        self.s = s0.astype(np.float64).copy()
+        k0 = np.minimum((self.s * (1.0 / ROUTE_DS_M)).astype(np.int64), self.p.m - 1)
+        self.v = np.minimum(v0.astype(np.float64), self.p.cap[np.arange(n), k0])
         self.alive = self.s < self.p.length_m - 0.5
         self.next_gate = np.zeros(n, dtype=np.int64)
         self.stop_t, self.stop_at = np.full(n, np.inf), np.full(n, np.inf)

@@ -39,3 +39,5 @@ batch_size: 64          # global batch per optimizer step (all ranks)
 micro_batch_size: 16    # targets per forward pass and rank (gradient accumulation); 0 = whole batch
 out_dir: runs/cyclist
 max_val_scenes: 32
+decode:
+  smooth_degree: 4     # completed trajectories projected onto quartics through the goals (docs/real-roads.md)

@@ -43,4 +43,5 @@ max_val_scenes: 32
 # within 1.5 m (sub-grid goals; on the synthetic validation split this lowered minFDE@3s 0.52 -> 0.45 m and
 # minFDE@8s 1.17 -> 1.11 m; it helped neither vehicles nor cyclists, which keep the candidates)
 decode:
+  smooth_degree: 4     # completed trajectories projected onto quartics through the goals (docs/real-roads.md)
   refine_radius_m: 1.5

@@ -46,6 +46,7 @@ max_val_scenes: 32
 # 8 s positions fall outside the reach for 0.2 % of the validation targets instead of 4.1 % (1000 scenes, seeds
 # 100400-101399, 3470 targets), and the synthetic splits' metrics stay within 0.5 % (README, Decoding).
 decode:
+  smooth_degree: 4     # completed trajectories projected onto quartics through the goals (docs/real-roads.md)
   nms_radius_m: [2.5, 4.5, 7.5]
   reach_speed_factor: 1.0
   reach_accel_mps2: 2.0

@@ -46,7 +46,7 @@ class MapConfig:
     driveways_per_100m: Range = (0.0, 2.5)
     p_parking_lot: float = 0.35
     point_spacing_m: float = 1.0
-    crop_radius_m: Range = (105.0, 150.0)
+    crop_radius_m: Range = (125.0, 165.0)
     world_offset_m: float = 8000.0
     emit_sidewalk_outer: bool = False
     emit_drivable_areas: bool = True
@@ -67,12 +67,12 @@ class LateralConfig:
 class DriverConfig:
     """Intelligent-driver-model parameters, sampled per vehicle."""
 
-    accel_mps2: Range = (1.4, 2.4)
+    accel_mps2: Range = (1.6, 2.6)
     decel_mps2: Range = (1.5, 2.5)
     brake_start_mps2: Range = (0.8, 1.6)
     headway_s: Range = (1.0, 2.0)
     min_gap_m: Range = (1.5, 3.0)
-    speed_factor: Range = (0.88, 1.15)
+    speed_factor: Range = (0.95, 1.25)
     lat_accel_mps2: Range = (2.0, 3.4)
     accel_noise_mps2: float = 0.25
     max_decel_mps2: float = 7.0
@@ -134,7 +134,7 @@ class ObserveConfig:
     heading_noise_rad: Range = (0.001, 0.006)
     pedestrian_heading_noise_rad: Range = (0.005, 0.02)
     velocity_noise_mps: Range = (0.01, 0.05)
-    range_m: Range = (70.0, 110.0)
+    range_m: Range = (90.0, 140.0)
     p_dropout_per_track: float = 0.12
     dropout_steps: tuple[int, int] = (1, 6)
     p_late_appearance: float = 0.08

@@ -24,6 +24,7 @@ from densetnt_rt.scene import Scene, SignalState, save_scene
 MAP_SALT = 0x5EED
 MAX_ATTEMPTS = 12
 PARKED_RADIUS_M = 110.0
+MID_BLOCK_SHARE = 0.5
 
 
 @dataclass
@@ -121,10 +122,27 @@ def _attempt(site: Site, seed: int, attempt: int, rng: np.random.Generator, cfg:
 
 
 def _focus(world: World, rng: np.random.Generator) -> np.ndarray:
-    """Where this scene's traffic centres: a junction (or the road's middle), give or take a few metres."""
+    """Where this scene's traffic centres: a junction give or take a few metres, or (MID_BLOCK_SHARE of
+    scenes, as in recorded segments) a point mid-block on a road lane well away from its ends."""
     nodes = world.net.node_centers
+    if rng.random() < MID_BLOCK_SHARE:
+        pts = _mid_block_points(world)
+        if len(pts):
+            return pts[int(rng.integers(len(pts)))] + rng.normal(0.0, 3.0, 2)
     base = nodes[int(rng.integers(len(nodes)))] if nodes else np.zeros(2)
     return base + rng.normal(0.0, 12.0, 2)
+
+
+def _mid_block_points(world: World) -> np.ndarray:
+    """(P, 2) points on road (non-junction) vehicle lanes 30-90 m from the nearest junction centre: mid-block,
+    but not out at the network's edge where the roads end."""
+    nodes = np.asarray(world.net.node_centers, dtype=np.float64).reshape(-1, 2)
+    lanes = [ln.centerline[::5] for ln in world.net.lanes if ln.type == "vehicle" and not ln.is_intersection]
+    pts = np.concatenate(lanes) if lanes and len(nodes) else np.zeros((0, 2))
+    if len(pts):
+        d = np.sqrt(((pts[:, None, :] - nodes[None]) ** 2).sum(-1)).min(axis=1)
+        pts = pts[(d > 30.0) & (d < 90.0)]
+    return pts
 
 
 def _choose_sdc(rng: np.random.Generator, truth: list[Truth], focus: np.ndarray, current: int) -> int | None:

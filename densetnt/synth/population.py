@@ -112,7 +112,7 @@ def mover_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: Sy
     duration = float(clock.sim[-1] - clock.sim[0])
     routes = []
     for sp in spawns:
-        need = duration * max(net.lanes[sp.lane].speed_limit_mps * 1.15, 8.0) + 10.0
+        need = duration * max(net.lanes[sp.lane].speed_limit_mps * 1.3, 20.0) + 30.0  # routes outlast the scene
         raw = plan_route(ix, rng, sp.lane, sp.s_m, need, t)
         routes.append(build_route(ix, raw, rng, t.lateral, 1.0 if sp.kind == "vehicle" else 0.6, sp.right_offset_m))
     park_s, depart_s, parked = _curbside(ix, rng, cfg, clock, spawns, routes, parked)

@@ -260,8 +260,12 @@ class TrafficSim:
         higher = ((p_other > p_me) & proceeding[:, None, None] | (p_other >= p_me) & committed[:, None, None]) & soon
         at_line = (self.p.gate_s[self.ar, self.next_gate] - self.s - self.half < d.min_gap + 2.5) & (self.v < 0.5)
         waiting = at_line[:, None] & (self.stop_t[:, None] < self.stop_t[q][None, :])
-        fifo = (p_other == p_me) & waiting[:, :, None]
-        threat = live & (entered | higher | fifo)
+        # first come, first served only among agents that themselves stopped at a stop line (a green or
+        # yielding agent never halted there, and does not queue behind one that did)
+        fifo = (p_other == p_me) & waiting[:, :, None] & np.isfinite(self.stop_t[q])[None, :, None]
+        # a lower-priority agent standing past its line short of the conflict point waits for q: no threat
+        standing = (self.v < 0.5)[:, None, None] & (to_conflict > half + 1.5) & (p_other < p_me)
+        threat = live & ((entered & ~standing) | higher | fifo)
         threat[q, np.arange(len(q)), :] = False
         return threat.any(axis=(0, 2))
 

@@ -1,7 +1,8 @@
 """Accuracy of a model pack against kinematic baselines, on every real set of :mod:`densetnt.realdata` and on a
 seeded synthetic test split, all scored by the runtime's metrics.
 
-    python benchmarks/accuracy.py [--model PACK] [--sparse PACK] [--synth-scenes 1000] [--max-scenes N] [--out DIR]
+    python benchmarks/accuracy.py [--model PACK] [--previous PACK] [--sparse PACK] [--synth-scenes 1000]
+                                  [--max-scenes N] [--out DIR]
 
 Real sets (REAL_SETS; the tune half of waymo_gd is never scored here):
 
@@ -215,6 +216,9 @@ def score_set(name: str, scenes: list[Scene], predictors: dict) -> dict:
     return out
 
 
+PREVIOUS = "previous pack"
+
+
 def synth_rows(predictor, agent: str, n: int) -> dict[str, float]:
     scenes = Progress(synth_test_scenes(agent, n), f"synthetic {agent}", total=n, unit="scenes")
     return evaluate_predictor(predictor, scenes, [agent], WAYMO_STEPS)[0].get(agent, {})
@@ -223,6 +227,7 @@ def synth_rows(predictor, agent: str, n: int) -> dict[str, float]:
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--model", default=None, help="pack or bundle (default: the pack installed in the runtime)")
+    ap.add_argument("--previous", default=None, help="another pack scored beside it on every set (before/after)")
     ap.add_argument("--sparse", default=None, help="a sparse-goal (TNT) pack to compare on the synthetic split")
     ap.add_argument("--synth-scenes", type=int, default=1000, help="scenes per agent type (0 skips the split)")
     ap.add_argument("--max-scenes", type=int, default=None, help="only the first N scenes of each real set (checks)")
@@ -235,6 +240,8 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     predictors = {PACK: Predictor.load(args.model), CV: BaselinePredictor("constant_velocity"),
                   FAN: BaselinePredictor("cv_fan")}
+    if args.previous:
+        predictors[PREVIOUS] = Predictor.load(args.previous)
     result: dict = {"model": str(args.model or "installed pack"), "real": {}, "synthetic": {}}
     for name, scenes in real_sets(REAL_SETS, args.max_scenes).items():
         result["real"][name] = score_set(name, scenes, predictors)

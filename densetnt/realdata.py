@@ -14,7 +14,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+from dataclasses import replace
 from pathlib import Path
+
+import numpy as np
+
+from densetnt_rt.scene.model import VALID
 
 ENV = "DENSETNT_REAL_DATA"
 REPO = Path(__file__).resolve().parents[1]
@@ -71,11 +76,6 @@ def read_real_set(name: str, root: Path | None = None) -> list:
 def with_moving_targets(scene, future_steps: int, min_travel_m: float = 2.0):
     """``scene`` with every track as a target that is valid now and over ``future_steps`` future steps and moves
     at least ``min_travel_m`` over the observed and future window (parked cars would dominate and teach nothing)."""
-    import numpy as np
-    from dataclasses import replace
-
-    from densetnt_rt.scene.model import VALID
-
     c = scene.current_index
     targets = []
     for t in scene.tracks:

@@ -30,9 +30,12 @@ import shutil
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from densetnt.realdata import real_data_root, with_moving_targets, read_real_set, TUNE_SET
+from densetnt_rt.scene.io import save_scene
+
+from densetnt.realdata import TUNE_SET, read_real_set, real_data_root, with_moving_targets
 from densetnt.train.recipes import recipe_args
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,11 +60,7 @@ def per_type(value: str) -> dict[str, int]:
 
 def write_real_tune(data: Path, repeat: int) -> None:
     """The real tune half (every moving track a target) as scene files in ``data/TYPE/train/real/``, ``repeat``
-    copies each (the copies differ only in their file name)."""
-    from dataclasses import replace
-
-    from densetnt_rt.scene.io import save_scene
-
+    copies each (the copies differ only in their file name and scenario id)."""
     scenes = [with_moving_targets(s, future_steps=80) for s in read_real_set(TUNE_SET)]
     for agent in TYPES:
         folder = data / agent / "train" / "real"
@@ -70,7 +69,8 @@ def write_real_tune(data: Path, repeat: int) -> None:
             if not any(scene.track(t).type == agent for t in scene.targets):
                 continue
             for r in range(repeat):
-                save_scene(replace(scene, scenario_id=f"{scene.scenario_id}-r{r}"), folder / f"{scene.scenario_id}-r{r}.json.gz")
+                name = f"{scene.scenario_id}-r{r}"
+                save_scene(replace(scene, scenario_id=name), folder / f"{name}.json.gz")
     print(f"real tune half: {len(scenes)} scenes x {repeat} into {data}/TYPE/train/real", flush=True)
 
 

@@ -44,7 +44,7 @@ max_val_scenes: 32
 # Reach pruning as the kinematics of a car: the current speed plus up to 2 m/s^2 of acceleration, plus 5 m
 # (instead of the default 5 m + 1.5 v dt, which a car starting from standstill leaves after 5 m): the true 3 / 5 /
 # 8 s positions fall outside the reach for 0.2 % of the validation targets instead of 4.1 % (1000 scenes, seeds
-# 100400-101399, 3470 targets), and the synthetic splits' metrics stay within 0.5 % (README, Decoding).
+# 100400-101399, 3470 targets), and the synthetic splits' metrics stay within 0.5 % (docs/method.md, Decoding).
 decode:
   smooth_degree: 4     # completed trajectories projected onto quartics through the goals (docs/real-roads.md)
   nms_radius_m: [2.5, 4.5, 7.5]

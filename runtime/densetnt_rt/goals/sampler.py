@@ -8,11 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt_rt.goals.config import GoalConfig
+from densetnt_rt.goals.envelope import envelope_cells
 from densetnt_rt.goals.grid import grid_in_disk, grid_in_polygon, grid_near_segments, unique_cells
 from densetnt_rt.scene.model import VX
 from densetnt_rt.vectorise.frame import TargetFrame
 from densetnt_rt.vectorise.prepared import PreparedScene
-from densetnt_rt.goals.envelope import envelope_cells
 from densetnt_rt.vectorise.vectoriser import in_submap, submap_distance_m, target_frame
 
 
@@ -66,7 +66,7 @@ def _target_candidates(prepared: PreparedScene, target_id: str, frame: TargetFra
             return pts, False
     else:
         map_cells = _dense_cells(prepared, frame, config)
-        if len(_finish(map_cells, s, prepared, frame)):
+        if any(in_submap(c * s, prepared.config, frame.submap_extra_m).any() for c in map_cells):
             return _finish([*map_cells, *free], s, prepared, frame), False
     pts = _finish([_fallback_cells(prepared, target_id, frame, config), *free], s, prepared, frame)
     return (pts if len(pts) else np.zeros((1, 2), dtype=np.float32)), True

@@ -21,8 +21,8 @@ class MapConfig:
     """Road network shape. Widths in metres, probabilities per road or junction."""
 
     layout_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"cross": 0.26, "tee": 0.2, "corridor": 0.24, "grid": 0.12, "roundabout": 0.08,
-                                 "bend": 0.1})
+        default_factory=lambda: {"cross": 0.22, "tee": 0.17, "corridor": 0.2, "grid": 0.09, "roundabout": 0.07,
+                                 "bend": 0.25})
     lane_width_m: Range = (3.0, 3.9)
     bike_lane_width_m: Range = (1.5, 2.0)
     parking_width_m: Range = (2.2, 2.6)
@@ -31,7 +31,8 @@ class MapConfig:
     segment_length_m: Range = (4.0, 40.0)
     long_segment_length_m: Range = (30.0, 120.0)
     p_long_segments: float = 0.3
-    arm_length_m: Range = (90.0, 200.0)
+    arm_length_m: Range = (160.0, 280.0)
+    bend_length_m: Range = (300.0, 560.0)  # the "bend" layout: one long road, often a 45-65 mph expressway
     block_length_m: Range = (70.0, 180.0)
     corner_radius_m: Range = (4.0, 10.0)
     crosswalk_width_m: Range = (2.5, 4.0)
@@ -46,7 +47,7 @@ class MapConfig:
     driveways_per_100m: Range = (0.0, 2.5)
     p_parking_lot: float = 0.35
     point_spacing_m: float = 1.0
-    crop_radius_m: Range = (125.0, 165.0)
+    crop_radius_m: Range = (175.0, 215.0)
     world_offset_m: float = 8000.0
     emit_sidewalk_outer: bool = False
     emit_drivable_areas: bool = True
@@ -85,7 +86,7 @@ class DriverConfig:
 class TrafficConfig:
     """Vehicle population and route choice."""
 
-    vehicles_per_lane_km: Range = (6.0, 32.0)
+    vehicles_per_lane_km: Range = (5.0, 24.0)
     max_vehicles: int = 90
     turn_weights: Mapping[str, float] = field(
         default_factory=lambda: {"straight": 0.58, "left": 0.19, "right": 0.2, "uturn": 0.03})
@@ -134,7 +135,7 @@ class ObserveConfig:
     heading_noise_rad: Range = (0.001, 0.006)
     pedestrian_heading_noise_rad: Range = (0.005, 0.02)
     velocity_noise_mps: Range = (0.01, 0.05)
-    range_m: Range = (90.0, 140.0)
+    range_m: Range = (110.0, 160.0)  # the map crop (crop_radius_m) reaches past it, as recorded maps do
     p_dropout_per_track: float = 0.12
     dropout_steps: tuple[int, int] = (1, 6)
     p_late_appearance: float = 0.08

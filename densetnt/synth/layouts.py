@@ -17,11 +17,12 @@ from densetnt.synth.geometry import arc, hermite, resample, unit
 MPH = 0.44704
 # road class -> (lane-count weights for 1, 2, 3 lanes, speed limits in mph)
 CLASSES = {
+    "expressway": ((0.0, 0.5, 0.5), (45, 50, 55, 60)),
     "arterial": ((0.15, 0.6, 0.25), (35, 40, 45, 50, 55)),
     "collector": ((0.55, 0.45, 0.0), (25, 30, 35, 40)),
     "local": ((1.0, 0.0, 0.0), (20, 25, 25, 30)),
 }
-CLASS_RANK = {"arterial": 3, "collector": 2, "local": 1}
+CLASS_RANK = {"expressway": 4, "arterial": 3, "collector": 2, "local": 1}
 
 
 @dataclass
@@ -74,9 +75,10 @@ def sample_road(rng: np.random.Generator, cfg: MapConfig, path: np.ndarray, a: i
     lane_w, limits = CLASSES[road_class]
     n = int(rng.choice(3, p=lane_w)) + 1
     n_fwd, n_bwd = n, n
-    if road_class == "arterial" and rng.random() < 0.3:
+    major = road_class in ("arterial", "expressway")
+    if major and rng.random() < 0.3:
         n_bwd = max(1, n + int(rng.choice([-1, 1])))
-    if one_way_ok and road_class != "arterial" and rng.random() < cfg.p_one_way:
+    if one_way_ok and not major and rng.random() < cfg.p_one_way:
         n_fwd, n_bwd = min(3, n + 1), 0
         if rng.random() < 0.5:
             n_fwd, n_bwd = 0, n_fwd
@@ -85,11 +87,11 @@ def sample_road(rng: np.random.Generator, cfg: MapConfig, path: np.ndarray, a: i
         width = float(min(width + rng.uniform(0.0, 0.6), cfg.lane_width_m[1]))
     two_way = n_fwd > 0 and n_bwd > 0
     median = float(rng.uniform(*cfg.median_width_m)) if two_way and road_class != "local" and rng.random() < cfg.p_median else 0.0
-    parking = cfg.p_parking * (1.5 if road_class == "local" else 0.7)
+    parking = cfg.p_parking * {"local": 1.5, "expressway": 0.0}.get(road_class, 0.7)
     return RoadSpec(
         path=path, node_a=a, node_b=b, road_class=road_class, n_fwd=n_fwd, n_bwd=n_bwd, lane_width_m=width,
         median_m=median, speed_limit_mps=float(rng.choice(limits)) * MPH,
-        bike=road_class != "local" and rng.random() < cfg.p_bike_lane,
+        bike=road_class not in ("local", "expressway") and rng.random() < cfg.p_bike_lane,
         parking_right=rng.random() < parking, parking_left=rng.random() < parking,
         sidewalk_m=float(rng.uniform(*cfg.sidewalk_width_m)),
         bike_width_m=float(rng.uniform(*cfg.bike_lane_width_m)),
@@ -212,11 +214,13 @@ def _roundabout(rng, cfg):
 
 
 def _bend(rng, cfg):
-    length = float(rng.uniform(300.0, 480.0))
+    """One long road with gentle S-bends; an expressway (45-65 mph) half of the time, bending less."""
+    cls = str(rng.choice(["expressway", "arterial", "collector", "local"], p=[0.5, 0.25, 0.15, 0.1]))
+    fast = cls == "expressway"
+    length = float(rng.uniform(*cfg.bend_length_m))
     n = 60
     x = np.linspace(-length / 2, length / 2, n)
-    amp = float(rng.uniform(5.0, 45.0)) * float(rng.choice([-1.0, 1.0]))
-    waves = float(rng.uniform(0.5, 1.5))
+    amp = float(rng.uniform(3.0, 20.0) if fast else rng.uniform(5.0, 45.0)) * float(rng.choice([-1.0, 1.0]))
+    waves = float(rng.uniform(0.5, 1.0) if fast else rng.uniform(0.5, 1.5))
     y = amp * np.sin(np.pi * waves * (x - x[0]) / length)
-    cls = str(rng.choice(["arterial", "collector", "local"], p=[0.35, 0.4, 0.25]))
     return [], [sample_road(rng, cfg, resample(np.column_stack([x, y]), 2.0), -1, -1, cls)]

@@ -237,4 +237,4 @@ def parked_truths(parked: list[ParkedCar], steps: int) -> list[Truth]:
 
 def _start_speed(route: Route, speed_factor: float, half_length_m: float) -> float:
     """A starting speed the route's first speed limit allows (junction entries: :func:`_steady_start`)."""
-    return min(route.limit_mps[0] * speed_factor, 25.0)
+    return min(route.limit_mps[0] * speed_factor, 33.0)

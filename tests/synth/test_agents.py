@@ -59,7 +59,7 @@ def test_speeds_and_accelerations_are_plausible(scenes):
     for scene in scenes:
         for t in scene.tracks:
             speed = np.hypot(*t.states[t.valid, 3:5].T)
-            limit = {"vehicle": 30.0, "cyclist": 12.0, "pedestrian": 4.0}.get(t.type, 30.0)
+            limit = {"vehicle": 35.0, "cyclist": 12.0, "pedestrian": 4.0}.get(t.type, 35.0)  # 60 mph x 1.25 + noise
             assert speed.max() < limit, f"{t.type} at {speed.max():.1f} m/s"
 
 

@@ -39,9 +39,13 @@ def test_some_vehicles_pull_in_and_stop_off_the_lanes_and_some_pull_out(scenes):
 
 
 def _a_route():
-    site = _site(3, SynthConfig())
+    def lanes(seed):  # a road's first lane, long enough for a 120 m route
+        site = _site(seed, SynthConfig())
+        return site, [ln for ln in site.world.net.lanes if ln.road >= 0 and ln.slot == 0 and ln.length_m > 60]
+
+    site, found = next((s, f) for s, f in map(lanes, range(3, 40)) if f)
     rng = np.random.default_rng(0)
-    lane = next(ln for ln in site.world.net.lanes if ln.road >= 0 and ln.slot == 0 and ln.length_m > 60)
+    lane = found[0]
     raw = plan_route(site.ix, rng, lane.index, 5.0, 120.0, TrafficConfig())
     return build_route(site.ix, raw, rng, TrafficConfig().lateral, 1.0)
 

@@ -41,8 +41,8 @@ if [ -d "$work/real" ]; then
   "$rt" predict "$work/real" --model "$work/bundle" -o "$work/real.jsonl"
   test "$(wc -l < "$work/real.jsonl")" -eq 15
 fi
-if "$rt" models >/dev/null 2>&1; then
-  "$rt" models
-  "$rt" predict "$examples" -o "$work/default_pack.jsonl"  # the README demo: the default pack, no --model
-fi
+# the shipped pack: listing it checks every manifest (sha256 of each graph); a missing or corrupt pack fails here
+"$rt" models
+"$rt" predict "$examples" -o "$work/default_pack.jsonl"  # the README demo: the default pack, no --model
+test "$(wc -l < "$work/default_pack.jsonl")" -eq "$(ls "$examples" | wc -l)"
 echo "runtime-only checks passed"

@@ -25,6 +25,9 @@ from densetnt_export.recording import GraphCall, RecordingBackend, run_call
 from densetnt_export.signature import GraphSignature
 
 
+MAX_DIVERGENT_SHARE = 0.1  # scenes whose decodes may pick different goals (near-ties in NMS under 1e-4 log-prob)
+
+
 class ParityError(RuntimeError):
     """onnxruntime and torch disagree beyond tolerance, or a graph fails the ONNX checker."""
 
@@ -58,12 +61,17 @@ class ParityReport:
             self.max_abs_diff[k] = _worst(v, self.max_abs_diff.get(k, 0.0))
 
     def failures(self) -> list[str]:
-        """Every output beyond tolerance, and every scene decoded to the same goals but trajectories further
-        apart than the trajectory tolerance (different goals come from near-ties in NMS and are only recorded)."""
+        """Every output beyond tolerance; every scene decoded to the same goals but trajectories further apart
+        than the trajectory tolerance; and more scenes decoded to different goals than near-ties in NMS explain
+        (:data:`MAX_DIVERGENT_SHARE` of the scenes, at least one)."""
         bad = [f"{c['case']}: {k} differs by {v:.3g} (> {self.tolerances.for_output(k):g})"
                for c in self.cases for k, v in c["max_abs_diff"].items() if not v <= self.tolerances.for_output(k)]
         bad += [f"scene {d['scene']}: decoded trajectories differ by {d['trajectories_m']:.3g} m"
                 for d in self.decoded if d["same_goals"] and not d["trajectories_m"] <= self.tolerances.trajectories_m]
+        divergent = [d["scene"] for d in self.decoded if not d["same_goals"]]
+        if len(divergent) > max(1, int(MAX_DIVERGENT_SHARE * len(self.decoded))):
+            bad.append(f"{len(divergent)} of {len(self.decoded)} scenes decode to different goals on onnxruntime "
+                       f"and torch ({', '.join(divergent[:5])}): more than near-ties explain")
         return bad
 
     def to_dict(self) -> dict:

@@ -48,6 +48,7 @@ def test_model_json_records_configs_signatures_hashes_and_parity(bundle, model):
     assert set(diffs) == {"element_features", "target_context", "log_probs", "trajectories"}
     assert 0 < diffs["log_probs"] <= tol["log_probs"] == 1e-4 and 0 < diffs["trajectories"] <= 1e-3
     assert {d["scene"] for d in doc["parity"]["decoded"]} >= {"straight", "probe_straight", "probe_crossing"}
+    assert all(d["same_goals"] for d in doc["parity"]["decoded"]), "both backends decode to the same goals"
 
 
 def test_each_graph_carries_the_manifest_identifiers_in_its_metadata(bundle):

@@ -144,3 +144,15 @@ def test_a_nan_output_is_a_failure_and_is_not_hidden_by_the_maximum():
     report.add_case("c", "synthetic", {"log_probs": 2e-6})
     assert np.isnan(report.max_abs_diff["log_probs"])
     assert report.failures() == ["b: log_probs differs by nan (> 0.0001)"]
+
+
+def test_decodes_to_different_goals_fail_beyond_what_near_ties_explain():
+    report = ParityReport(Tolerances())
+    for k in range(20):  # 20 scenes: up to 2 may pick different goals (near-ties), a third fails the check
+        report.decoded.append({"scene": f"s{k}", "targets": 1, "trajectories_m": 5.0 if k < 3 else 1e-5,
+                               "same_goals": k >= 3})
+    assert report.failures() == ["3 of 20 scenes decode to different goals on onnxruntime and torch (s0, s1, s2): "
+                                 "more than near-ties explain"]
+    report.decoded[0]["same_goals"] = True
+    report.decoded[0]["trajectories_m"] = 1e-5
+    assert report.failures() == []

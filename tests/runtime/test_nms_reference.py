@@ -46,11 +46,11 @@ def reference_nms(lp: list[float], pts: list[tuple[float, float]], real: list[bo
 
 
 @pytest.mark.parametrize("score", ["mass", "point"])
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(50))  # 50 x 4 rows = 200 cases per score
 def test_nms_matches_the_greedy_definition(score, seed):
     rng = np.random.default_rng(seed)
     r, g, n = 4, 60, 6
-    pts = rng.uniform(0.0, 12.0, (r, g, 2)).round(1)
+    pts = rng.uniform(0.0, 12.0, (r, g, 2))  # not on a lattice: no distance ties at the radius (float32 there)
     lp = rng.normal(0.0, 1.5, (r, g))
     lp -= np.log(np.exp(lp).sum(1, keepdims=True))
     mask = rng.random((r, g)) < 0.8
@@ -85,10 +85,11 @@ def reference_top_k(joint: np.ndarray, final_goals: np.ndarray, k: int, radius: 
 
 
 @pytest.mark.parametrize("radius", [0.0, 2.0, 9.0])
-@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("seed", range(70))  # 210 cases
 def test_top_k_sets_are_the_best_k_of_all_goal_sets(radius, seed):
     rng = np.random.default_rng(100 + seed)
-    n, k = 4, 6
+    n, k = int(rng.integers(2, 6)), int(rng.integers(1, 7))
+    k = min(k, n**3)
     s0 = rng.normal(size=(1, n))
     s1 = rng.normal(size=(1, n, n))
     s2 = rng.normal(size=(1, n, n, n))

@@ -26,7 +26,9 @@ def _edit(folder, change) -> None:
 
 
 def test_the_untouched_copy_loads(copy):
-    Predictor.load(copy)
+    predictor = Predictor.load(copy)  # the control: the tampering below, not the copying, makes the others fail
+    assert list(predictor.models) == ["vehicle"]
+    assert predictor.models["vehicle"].info["graphs"]["encoder"]["sha256"] == sha256_file(copy / "encoder.onnx")
 
 
 def test_a_flipped_byte_in_the_encoder_is_a_sha256_error(copy):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import math
 
 import numpy as np
@@ -36,7 +37,7 @@ def test_overall_is_the_mean_of_types_or_of_samples() -> None:
     pooled = filled().compute(overall="samples")[OVERALL]
     assert pooled["minADE@3s"] == pytest.approx(1.5)
     assert pooled["MR@3s"] == pytest.approx(0.5)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=re.escape("overall must be one of ('types', 'samples'), got 'median'")):
         filled().compute(overall="median")
 
 
@@ -63,7 +64,7 @@ def test_map_per_type_and_overall() -> None:
 
 
 def test_reserved_type() -> None:
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=re.escape("agent type 'all' is reserved for the overall row")):
         MetricAccumulator().add(OVERALL, {"minADE@3s": 1.0})
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import math
 
 import numpy as np
@@ -124,7 +125,7 @@ def test_batch_counted_mask() -> None:
 
 
 def test_bad_inputs() -> None:
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=re.escape('MissThreshold values must be positive')):
         MissThreshold(3.0, -1.0, 2.0)
     pred, gt, valid, heading = case([(0.0, 0.0)])
     with pytest.raises(ValueError, match="outside"):

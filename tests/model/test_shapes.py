@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import numpy as np
 import pytest
 import torch
@@ -72,10 +73,14 @@ def test_torch_backend_speaks_numpy():
     np.testing.assert_array_equal(elements, ref)
 
 
-@pytest.mark.parametrize("bad", [{"horizons_s": (3.0, 5.0)}, {"horizons_s": (3.0, 9.0, 8.0)},
-                                 {"future_steps": 60}, {"hidden_size": 30, "subgraph_heads": 4}])
-def test_model_config_rejects_inconsistent_sizes(bad):
-    with pytest.raises(ConfigError):
+@pytest.mark.parametrize("bad, message", [
+    ({"horizons_s": (3.0, 5.0)}, "horizons_s needs 3 values, got 2"),
+    ({"horizons_s": (3.0, 9.0, 8.0)}, "horizons_s must increase"),
+    ({"future_steps": 60}, "horizon 8.0 s is past future_steps"),
+    ({"hidden_size": 30, "subgraph_heads": 4}, "subgraph_heads=4 must divide hidden_size=30"),
+])
+def test_model_config_rejects_inconsistent_sizes(bad, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
         ModelConfig(**bad)
 
 

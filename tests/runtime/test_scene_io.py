@@ -37,7 +37,7 @@ def test_the_schema_accepts_what_we_write():
     jsonschema.validate(_doc(), schema)
     bad = _doc()
     bad["tracks"][0]["type"] = "tram"
-    with pytest.raises(jsonschema.ValidationError):
+    with pytest.raises(jsonschema.ValidationError, match="tram"):
         jsonschema.validate(bad, schema)
 
 

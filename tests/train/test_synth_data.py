@@ -12,8 +12,6 @@ from densetnt.train.distributed import DistInfo
 from densetnt_rt.scene.model import AGENT_TYPES
 from densetnt_rt.vectorise import features as F
 
-pytest.importorskip("densetnt.synth")
-
 
 @pytest.mark.parametrize("agent", ["pedestrian", "cyclist"])
 def test_synth_sample_is_deterministic_and_of_the_agent_type(agent):

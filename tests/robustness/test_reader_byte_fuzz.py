@@ -134,6 +134,31 @@ def test_corrupt_payload_with_valid_crcs(waymo_record, tmp_path, edits, cut, ins
     _read_waymo(path)
 
 
+def test_a_share_of_payload_mutants_gets_past_the_framing_into_the_converter(waymo_record, tmp_path):
+    """Re-framed payload mutants (valid CRCs) are not all stopped at the record layer: none fails on framing, some
+    convert to scenes, some are refused by the protobuf decoder or the converter (field names past the record)."""
+    from densetnt.readers.waymo import read_file
+    from densetnt.readers.waymo.tfrecord import write_records
+
+    rng = np.random.default_rng(7)
+    outcomes = {"converted": 0, "refused past framing": 0, "framing": 0}
+    for k in range(60):
+        edits = [(int(rng.integers(0, 2**31)), int(rng.integers(1, 256))) for _ in range(int(rng.integers(1, 4)))]
+        path = tmp_path / f"m{k}.tfrecord"
+        write_records(path, [_mutate(waymo_record, edits)])
+        try:
+            scenes = list(read_file(path))
+        except InputError as e:
+            framing = "CRC" in e.reason or e.reason.startswith("truncated: expected")
+            outcomes["framing" if framing else "refused past framing"] += 1
+            continue
+        for s in scenes:
+            _check_scene(s)
+        outcomes["converted"] += 1
+    assert outcomes["framing"] == 0, outcomes
+    assert outcomes["converted"] >= 20 and outcomes["refused past framing"] >= 5, outcomes  # seeded: 43 and 17
+
+
 @pytest.fixture(scope="module")
 def av2_bytes() -> tuple[bytes, bytes]:
     if not AV2_DIR.is_dir():

@@ -65,7 +65,7 @@ def _check(doc) -> None:
     assert goals.mask.any(axis=1).all() and np.isfinite(goals.points).all()
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.tuples(st.sampled_from(PATHS), JUNK, st.booleans()), min_size=1, max_size=3))
 def test_mutated_documents_load_or_fail_with_one_line(mutations):
     doc = copy.deepcopy(BASE)
@@ -77,7 +77,7 @@ def test_mutated_documents_load_or_fail_with_one_line(mutations):
     _check(doc)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(st.integers(0, len(json.dumps(BASE)) - 1))
 def test_truncated_json_fails_with_one_line(cut):
     text = json.dumps(BASE)[:cut]
@@ -102,7 +102,7 @@ def test_truncated_json_fails_with_one_line(cut):
             raise AssertionError("a truncated document loaded")
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(st.floats(-1e7, 1e7), st.floats(-1e7, 1e7), st.floats(-math.pi, math.pi))
 def test_extreme_coordinates_vectorise_the_same(dx, dy, angle):
     from tests.runtime.test_vectoriser import _rigid

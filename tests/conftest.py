@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
+# subprocess timeouts are hang guards, not speed checks: generous, and scaled on slow machines
+TIMEOUT_SCALE = float(os.environ.get("DENSETNT_TEST_TIMEOUT_SCALE") or 1.0)
+
+
+def timeout_s(base_s: float) -> float:
+    """``base_s`` times $DENSETNT_TEST_TIMEOUT_SCALE (default 1)."""
+    return base_s * TIMEOUT_SCALE
 
 
 @pytest.fixture(scope="session")

@@ -5,6 +5,8 @@ and the loss-curve PNG at the end."""
 from __future__ import annotations
 
 import contextlib
+import os
+import signal
 import time
 from pathlib import Path
 
@@ -26,6 +28,9 @@ from densetnt.train.logger import RunLogger, plot_loss_curve
 from densetnt.train.losses import LossOutput, densetnt_loss
 from densetnt.train.typed import build
 from densetnt.train.validation import validate
+
+# fault injection for the resume test: the process SIGKILLs itself right after this optimizer step (unset: never)
+KILL_AT_STEP_ENV = "DENSETNT_FAULT_KILL_AT_STEP"
 
 
 def make_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Optimizer:
@@ -53,6 +58,7 @@ class Trainer:
         self.scheduler = torch.optim.lr_scheduler.StepLR(self.optimizer, cfg.optim.lr_step_epochs,
                                                          cfg.optim.lr_gamma)
         self.epoch, self.step, self.best = 0, 0, float("inf")
+        self.kill_at_step = int(os.environ.get(KILL_AT_STEP_ENV) or 0)
         if resume:
             self._resume()
         elif cfg.init_weights:
@@ -141,6 +147,8 @@ class Trainer:
         self.optimizer.step()
         self.optimizer.zero_grad(set_to_none=True)
         self.step += 1
+        if self.step == self.kill_at_step:
+            os.kill(os.getpid(), signal.SIGKILL)
 
     def _train_epoch(self) -> tuple[float, float, int]:
         """One pass over this rank's shard; returns (mean loss over all ranks, seconds, samples of all ranks)."""

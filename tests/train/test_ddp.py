@@ -11,9 +11,10 @@ import torch
 
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.train.checkpoint import LAST, load_checkpoint
+from tests.conftest import timeout_s
 from tests.train.scenes import write_scenes
 
-TIMEOUT_S = 60
+TIMEOUT_S = timeout_s(600)  # a hang guard (the run takes ~10 s here)
 
 
 def _train_args(tmp_path, out: str) -> list[str]:

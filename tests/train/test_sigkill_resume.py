@@ -8,11 +8,12 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import torch
 
 from densetnt.train.checkpoint import LAST, load_checkpoint
+from densetnt.train.trainer import KILL_AT_STEP_ENV
+from tests.conftest import timeout_s
 from tests.train.scenes import write_scenes
 
 ARGS = ["--epochs", "3", "--batch-size", "2", "--seed", "3", "--set", "model.hidden_size=16",
@@ -20,41 +21,33 @@ ARGS = ["--epochs", "3", "--batch-size", "2", "--seed", "3", "--set", "model.hid
         "--set", "optim.lr_step_epochs=1", "--set", "data.num_workers=0"]
 
 
-def _train(tmp_path, out: str, *extra: str) -> subprocess.Popen:
+def _train(tmp_path, out: str, *extra: str, env_extra: dict | None = None) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "densetnt", "train", "--train-dir", str(tmp_path / "train"),
            "--cache-dir", str(tmp_path / "cache"), "-o", str(tmp_path / out), *ARGS, *extra]
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    env = {**os.environ, "OMP_NUM_THREADS": "1", **(env_extra or {})}
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
 
 
-def _in_second_epoch(log_path) -> bool:
-    if not log_path.is_file():
-        return False
-    for line in log_path.read_text().splitlines():
-        rec = json.loads(line) if line.strip().endswith("}") else {}
-        if rec.get("event") == "train" and rec.get("epoch") == 1:
-            return True
-    return False
+def _steps_per_epoch(log_path) -> int:
+    epochs = [json.loads(line) for line in log_path.read_text().splitlines() if '"event": "epoch"' in line]
+    return int(epochs[0]["step"])
 
 
 def test_sigkill_mid_epoch_then_resume_gives_the_uninterrupted_weights(tmp_path):
     write_scenes(tmp_path / "train", range(16))
     straight = _train(tmp_path, "straight")
-    assert straight.wait(timeout=300) == 0, straight.stderr.read()
+    assert straight.wait(timeout=timeout_s(600)) == 0, straight.stderr.read()
+    per_epoch = _steps_per_epoch(tmp_path / "straight" / "log.jsonl")
+    assert per_epoch >= 4
 
-    victim = _train(tmp_path, "killed")
-    deadline = time.time() + 300
-    while not _in_second_epoch(tmp_path / "killed" / "log.jsonl"):
-        assert victim.poll() is None, "training finished before it could be killed"
-        assert time.time() < deadline
-        time.sleep(0.01)
-    victim.send_signal(signal.SIGKILL)
-    victim.wait(timeout=60)
+    # killed by the trainer's fault-injection hook halfway through the second epoch: a step, not a clock time
+    victim = _train(tmp_path, "killed", env_extra={KILL_AT_STEP_ENV: str(per_epoch + per_epoch // 2)})
+    assert victim.wait(timeout=timeout_s(600)) == -signal.SIGKILL, victim.stderr.read()
     interrupted = load_checkpoint(tmp_path / "killed" / LAST)
-    assert interrupted["epoch"] == 1  # killed inside the second epoch: only the first one was saved
+    assert interrupted["epoch"] == 1 and interrupted["step"] == per_epoch  # only the first epoch was saved
 
     resumed = _train(tmp_path, "killed", "--resume")
-    assert resumed.wait(timeout=300) == 0, resumed.stderr.read()
+    assert resumed.wait(timeout=timeout_s(600)) == 0, resumed.stderr.read()
     a, b = load_checkpoint(tmp_path / "straight" / LAST), load_checkpoint(tmp_path / "killed" / LAST)
     assert a["epoch"] == b["epoch"] == 3 and a["step"] == b["step"]
     for k in a["model"]:

@@ -71,7 +71,8 @@ def summary(scenes: tuple[str, ...]) -> None:
 @main.command()
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(exists=True))
 @click.option("--model", "model", type=click.Path(exists=True), help="A bundle or pack (default: the installed pack).")
-@click.option("-o", "--out", "out", required=True, type=click.Path(dir_okay=False), help="Output .jsonl file.")
+@click.option("-o", "--out", "out", required=True, type=click.Path(dir_okay=False, allow_dash=True),
+              help="Output .jsonl file; - writes the JSON lines to stdout.")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), help="Write a PNG per target here.")
 @click.option("--threads", default=2, show_default=True, type=click.IntRange(1, 256), help="onnxruntime threads.")
 @click.option("--k", "k", type=click.IntRange(1, 64), help="Modes per target (default: the model's K).")
@@ -85,7 +86,8 @@ def predict(scenes, model, out, plot_dir, threads, k, workers) -> None:
     if not files:
         raise click.ClickException(f"no scene files (*.json, *.json.gz) in {', '.join(scenes)}")
     try:
-        failed = run_predict(files, model, Path(out), Path(plot_dir) if plot_dir else None, threads, k, workers)
+        failed = run_predict(files, model, None if out == "-" else Path(out), Path(plot_dir) if plot_dir else None,
+                             threads, k, workers)
     except DenseTNTError as e:
         raise click.ClickException(str(e)) from None
     if failed:

@@ -3,8 +3,10 @@ in worker processes (each with its own model sessions), written in input order."
 
 from __future__ import annotations
 
+import contextlib
 import json
 import multiprocessing
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -13,38 +15,57 @@ import click
 
 from densetnt_rt.atomic import atomic_open
 from densetnt_rt.errors import DenseTNTError
+from densetnt_rt.predictor import DT_TOLERANCE, off_rate
 from densetnt_rt.progress import Progress
 
 _WORKER: dict = {}
 
 
-def run_predict(files: list[Path], model: str | None, out: Path, plot_dir: Path | None, threads: int,
+def run_predict(files: list[Path], model: str | None, out: Path | None, plot_dir: Path | None, threads: int,
                 k: int | None, workers: int = 1) -> int:
-    """Predict every file; bad ones are reported and skipped. Returns the number of failed files."""
-    failed = targets = 0
+    """Predict every file; bad ones are reported and skipped. Returns the number of failed files. ``out`` None
+    writes the JSON lines to stdout (and the summary to stderr)."""
+    failed = targets = off_rate = 0
     start = time.perf_counter()
     bar = Progress(files, "predicting", unit="scenes")
-    with atomic_open(out, "w") as f:
-        for path, line, n, error in _results(bar, model, plot_dir, threads, k, workers):
+    with _output(out) as f:
+        for path, line, n, error, jittered in _results(bar, model, plot_dir, threads, k, workers):
             if error is not None:
                 click.echo(f"error: {error}", err=True)
                 failed += 1
                 continue
             targets += n
+            off_rate += jittered
             f.write(line + "\n")
             bar.note = f"{targets} targets"
     elapsed = time.perf_counter() - start
     ok = len(files) - failed
     click.echo(
         f"predicted {targets} targets in {ok} scenes in {elapsed:.2f} s ({targets / max(elapsed, 1e-9):.1f} "
-        f"targets/s, {workers} worker{'s' * (workers > 1)}); {failed} scenes failed; predictions in {out}"
-        + (f", pictures in {plot_dir}" if plot_dir else "")
+        f"targets/s, {workers} worker{'s' * (workers > 1)}); {failed} scenes failed"
+        + (f"; {off_rate} scenes with a mean step within {DT_TOLERANCE:.0%} of the model's (predicted at it)"
+           if off_rate else "")
+        + (f"; predictions in {out}" if out is not None else "")
+        + (f", pictures in {plot_dir}" if plot_dir else ""),
+        err=out is None,
     )
     return failed
 
 
-def _results(files, model, plot_dir, threads, k, workers) -> Iterator[tuple[Path, str | None, int, str | None]]:
-    """(path, JSON line, targets, error) per file, in input order."""
+@contextlib.contextmanager
+def _output(out: Path | None):
+    """The atomic output file, or stdout (lines as they come) for None."""
+    if out is None:
+        yield sys.stdout
+        sys.stdout.flush()
+        return
+    with atomic_open(out, "w") as f:
+        yield f
+
+
+def _results(files, model, plot_dir, threads, k, workers) -> Iterator[tuple[Path, str | None, int, str | None, bool]]:
+    """(path, JSON line, targets, error, predicted at a rate within DT_TOLERANCE of the scene's) per file, in
+    input order."""
     if workers <= 1:
         _init_worker(model, plot_dir, threads, k)
         yield from map(_predict_file, files)
@@ -65,7 +86,7 @@ def _init_worker(model, plot_dir, threads, k) -> None:
                    info={t: _model_info(s.info) for t, s in predictor.models.items()})
 
 
-def _predict_file(path: Path) -> tuple[Path, str | None, int, str | None]:
+def _predict_file(path: Path) -> tuple[Path, str | None, int, str | None, bool]:
     from densetnt_rt.plot import plot_target
     from densetnt_rt.predictions import prediction_record
     from densetnt_rt.scene import load_scene
@@ -77,10 +98,17 @@ def _predict_file(path: Path) -> tuple[Path, str | None, int, str | None]:
             for p in preds:
                 plot_target(scene, p, _WORKER["plot_dir"] / f"{scene.scenario_id}_{p.track_id}.png")
     except DenseTNTError as e:
-        return path, None, 0, str(e)
+        return path, None, 0, str(e), False
     record = prediction_record(scene.scenario_id, preds, _WORKER["info"])
-    return path, json.dumps(record, separators=(",", ":")), len(preds), None
+    jittered = any(off_rate(scene, s.dt_s) for s in _WORKER["predictor"].models.values())
+    return path, json.dumps(record, separators=(",", ":")), len(preds), None, jittered
 
 
 def _model_info(raw: dict) -> dict:
-    return {k: raw.get(k) for k in ("agent_type", "package_version", "schema", "name", "trained_on") if k in raw}
+    """Provenance of one bundle for every predictions line: what model, which weights, which software."""
+    from densetnt_rt import __version__
+
+    return {"agent_type": raw.get("agent_type"), "model_id": raw.get("model_id"), "schema": raw.get("schema"),
+            "weights_sha256": (raw.get("weights") or {}).get("sha256"),
+            "exported_by": (raw.get("producer") or {}).get("densetnt"), "runtime": __version__,
+            "horizons_s": raw.get("horizons_s")}

@@ -12,8 +12,15 @@ from densetnt_rt.predictor import TargetPrediction
 PREDICTIONS_FORMAT: Final = "densetnt.predictions/1"
 
 
+def goal_labels(horizons_s) -> tuple[str, ...]:
+    """(3.0, 5.0, 8.0) -> ("3s", "5s", "8s")."""
+    return tuple(f"{float(h):g}s" for h in horizons_s)
+
+
 def prediction_record(scenario_id: str, preds: list[TargetPrediction], model_info: Mapping[str, Any]) -> dict:
-    """The JSON object of one scenario's predictions (trajectories at the scene's rate, one step after now)."""
+    """The JSON object of one scenario's predictions (trajectories at the scene's rate, one step after now).
+    model_info: per bundle agent type, its provenance (``horizons_s`` there names the goals; default 3/5/8 s)."""
+    labels = {t: goal_labels(info.get("horizons_s") or (3.0, 5.0, 8.0)) for t, info in model_info.items()}
     return {
         "format": PREDICTIONS_FORMAT,
         "scenario_id": scenario_id,
@@ -29,8 +36,8 @@ def prediction_record(scenario_id: str, preds: list[TargetPrediction], model_inf
                     for prob, traj in zip(p.probabilities, p.trajectories)
                 ],
                 "goals": [
-                    {"probability": round(float(prob), 6), "3s": g[0].round(3).tolist(), "5s": g[1].round(3).tolist(),
-                     "8s": g[2].round(3).tolist()}
+                    {"probability": round(float(prob), 6),
+                     **{label: xy.round(3).tolist() for label, xy in zip(labels.get(p.model, goal_labels((3, 5, 8))), g)}}
                     for prob, g in zip(p.probabilities, p.goals)
                 ],
             }

@@ -19,6 +19,7 @@ from densetnt_rt.scene.model import VX
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
 
+DT_TOLERANCE = 0.02  # relative difference between a scene's step and the model's that is predicted as is
 FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
 
 
@@ -94,7 +95,8 @@ class Predictor:
         for model_type, ids in groups.items():
             spec = self.models[model_type]
             _check_time_layout(observed, spec, name)
-            for p in self._predict_group(observed, spec, ids):
+            at_rate = replace(observed, dt_s=spec.dt_s) if off_rate(observed, spec.dt_s) else observed
+            for p in self._predict_group(at_rate, spec, ids):
                 out[p.track_id] = p
         return [out[t] for t in observed.targets]
 
@@ -138,9 +140,16 @@ def _with_k(cfg: DecodeConfig, k: int) -> DecodeConfig:
     return replace(cfg, k=k)
 
 
+def off_rate(scene: Scene, dt_s: float) -> bool:
+    """Whether ``scene``'s step differs from ``dt_s`` (beyond float noise) though within :data:`DT_TOLERANCE`."""
+    return 1e-6 < abs(scene.dt_s - dt_s) <= DT_TOLERANCE * dt_s
+
+
 def _check_time_layout(scene: Scene, spec: ModelSpec, name: str) -> None:
-    if abs(scene.dt_s - spec.dt_s) > 1e-6:
+    """Recorded timestamps jitter (a Waymo scenario's mean step can be 0.0995 s): a step within DT_TOLERANCE of the
+    model's is predicted as if it were the model's; a farther one is refused."""
+    if abs(scene.dt_s - spec.dt_s) > DT_TOLERANCE * spec.dt_s:
         raise InputError(
-            name, "dt_s", f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s; "
-            "resample the scene to the model's rate"
+            name, "dt_s", f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s "
+            f"(+-{DT_TOLERANCE:.0%}); resample the scene to the model's rate"
         )

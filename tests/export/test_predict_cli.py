@@ -76,6 +76,36 @@ def test_other_time_layouts_are_refused_with_a_clear_line(bundle, tmp_path):
     assert "slow.json: dt_s: 0.2 s between states but the vehicle model expects 0.1 s" in res.output
 
 
+def test_recorded_timestamp_jitter_is_predicted_at_the_models_rate_and_said(bundle, tmp_path):
+    scene = replace(straight_road_scene(), dt_s=0.0995)  # a Waymo scenario's mean recorded step
+    save_scene(scene, tmp_path / "jitter.json")
+    out = tmp_path / "p.jsonl"
+    res = CliRunner().invoke(main, ["predict", str(tmp_path / "jitter.json"), "--model", str(bundle), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "1 scenes with a mean step within 2% of the model's (predicted at it)" in res.output
+    exact = Predictor.load(bundle).predict(replace(scene, dt_s=0.1))[0]
+    line = json.loads(out.read_text())["predictions"][0]
+    np.testing.assert_allclose(np.array(line["modes"][0]["trajectory"]), exact.trajectories[0], atol=1e-3)
+    far = replace(scene, dt_s=0.097)  # 3 % off: refused
+    save_scene(far, tmp_path / "far.json")
+    res = CliRunner().invoke(main, ["predict", str(tmp_path / "far.json"), "--model", str(bundle), "-o", str(out)])
+    assert res.exit_code == 1 and "far.json: dt_s: 0.097 s between states" in res.output
+
+
+def test_dash_writes_json_lines_to_stdout_with_provenance(bundle, tmp_path):
+    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle),
+                                                    "-o", "-"])
+    assert res.exit_code == 0, res.stderr
+    lines = [json.loads(l) for l in res.stdout.splitlines()]
+    assert [l["scenario_id"] for l in lines] == ["a", "b"]  # stdout holds only the JSON lines
+    assert "predicted 3 targets in 2 scenes" in res.stderr
+    doc = json.loads((bundle / "model.json").read_text())
+    info = lines[0]["model"]["vehicle"]
+    assert info["model_id"] == doc["model_id"] and info["weights_sha256"] == doc["weights"]["sha256"]
+    assert info["exported_by"] == doc["producer"]["densetnt"] and info["runtime"] and info["horizons_s"] == [3.0, 5.0, 8.0]
+    assert set(lines[0]["predictions"][0]["goals"][0]) == {"probability", "3s", "5s", "8s"}
+
+
 def test_thread_counts_agree_within_the_export_tolerance(bundle):
     scene = replace(straight_road_scene(), targets=("1", "2"))
     one, two = Predictor.load(bundle, threads=1).predict(scene), Predictor.load(bundle, threads=2).predict(scene)

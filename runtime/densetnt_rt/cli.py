@@ -78,7 +78,9 @@ def summary(scenes: tuple[str, ...]) -> None:
 @click.option("--k", "k", type=click.IntRange(1, 64), help="Modes per target (default: the model's K).")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64),
               help="Worker processes, each with its own sessions of --threads threads.")
-def predict(scenes, model, out, plot_dir, threads, k, workers) -> None:
+@click.option("--provider", default="cpu", show_default=True,
+              help="onnxruntime execution provider: cpu, cuda, tensorrt, openvino, coreml, dml or a full name.")
+def predict(scenes, model, out, plot_dir, threads, k, workers, provider) -> None:
     """Predict K trajectories for every target of SCENES (files or folders)."""
     from densetnt_rt.predict_command import run_predict
 
@@ -87,7 +89,7 @@ def predict(scenes, model, out, plot_dir, threads, k, workers) -> None:
         raise click.ClickException(f"no scene files (*.json, *.json.gz) in {', '.join(scenes)}")
     try:
         failed = run_predict(files, model, None if out == "-" else Path(out), Path(plot_dir) if plot_dir else None,
-                             threads, k, workers)
+                             threads, k, workers, provider)
     except DenseTNTError as e:
         raise click.ClickException(str(e)) from None
     if failed:

@@ -22,14 +22,14 @@ _WORKER: dict = {}
 
 
 def run_predict(files: list[Path], model: str | None, out: Path | None, plot_dir: Path | None, threads: int,
-                k: int | None, workers: int = 1) -> int:
+                k: int | None, workers: int = 1, provider: str = "cpu") -> int:
     """Predict every file; bad ones are reported and skipped. Returns the number of failed files. ``out`` None
     writes the JSON lines to stdout (and the summary to stderr)."""
     failed = targets = off_rate = 0
     start = time.perf_counter()
     bar = Progress(files, "predicting", unit="scenes")
     with _output(out) as f:
-        for path, line, n, error, jittered in _results(bar, model, plot_dir, threads, k, workers):
+        for path, line, n, error, jittered in _results(bar, model, plot_dir, threads, k, workers, provider):
             if error is not None:
                 click.echo(f"error: {error}", err=True)
                 failed += 1
@@ -63,25 +63,25 @@ def _output(out: Path | None):
         yield f
 
 
-def _results(files, model, plot_dir, threads, k, workers) -> Iterator[tuple[Path, str | None, int, str | None, bool]]:
+def _results(files, model, plot_dir, threads, k, workers, provider) -> Iterator[tuple[Path, str | None, int, str | None, bool]]:
     """(path, JSON line, targets, error, predicted at a rate within DT_TOLERANCE of the scene's) per file, in
     input order."""
     if workers <= 1:
-        _init_worker(model, plot_dir, threads, k)
+        _init_worker(model, plot_dir, threads, k, provider)
         yield from map(_predict_file, files)
         return
     # a model that fails to load fails here, in the parent, with its one-line error
     from densetnt_rt.predictor import Predictor
 
-    Predictor.load(model, threads=1, k=k)
-    with multiprocessing.get_context("spawn").Pool(workers, _init_worker, (model, plot_dir, threads, k)) as pool:
+    Predictor.load(model, threads=1, k=k, provider=provider)
+    with multiprocessing.get_context("spawn").Pool(workers, _init_worker, (model, plot_dir, threads, k, provider)) as pool:
         yield from pool.imap(_predict_file, files, chunksize=1)
 
 
-def _init_worker(model, plot_dir, threads, k) -> None:
+def _init_worker(model, plot_dir, threads, k, provider="cpu") -> None:
     from densetnt_rt.predictor import Predictor
 
-    predictor = Predictor.load(model, threads=threads, k=k)
+    predictor = Predictor.load(model, threads=threads, k=k, provider=provider)
     _WORKER.update(predictor=predictor, plot_dir=plot_dir,
                    info={t: _model_info(s.info) for t, s in predictor.models.items()})
 

@@ -64,15 +64,17 @@ class Predictor:
         self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
-    def load(cls, path: str | Path | None = None, threads: int = 2, k: int | None = None) -> "Predictor":
-        """Load a bundle or a pack (default: the pack shipped with the runtime), checking every manifest."""
+    def load(cls, path: str | Path | None = None, threads: int = 2, k: int | None = None,
+             provider: str = "cpu") -> "Predictor":
+        """Load a bundle or a pack (default: the pack shipped with the runtime), checking every manifest.
+        ``provider``: the onnxruntime execution provider (``cpu``, ``cuda``, ... or a full provider name)."""
         from densetnt_rt.model.ort_backend import OrtBackend
         from densetnt_rt.model.pack import default_pack, find_manifests
 
         models = {}
         for m in find_manifests(Path(path) if path is not None else default_pack()):
             models[m.agent_type] = ModelSpec(
-                m.agent_type, OrtBackend(m, threads), m.vectoriser, m.goals, m.decode, m.dt_s, m.future_steps, m.raw,
+                m.agent_type, OrtBackend(m, threads, provider), m.vectoriser, m.goals, m.decode, m.dt_s, m.future_steps, m.raw,
                 m.horizons_s,
             )
         return cls(models, k=k)

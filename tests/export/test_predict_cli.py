@@ -126,3 +126,15 @@ def test_worker_processes_write_the_same_lines_in_input_order(bundle, tmp_path):
         assert f"{workers} worker" in res.output
         outs.append(out.read_text())
     assert outs[0] == outs[1] and [json.loads(l)["scenario_id"] for l in outs[0].splitlines()] == ["a", "b"]
+
+
+def test_an_unavailable_execution_provider_is_one_line_and_writes_no_output(bundle, tmp_path):
+    out = tmp_path / "p.jsonl"
+    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out),
+                                    "--provider", "tensorrt"])
+    assert res.exit_code == 1
+    assert "execution provider 'tensorrt' is not available in this onnxruntime build (available: cpu" in res.output
+    assert not out.exists()
+    ok = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out),
+                                   "--provider", "CPUExecutionProvider"])
+    assert ok.exit_code == 0, ok.output

@@ -32,19 +32,38 @@ def session_options(threads: int):
     return so
 
 
+def execution_providers(provider: str) -> list[str]:
+    """onnxruntime providers for a short name (``cpu``, ``cuda``, ``tensorrt``, ``openvino``, ``coreml``, ``dml``)
+    or a full provider name, CPU last as the fallback for operators the provider lacks; a ModelError naming the
+    available ones when this onnxruntime build does not have it."""
+    import onnxruntime as ort
+
+    short = {"cpu": "CPUExecutionProvider", "cuda": "CUDAExecutionProvider", "tensorrt": "TensorrtExecutionProvider",
+             "openvino": "OpenVINOExecutionProvider", "coreml": "CoreMLExecutionProvider",
+             "dml": "DmlExecutionProvider"}
+    name = short.get(provider.lower(), provider)
+    available = ort.get_available_providers()
+    if name not in available:
+        names = ", ".join(k for k, v in short.items() if v in available)
+        raise ModelError(f"execution provider {provider!r} is not available in this onnxruntime build "
+                         f"(available: {names or ', '.join(available)})")
+    return [name] if name == "CPUExecutionProvider" else [name, "CPUExecutionProvider"]
+
+
 class OrtBackend:
     """Three onnxruntime sessions whose signatures were checked against ``model.json``."""
 
-    def __init__(self, manifest: Manifest, threads: int = 2) -> None:
+    def __init__(self, manifest: Manifest, threads: int = 2, provider: str = "cpu") -> None:
         import onnxruntime as ort
 
         self.manifest = manifest
         opts = session_options(threads)
+        providers = execution_providers(provider)
         self.sessions = {}
         for name, spec in manifest.graphs.items():
             path = Path(manifest.folder) / spec.file
             try:
-                sess = ort.InferenceSession(str(path), sess_options=opts, providers=["CPUExecutionProvider"])
+                sess = ort.InferenceSession(str(path), sess_options=opts, providers=providers)
             except Exception as e:  # noqa: BLE001 - onnxruntime raises its own exception types
                 raise ModelError(f"{path}: onnxruntime cannot load the graph ({str(e).splitlines()[0]})") from None
             _check_signature(path, sess, spec)

@@ -112,3 +112,44 @@ def models(model) -> None:
             f"{m.agent_type:<10} {m.folder}  horizons {list(m.horizons_s)} s, {m.future_steps} steps at {m.dt_s} s, "
             f"K={d.k}, N={d.goals_per_stage}, goals {m.goals.mode} every {m.goals.spacing_m} m"
         )
+
+
+@main.command()
+@click.argument("predictions", type=click.Path(exists=True, dir_okay=False))
+@click.option("--format", "fmt", required=True, type=click.Choice(["waymo", "av2"]),
+              help="waymo: MotionChallengeSubmission (binary protobuf); av2: the Argoverse 2 parquet.")
+@click.option("-o", "--out", "out", required=True, type=click.Path(dir_okay=False), help="The submission file.")
+@click.option("--account-name", default="", help="Waymo: the e-mail registered at waymo.com/open.")
+@click.option("--method-name", default="densetnt", show_default=True, help="Waymo: unique method name.")
+@click.option("--authors", default="", help="Waymo: comma-separated author names.")
+@click.option("--affiliation", default="", help="Waymo: affiliation.")
+@click.option("--description", default="", help="Waymo: a brief description of the method.")
+@click.option("--method-link", default="", help="Waymo: link to a paper or page.")
+@click.option("--num-model-parameters", default="",
+              help="Waymo: e.g. 650K (default: the parameters of the bundles named in the predictions).")
+def submission(predictions, fmt, out, account_name, method_name, authors, affiliation, description, method_link,
+               num_model_parameters) -> None:
+    """Write a challenge submission from a PREDICTIONS.jsonl of densetnt-rt predict."""
+    from densetnt_rt.submission import WaymoMetadata, read_predictions, waymo_submission, write_av2_parquet
+    from densetnt_rt.submission.waymo import parameter_count_text
+
+    try:
+        scenarios = read_predictions(predictions)
+        if fmt == "av2":
+            rows = write_av2_parquet(scenarios, out, predictions)
+            click.echo(f"wrote {rows} rows ({len(scenarios)} scenarios) to {out}")
+            return
+        counts = {info.get("model_id"): info.get("parameters") for s in scenarios for info in s.models.values()}
+        total = sum(int(c) for c in counts.values() if c)
+        meta = WaymoMetadata(account_name, method_name, tuple(a.strip() for a in authors.split(",") if a.strip()),
+                             affiliation, description, method_link,
+                             num_model_parameters or (parameter_count_text(total) if total else ""))
+        data = waymo_submission(scenarios, meta, predictions)
+    except DenseTNTError as e:
+        raise click.ClickException(str(e)) from None
+    from densetnt_rt.atomic import atomic_open
+
+    with atomic_open(out, "wb") as f:
+        f.write(data)
+    click.echo(f"wrote {len(scenarios)} scenarios, {sum(len(s.track_ids) for s in scenarios)} objects "
+               f"({len(data)} bytes) to {out}")

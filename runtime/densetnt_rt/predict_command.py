@@ -110,5 +110,6 @@ def _model_info(raw: dict) -> dict:
 
     return {"agent_type": raw.get("agent_type"), "model_id": raw.get("model_id"), "schema": raw.get("schema"),
             "weights_sha256": (raw.get("weights") or {}).get("sha256"),
+            "parameters": (raw.get("weights") or {}).get("parameters"),
             "exported_by": (raw.get("producer") or {}).get("densetnt"), "runtime": __version__,
             "horizons_s": raw.get("horizons_s")}

@@ -25,7 +25,7 @@ class Case:
 def make_cases(shared: Path | None, smoke: bool = False) -> list[Case]:
     scenes = []
     if shared is not None and (shared / WAYMO_FIXTURE).is_file() and not smoke:
-        from densetnt.readers.waymo import read_file
+        from densetnt_rt.readers.waymo import read_file
 
         scenes.append(("waymo fixture", next(iter(read_file(shared / WAYMO_FIXTURE)))))
     from densetnt.synth import generate_scene

@@ -60,7 +60,7 @@ def grid_city(blocks: int = 12, block_m: float = 60.0, lanes_each_way: int = 2) 
 def real_scenes() -> list[Scene]:
     if not SHARED.is_dir():
         return []
-    from densetnt.readers import waymo
+    from densetnt_rt.readers import waymo
 
     return [s for f in waymo.find_inputs([SHARED / "waymo"]) for s in waymo.read_file(f)]
 

@@ -27,11 +27,11 @@ class FileResult:
 
 def _reader(kind: str):
     if kind == "waymo":
-        from densetnt.readers import waymo
+        from densetnt_rt.readers import waymo
 
         return waymo
     if kind == "av2":
-        from densetnt.readers import av2
+        from densetnt_rt.readers import av2
 
         return av2
     raise ValueError(f"unknown dataset {kind!r}")
@@ -42,7 +42,7 @@ def convert_file(kind: str, path: Path, out_dir: Path, suffix: str) -> FileResul
     res = FileResult(source=str(path))
     dropped = None
     if kind == "waymo":
-        from densetnt.readers.waymo.dropped import Dropped
+        from densetnt_rt.readers.waymo.dropped import Dropped
 
         dropped = Dropped()
     scenes = _reader(kind).read_file(path, dropped) if dropped is not None else _reader(kind).read_file(path)

@@ -65,10 +65,10 @@ def read_real_set(name: str, root: Path | None = None) -> list:
     if not inputs:
         return []
     if reader == "waymo":
-        from densetnt.readers import waymo
+        from densetnt_rt.readers import waymo
 
         return [s for f in inputs for s in waymo.read_file(f)]
-    from densetnt.readers import av2
+    from densetnt_rt.readers import av2
 
     return [s for f in av2.find_inputs(inputs) for s in av2.read_file(f)]
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Installs densetnt-rt alone into a fresh virtual environment, checks that torch, onnx and the training package
-# are absent there, and runs densetnt-rt predict on the committed example scenes and on the real fixtures
-# (converted by the training package beforehand) with a bundle exported by the training package.
+# Installs densetnt-rt alone (with its plot, waymo and av2 extras) into a fresh virtual environment, checks that
+# torch, onnx and the training package are absent there, and runs densetnt-rt predict on the committed example
+# scenes, on the real fixtures converted by the training package beforehand, and straight on every real dataset
+# file in ../shared/data (Waymo TFRecords, Argoverse 2 folders), with the shipped pack and a tiny exported bundle.
 # Usage: scripts/check_runtime_alone.sh  (from .ci/run, after the main .venv exists)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,7 +23,7 @@ else
 fi
 
 "$PY" -m venv "$work/rt-venv"
-"$work/rt-venv/bin/python" -m pip install -q --disable-pip-version-check "./runtime[plot]" 2>&1 | grep -v "is ignored" || true
+"$work/rt-venv/bin/python" -m pip install -q --disable-pip-version-check "./runtime[plot,waymo,av2]" 2>&1 | grep -v "is ignored" || true
 cd "$work"  # run from elsewhere so the checkout's sources cannot be picked up
 "$work/rt-venv/bin/python" - <<'PY'
 import importlib.util
@@ -40,6 +41,10 @@ test "$(wc -l < "$work/examples.jsonl")" -eq "$(ls "$examples" | wc -l)"
 if [ -d "$work/real" ]; then
   "$rt" predict "$work/real" --model "$work/bundle" -o "$work/real.jsonl"
   test "$(wc -l < "$work/real.jsonl")" -eq 15
+  # the dataset files themselves, no conversion and no training package: one line per scenario
+  "$rt" predict "$shared/waymo" "$shared/waymo_gd" "$shared/av2" "$shared/av2_sensor" -o "$work/datasets.jsonl"
+  want=$(( $(ls "$shared/waymo" | grep -c tfrecord) + $(ls "$shared/waymo_gd" | grep -c tfrecord) + $(ls "$shared/av2" | wc -l) + $(ls "$shared/av2_sensor" | wc -l) ))
+  test "$(wc -l < "$work/datasets.jsonl")" -eq "$want"
 fi
 # the shipped pack: listing it checks every manifest (sha256 of each graph); a missing or corrupt pack fails here
 "$rt" models

@@ -27,7 +27,7 @@ def _recorded_scenes() -> list:
     Argoverse 2 scene, always part of the parity check."""
     if not SHARED_DATA.is_dir():
         return []
-    from densetnt.readers import av2, waymo
+    from densetnt_rt.readers import av2, waymo
 
     out = []
     for name, reader, sub in (("waymo", waymo, "waymo"), ("av2", av2, "av2")):

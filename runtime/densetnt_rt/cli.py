@@ -10,18 +10,16 @@ import click
 from densetnt_rt.errors import DenseTNTError
 from densetnt_rt.progress import Progress
 
-SCENE_SUFFIXES = (".json", ".json.gz")
 
 
 def find_scene_files(paths: tuple[str, ...]) -> list[Path]:
-    """Files as given; folders expanded (not recursively) to their ``*.json`` / ``*.json.gz`` files, sorted."""
-    out: list[Path] = []
-    for p in map(Path, paths):
-        if p.is_dir():
-            out += sorted(f for f in p.iterdir() if f.name.endswith(SCENE_SUFFIXES))
-        else:
-            out.append(p)
-    return out
+    """Inputs as given; folders expanded (not recursively): :func:`densetnt_rt.readers.inputs.find_inputs`."""
+    from densetnt_rt.readers.inputs import find_inputs
+
+    return find_inputs(paths)
+
+
+NO_INPUTS = "no scene files (*.json, *.json.gz), Waymo TFRecords (*.tfrecord*) or Argoverse 2 scenario folders in"
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -34,24 +32,25 @@ def main() -> None:
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(exists=True))
 def summary(scenes: tuple[str, ...]) -> None:
     """Vectorise SCENES (files or folders) and print what the model sees for each target."""
-    from densetnt_rt.scene import load_scene
+    from densetnt_rt.readers.inputs import read_input
     from densetnt_rt.summary import summarise_scene
     from densetnt_rt.vectorise import VectoriserConfig
 
     files = find_scene_files(scenes)
     if not files:
-        raise click.ClickException(f"no scene files (*.json, *.json.gz) in {', '.join(scenes)}")
+        raise click.ClickException(f"{NO_INPUTS} {', '.join(scenes)}")
     cfg = VectoriserConfig()
     rows, failed, total_ms = [], 0, 0.0
-    for f in Progress(files, "vectorising", unit="scenes"):
+    for f in Progress(files, "vectorising", unit="inputs"):
         try:
-            summ, ms = summarise_scene(load_scene(f), cfg)
+            summaries = [summarise_scene(s, cfg) for s in read_input(f)]
         except DenseTNTError as e:
             click.echo(f"error: {e}", err=True)
             failed += 1
             continue
-        rows += summ
-        total_ms += ms
+        for summ, ms in summaries:
+            rows += summ
+            total_ms += ms
     click.echo(f"{'scenario':<24} {'track':>8} {'type':<10} {'agents':>6} {'map segs':>8} {'vectors':>7} {'goals':>6}")
     for r in rows:
         fb = "  (fallback goals)" if r.fallback else ""
@@ -59,10 +58,9 @@ def summary(scenes: tuple[str, ...]) -> None:
             f"{r.scenario_id[:24]:<24} {r.track_id[:8]:>8} {r.agent_type:<10} {r.agents:>6} {r.map_segments:>8} "
             f"{r.vectors:>7} {r.goals:>6}{fb}"
         )
-    ok = len(files) - failed
     click.echo(
-        f"{ok} scenes, {len(rows)} targets vectorised in {total_ms:.1f} ms "
-        f"({total_ms / max(len(rows), 1):.2f} ms per target); {failed} scenes failed"
+        f"{len({r.scenario_id for r in rows})} scenes, {len(rows)} targets vectorised in {total_ms:.1f} ms "
+        f"({total_ms / max(len(rows), 1):.2f} ms per target); {failed} inputs failed"
     )
     if failed:
         sys.exit(1)
@@ -86,7 +84,7 @@ def predict(scenes, model, out, plot_dir, threads, k, workers, provider) -> None
 
     files = find_scene_files(scenes)
     if not files:
-        raise click.ClickException(f"no scene files (*.json, *.json.gz) in {', '.join(scenes)}")
+        raise click.ClickException(f"{NO_INPUTS} {', '.join(scenes)}")
     try:
         failed = run_predict(files, model, None if out == "-" else Path(out), Path(plot_dir) if plot_dir else None,
                              threads, k, workers, provider)

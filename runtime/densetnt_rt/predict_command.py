@@ -23,26 +23,28 @@ _WORKER: dict = {}
 
 def run_predict(files: list[Path], model: str | None, out: Path | None, plot_dir: Path | None, threads: int,
                 k: int | None, workers: int = 1, provider: str = "cpu") -> int:
-    """Predict every file; bad ones are reported and skipped. Returns the number of failed files. ``out`` None
-    writes the JSON lines to stdout (and the summary to stderr)."""
-    failed = targets = off_rate = 0
+    """Predict every scene of every input (scene file, Waymo TFRecord, Argoverse 2 folder); a bad input is
+    reported and skipped whole. Returns the number of failed inputs. ``out`` None writes the JSON lines to stdout
+    (and the summary to stderr)."""
+    failed = targets = scenes = off_rate = 0
     start = time.perf_counter()
-    bar = Progress(files, "predicting", unit="scenes")
+    bar = Progress(files, "predicting", unit="inputs")
     with _output(out) as f:
-        for path, line, n, error, jittered in _results(bar, model, plot_dir, threads, k, workers, provider):
+        for path, lines, error in _results(bar, model, plot_dir, threads, k, workers, provider):
             if error is not None:
                 click.echo(f"error: {error}", err=True)
                 failed += 1
                 continue
-            targets += n
-            off_rate += jittered
-            f.write(line + "\n")
+            for line, n, jittered in lines:
+                targets += n
+                scenes += 1
+                off_rate += jittered
+                f.write(line + "\n")
             bar.note = f"{targets} targets"
     elapsed = time.perf_counter() - start
-    ok = len(files) - failed
     click.echo(
-        f"predicted {targets} targets in {ok} scenes in {elapsed:.2f} s ({targets / max(elapsed, 1e-9):.1f} "
-        f"targets/s, {workers} worker{'s' * (workers > 1)}); {failed} scenes failed"
+        f"predicted {targets} targets in {scenes} scenes in {elapsed:.2f} s ({targets / max(elapsed, 1e-9):.1f} "
+        f"targets/s, {workers} worker{'s' * (workers > 1)}); {failed} inputs failed"
         + (f"; {off_rate} scenes with a mean step within {DT_TOLERANCE:.0%} of the model's (predicted at it)"
            if off_rate else "")
         + (f"; predictions in {out}" if out is not None else "")
@@ -63,9 +65,9 @@ def _output(out: Path | None):
         yield f
 
 
-def _results(files, model, plot_dir, threads, k, workers, provider) -> Iterator[tuple[Path, str | None, int, str | None, bool]]:
-    """(path, JSON line, targets, error, predicted at a rate within DT_TOLERANCE of the scene's) per file, in
-    input order."""
+def _results(files, model, plot_dir, threads, k, workers, provider) -> Iterator[tuple[Path, list, str | None]]:
+    """(path, [(JSON line, targets, predicted at a rate within DT_TOLERANCE of the scene's) per scene], error)
+    per input, in input order."""
     if workers <= 1:
         _init_worker(model, plot_dir, threads, k, provider)
         yield from map(_predict_file, files)
@@ -86,22 +88,24 @@ def _init_worker(model, plot_dir, threads, k, provider="cpu") -> None:
                    info={t: _model_info(s.info) for t, s in predictor.models.items()})
 
 
-def _predict_file(path: Path) -> tuple[Path, str | None, int, str | None, bool]:
+def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool]], str | None]:
     from densetnt_rt.plot import plot_target
     from densetnt_rt.predictions import prediction_record
-    from densetnt_rt.scene import load_scene
+    from densetnt_rt.readers.inputs import read_input
 
+    predictor, lines = _WORKER["predictor"], []
     try:
-        scene = load_scene(path)
-        preds = _WORKER["predictor"].predict(scene, str(path))
-        if _WORKER["plot_dir"] is not None:
-            for p in preds:
-                plot_target(scene, p, _WORKER["plot_dir"] / f"{scene.scenario_id}_{p.track_id}.png")
+        for scene in read_input(path):
+            preds = predictor.predict(scene, str(path))
+            if _WORKER["plot_dir"] is not None:
+                for p in preds:
+                    plot_target(scene, p, _WORKER["plot_dir"] / f"{scene.scenario_id}_{p.track_id}.png")
+            record = prediction_record(scene.scenario_id, preds, _WORKER["info"])
+            jittered = any(off_rate(scene, s.dt_s) for s in predictor.models.values())
+            lines.append((json.dumps(record, separators=(",", ":")), len(preds), jittered))
     except DenseTNTError as e:
-        return path, None, 0, str(e), False
-    record = prediction_record(scene.scenario_id, preds, _WORKER["info"])
-    jittered = any(off_rate(scene, s.dt_s) for s in _WORKER["predictor"].models.values())
-    return path, json.dumps(record, separators=(",", ":")), len(preds), None, jittered
+        return path, [], str(e)
+    return path, lines, None
 
 
 def _model_info(raw: dict) -> dict:

@@ -27,11 +27,11 @@ def tiny_model(seed: int = 0) -> DenseTNT:
 def real_scene(kind: str) -> Scene | None:
     """The recorded Waymo or AV2 fixture scene, or None when ../shared/data is absent."""
     if kind == "waymo" and WAYMO_FILE.is_file():
-        from densetnt.readers.waymo import read_file
+        from densetnt_rt.readers.waymo import read_file
 
         return next(iter(read_file(WAYMO_FILE)))
     if kind == "av2" and AV2_DIR.is_dir():
-        from densetnt.readers.av2 import read_file
+        from densetnt_rt.readers.av2 import read_file
 
         return next(iter(read_file(AV2_DIR)))
     return None

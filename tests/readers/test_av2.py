@@ -15,8 +15,8 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 
-from densetnt.readers.av2 import convert_scenario, find_inputs, read_file
-from densetnt.readers.av2.lane_geometry import boundary_centerlines_and_widths, resample_by_arc_length
+from densetnt_rt.readers.av2 import convert_scenario, find_inputs, read_file
+from densetnt_rt.readers.av2.lane_geometry import boundary_centerlines_and_widths, resample_by_arc_length
 from densetnt_rt.errors import InputError
 from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 from densetnt_rt.scene.model import Scene
@@ -152,7 +152,7 @@ def test_scored_track_without_current_state_is_reported(tmp_path: Path, caplog: 
     conversion = convert_scenario(folder)
     assert conversion.excluded_scored == ("139344",)
     assert conversion.scene.targets == ("138951",)
-    with caplog.at_level(logging.WARNING, logger="densetnt.readers.av2"):
+    with caplog.at_level(logging.WARNING, logger="densetnt_rt.readers.av2"):
         (scene,) = read_file(folder)
     assert scene.targets == ("138951",)
     assert "1 scored track(s) not made targets" in caplog.text and "139344" in caplog.text

@@ -4,7 +4,7 @@ transcribed here from that text, not from the reader. A renumbered or relabelled
 
 from __future__ import annotations
 
-from densetnt.readers.waymo.proto import MESSAGES
+from densetnt_rt.readers.waymo.proto import MESSAGES
 
 # message -> {field: (number, repeated)} as published in scenario.proto and map.proto (proto2)
 PUBLISHED = {

@@ -9,7 +9,7 @@ import pytest
 
 from densetnt_rt.scene.model import HEADING, VALID, VX, VY, X, Y
 
-from densetnt.readers import waymo
+from densetnt_rt.readers import waymo
 
 
 def _scenes(shared_data):

@@ -25,8 +25,8 @@ FUZZ = settings(max_examples=40, deadline=None, derandomize=True,
 
 def _small_waymo_record() -> bytes:
     """The fixture's first scenario cut to 16 tracks, 50 lanes and 30 other map features (fast to fuzz)."""
-    from densetnt.readers.waymo.proto import parse_scenario
-    from densetnt.readers.waymo.tfrecord import iter_records
+    from densetnt_rt.readers.waymo.proto import parse_scenario
+    from densetnt_rt.readers.waymo.tfrecord import iter_records
 
     msg = parse_scenario(next(iter(iter_records(WAYMO_FILE))), str(WAYMO_FILE), 0)
     keep = 16
@@ -55,7 +55,7 @@ def waymo_record() -> bytes:
 
 
 def _read_waymo(path: Path) -> None:
-    from densetnt.readers.waymo import read_file
+    from densetnt_rt.readers.waymo import read_file
 
     try:
         scenes = list(read_file(path))
@@ -87,8 +87,8 @@ EDITS = st.lists(st.tuples(st.integers(0, 2**31), st.integers(1, 255)), min_size
 
 
 def test_the_unmutated_small_record_converts(waymo_record, tmp_path):
-    from densetnt.readers.waymo import read_file
-    from densetnt.readers.waymo.tfrecord import write_records
+    from densetnt_rt.readers.waymo import read_file
+    from densetnt_rt.readers.waymo.tfrecord import write_records
 
     path = tmp_path / "x.tfrecord"
     write_records(path, [waymo_record])
@@ -99,7 +99,7 @@ def test_the_unmutated_small_record_converts(waymo_record, tmp_path):
 @FUZZ
 @given(edits=EDITS)
 def test_flipped_file_bytes(waymo_record, tmp_path, edits):
-    from densetnt.readers.waymo.tfrecord import encode_record
+    from densetnt_rt.readers.waymo.tfrecord import encode_record
 
     path = tmp_path / "flip.tfrecord"
     path.write_bytes(_mutate(encode_record(waymo_record) * 2, edits))
@@ -109,7 +109,7 @@ def test_flipped_file_bytes(waymo_record, tmp_path, edits):
 @FUZZ
 @given(keep=st.floats(0.0, 0.999))
 def test_truncated_file(waymo_record, tmp_path, keep):
-    from densetnt.readers.waymo.tfrecord import encode_record
+    from densetnt_rt.readers.waymo.tfrecord import encode_record
 
     data = encode_record(waymo_record)
     path = tmp_path / "cut.tfrecord"
@@ -122,7 +122,7 @@ def test_truncated_file(waymo_record, tmp_path, keep):
        where=st.floats(0.0, 1.0))
 def test_corrupt_payload_with_valid_crcs(waymo_record, tmp_path, edits, cut, insert, where):
     """The framing is intact, so the bytes reach the protobuf decoder and the scene converter."""
-    from densetnt.readers.waymo.tfrecord import write_records
+    from densetnt_rt.readers.waymo.tfrecord import write_records
 
     data = _mutate(waymo_record, edits)
     at = int(where * len(data))
@@ -137,8 +137,8 @@ def test_corrupt_payload_with_valid_crcs(waymo_record, tmp_path, edits, cut, ins
 def test_a_share_of_payload_mutants_gets_past_the_framing_into_the_converter(waymo_record, tmp_path):
     """Re-framed payload mutants (valid CRCs) are not all stopped at the record layer: none fails on framing, some
     convert to scenes, some are refused by the protobuf decoder or the converter (field names past the record)."""
-    from densetnt.readers.waymo import read_file
-    from densetnt.readers.waymo.tfrecord import write_records
+    from densetnt_rt.readers.waymo import read_file
+    from densetnt_rt.readers.waymo.tfrecord import write_records
 
     rng = np.random.default_rng(7)
     outcomes = {"converted": 0, "refused past framing": 0, "framing": 0}
@@ -169,7 +169,7 @@ def av2_bytes() -> tuple[bytes, bytes]:
 
 
 def _read_av2(folder: Path) -> None:
-    from densetnt.readers.av2 import read_file
+    from densetnt_rt.readers.av2 import read_file
 
     try:
         scenes = list(read_file(folder))

@@ -2,13 +2,13 @@
 
 - Lanes: FREEWAY, SURFACE_STREET and UNDEFINED -> ``"vehicle"``, BIKE_LANE -> ``"bike"``; ``entry_lanes`` ->
   predecessors, ``exit_lanes`` -> successors, the neighbours' ``feature_id``s; ``is_intersection`` from
-  :func:`~densetnt.readers.waymo.junctions.crossing_lanes` (Waymo has no such flag); ``speed_limit_mph``
+  :func:`~densetnt_rt.readers.waymo.junctions.crossing_lanes` (Waymo has no such flag); ``speed_limit_mph``
   converted to m/s, 0 -> None; no width. Lane references (of lanes and stop signs) to ids that are not lanes
   of the converted map (outside the recorded area, or dropped) are removed and counted.
 - Road lines and edges keep their type name lowercased without ``TYPE_`` (``"solid_double_yellow"``,
   ``"road_edge_boundary"``); crosswalks and driveways become polygons (a closing point equal to the first is
   removed); stop signs keep their position and lanes. All ids are the feature ids as strings; z is dropped.
-- Left out and counted in :class:`~densetnt.readers.waymo.dropped.Dropped`: speed bumps (not in the scene
+- Left out and counted in :class:`~densetnt_rt.readers.waymo.dropped.Dropped`: speed bumps (not in the scene
   format), lines with < 2 points, polygons with < 3 points, stop signs without a position, empty features.
 """
 
@@ -20,10 +20,10 @@ from typing import Any, Final
 import numpy as np
 from densetnt_rt.scene.model import Lane, MapData, Polygon, Polyline, StopSign
 
-from densetnt.readers.waymo.dropped import Dropped
-from densetnt.readers.waymo.junctions import crossing_lanes
-from densetnt.readers.waymo.proto import CLASSES, Where, enum_names
-from densetnt.readers.waymo.wire import BadRecord, decode_records
+from densetnt_rt.readers.waymo.dropped import Dropped
+from densetnt_rt.readers.waymo.junctions import crossing_lanes
+from densetnt_rt.readers.waymo.proto import CLASSES, Where, enum_names
+from densetnt_rt.readers.waymo.wire import BadRecord, decode_records
 
 MPH_TO_MPS: Final = 0.44704
 LANE_TYPES: Final = {0: "vehicle", 1: "vehicle", 2: "vehicle", 3: "bike"}

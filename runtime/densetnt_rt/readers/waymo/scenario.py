@@ -7,7 +7,7 @@
   are the medians over the valid observed steps (``<= current_index``) with a positive size, else over all
   valid steps with one, else :data:`DEFAULT_SIZE_M` of the type (counted as ``tracks_with_default_size``).
 - Targets are ``tracks_to_predict`` in file order, ``sdc`` is the track at ``sdc_track_index``.
-- The map: see :mod:`densetnt.readers.waymo.map_features`.
+- The map: see :mod:`densetnt_rt.readers.waymo.map_features`.
 - Signals are the ``dynamic_map_states`` entry at ``current_index`` (none when the file has fewer entries),
   the state names lowercased without ``LANE_STATE_`` (``"arrow_stop"``), lane ids as in the file.
 """
@@ -21,10 +21,10 @@ from typing import Any, Final
 import numpy as np
 from densetnt_rt.scene.model import Scene, SignalState, Track
 
-from densetnt.readers.waymo.dropped import Dropped
-from densetnt.readers.waymo.map_features import convert_map
-from densetnt.readers.waymo.proto import CLASSES, Where, enum_names
-from densetnt.readers.waymo.wire import BadRecord, decode_records
+from densetnt_rt.readers.waymo.dropped import Dropped
+from densetnt_rt.readers.waymo.map_features import convert_map
+from densetnt_rt.readers.waymo.proto import CLASSES, Where, enum_names
+from densetnt_rt.readers.waymo.wire import BadRecord, decode_records
 
 OBJECT_TYPES: Final = {0: "other", 1: "vehicle", 2: "pedestrian", 3: "cyclist", 4: "other"}
 DEFAULT_SIZE_M: Final = {"vehicle": (4.7, 2.0), "pedestrian": (0.7, 0.7), "cyclist": (1.8, 0.7), "other": (1.0, 1.0)}

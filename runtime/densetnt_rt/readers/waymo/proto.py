@@ -7,7 +7,7 @@ fields and ignored, so newer files (e.g. with ``compressed_frame_laser_data``) s
 
 The same schema is also built a second time in package ``densetnt.waymo_raw`` with the bulky repeated
 fields (:data:`RAW_FIELDS`: polylines, polygons and track states) declared ``repeated bytes``: parsing that
-variant leaves each point or state as its serialized bytes, which :mod:`densetnt.readers.waymo.wire` decodes
+variant leaves each point or state as its serialized bytes, which :mod:`densetnt_rt.readers.waymo.wire` decodes
 in bulk with numpy instead of building one Python message object per point.
 """
 
@@ -217,7 +217,7 @@ class Where:
 def parse_scenario(data: bytes, path: str, record: int, *, raw: bool = True) -> message.Message:
     """Decode one record's bytes as a ``ScenarioRaw`` (or a ``Scenario``); malformed bytes raise InputError.
 
-    The raw variant does not look inside :data:`RAW_FIELDS`; :mod:`~densetnt.readers.waymo.wire` checks those.
+    The raw variant does not look inside :data:`RAW_FIELDS`; :mod:`~densetnt_rt.readers.waymo.wire` checks those.
     """
     scenario = ScenarioRaw() if raw else Scenario()
     try:

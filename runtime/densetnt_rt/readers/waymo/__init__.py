@@ -1,7 +1,7 @@
 """Waymo Open Motion Dataset reader: TFRecord files of ``Scenario`` protos -> scenes (no TensorFlow).
 
 Each record becomes one :class:`~densetnt_rt.scene.model.Scene` with ``source="waymo"`` (see
-:mod:`densetnt.readers.waymo.scenario` for the mapping and what is left out). Every problem with a file is an
+:mod:`densetnt_rt.readers.waymo.scenario` for the mapping and what is left out). Every problem with a file is an
 :class:`~densetnt_rt.errors.InputError` naming the file and the record.
 """
 
@@ -15,10 +15,10 @@ from densetnt_rt.scene.check import check_scene_values
 from densetnt_rt.errors import InputError
 from densetnt_rt.scene.model import Scene
 
-from densetnt.readers.waymo.dropped import Dropped
-from densetnt.readers.waymo.proto import parse_scenario
-from densetnt.readers.waymo.scenario import scenario_to_scene
-from densetnt.readers.waymo.tfrecord import iter_records
+from densetnt_rt.readers.waymo.dropped import Dropped
+from densetnt_rt.readers.waymo.proto import parse_scenario
+from densetnt_rt.readers.waymo.scenario import scenario_to_scene
+from densetnt_rt.readers.waymo.tfrecord import iter_records
 
 __all__ = ["Dropped", "find_inputs", "read_file", "scenario_to_scene"]
 

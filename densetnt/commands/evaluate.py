@@ -1,6 +1,7 @@
 """``densetnt eval MODEL --data DIR``: a training checkpoint (torch backend) or an exported bundle / pack
-(onnxruntime) through the runtime pipeline on scene files -> Waymo metrics per agent type (the paper's Table 3
-layout) as a table and JSON."""
+(onnxruntime) through the runtime pipeline on scene files -> the metrics of each scene's own benchmark as a table
+and JSON: Waymo metrics per agent type (the paper's Table 3 layout; minADE over the challenge's 2 Hz points) on
+Waymo and synthetic scenes, the Argoverse 2 single-agent metrics (focal track, 6 s, K = 6) on Argoverse scenes."""
 
 from __future__ import annotations
 
@@ -38,7 +39,7 @@ def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, devi
     from densetnt_rt.scene import load_scene
 
     from densetnt.train.cache import find_scene_files
-    from densetnt.train.evaluation import evaluate_predictor, load_eval_predictor
+    from densetnt.train.evaluation import evaluate_av2, evaluate_predictor, load_eval_predictor
 
     extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
     try:
@@ -49,15 +50,30 @@ def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, devi
             raise click.ClickException(f"{model}: has no {'/'.join(missing)} model (it has {sorted(predictor.models)})")
         files = [f for d in data for f in find_scene_files(d)][:max_scenes]
         start = time.perf_counter()
-        scenes = (load_scene(f) for f in Progress(files, "eval", unit="scenes"))
-        table, counts = evaluate_predictor(predictor, scenes, types)
+        av2: list = []  # Argoverse scenes, scored after the others by their own benchmark
+
+        def others():
+            for f in Progress(files, "eval", unit="scenes"):
+                scene = load_scene(f)
+                if (scene.source or "").startswith("av2"):
+                    av2.append(scene)
+                else:
+                    yield scene
+
+        table, counts = evaluate_predictor(predictor, others(), types)
+        av2_row, av2_n = evaluate_av2(predictor, av2) if av2 else ({}, 0)
     except (DenseTNTError, ValueError, FileNotFoundError) as e:
         raise click.ClickException(str(e)) from None
     elapsed = time.perf_counter() - start
-    n = sum(counts.values())
+    n = sum(counts.values()) + av2_n
     report = {"model": str(model), "backend": backend, "scenes": len(files), "targets": counts, "seconds": elapsed,
               "decode": {t: predictor.models[t].decode.to_dict() for t in types}, "metrics": table}
-    click.echo(render_table(table, counts))
+    if len(av2) < len(files):
+        click.echo(render_table(table, counts))
+    if av2:
+        report["argoverse2"] = {"focal_tracks": av2_n, **av2_row}
+        click.echo(f"Argoverse 2 (focal tracks with a full 6 s future, K = 6): {av2_n} of {len(av2)} scenes; "
+                   + ", ".join(f"{k} {v:.3f}" for k, v in av2_row.items()))
     click.echo(f"{n} targets ({', '.join(f'{c} {t}' for t, c in counts.items())}) in {len(files)} scenes, "
                f"{backend} backend, {elapsed:.1f} s ({n / max(elapsed, 1e-9):.2f} targets/s)")
     if out_path:

@@ -32,6 +32,15 @@ def torch_predictor(model: DenseTNT, data: DataConfig, decode: DecodeConfig, dev
     return Predictor({data.agent_type: spec})
 
 
+WAYMO_ADE_HZ = 2.0  # the Waymo challenge scores trajectories at 2 Hz (16 points over 8 s)
+
+
+def ade_stride(dt_s: float) -> int:
+    """Steps between the points minADE averages over: 5 at 10 Hz (the challenge's 2 Hz), else every step."""
+    stride = round(1.0 / (WAYMO_ADE_HZ * dt_s))
+    return stride if stride >= 1 and abs(stride * dt_s * WAYMO_ADE_HZ - 1.0) < 1e-6 else 1
+
+
 def thresholds_within(future_steps: int, dt_s: float) -> tuple[MissThreshold, ...]:
     """The Waymo horizons whose step lies inside the T predicted steps."""
     return tuple(th for th in WAYMO_MISS_THRESHOLDS if horizon_step(th.horizon_s, dt_s) < future_steps)
@@ -61,7 +70,7 @@ def add_scene(acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_
         cur_speed = float(np.hypot(cur[VX], cur[VY]))
         traj = pred.trajectories[:, :steps]
         result = evaluate_waymo_sample(traj, pred.probabilities, gt, valid, heading, cur_speed,
-                                       thresholds=thresholds, dt_s=dt_s)
+                                       thresholds=thresholds, dt_s=dt_s, stride=ade_stride(dt_s))
         kind = classify_trajectory(cur[:2], float(cur[HEADING]), cur_speed, gt, valid, heading, speed)
         acc.add_waymo(agent_type, result, pred.probabilities, kind)
     return len(tids)
@@ -109,3 +118,26 @@ def load_eval_predictor(path: str | Path, decode_overrides: list[str], device: s
         decode = build(DecodeConfig, apply_overrides(spec.decode.to_dict(), decode_overrides), "decode")
         predictor.models[t] = replace(spec, decode=decode)
     return predictor, "onnxruntime"
+
+
+AV2_STEPS = 60  # Argoverse 2: 6 s at 10 Hz
+
+
+def evaluate_av2(predictor, scenes: Iterable[Scene]) -> tuple[dict[str, float], int]:
+    """The Argoverse 2 single-agent benchmark on Argoverse scenes: the focal track (``targets[0]``) of each scene
+    with a full 6 s future, K = 6: mean minADE, minFDE, miss rate at 2 m and brier-minFDE, and the count."""
+    from densetnt_rt.metrics import argoverse_metrics
+
+    rows = []
+    for scene in scenes:
+        focal = scene.targets[0]
+        gt, valid, _, _ = _ground_truth(scene, focal, AV2_STEPS)
+        if not valid.all():
+            continue
+        (pred,) = predictor.predict(replace(scene, targets=(focal,)))
+        r = argoverse_metrics(pred.trajectories[:, :AV2_STEPS], pred.probabilities, gt, k=6)
+        rows.append((r.min_ade, r.min_fde, r.miss, r.brier_min_fde))
+    if not rows:
+        return {}, 0
+    m = np.mean(rows, axis=0)
+    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3]}, len(rows)

@@ -44,7 +44,7 @@ def holdout_metrics(predictor: Predictor, scenes: Iterable[Scene], agent_type: s
                     dt_s: float) -> tuple[dict[str, float], int]:
     """Waymo metrics (minADE, minFDE, MR, mAP per horizon and their means) of ``predictor`` on the targets of
     ``agent_type`` with ground truth in ``scenes``, as ``densetnt eval`` computes them; and the target count."""
-    from densetnt.train.evaluation import add_scene
+    from densetnt_rt.evaluation import add_scene
 
     acc = MetricAccumulator()
     n = sum(add_scene(acc, predictor, s, agent_type, future_steps, dt_s) for s in scenes)

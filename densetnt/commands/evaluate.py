@@ -39,7 +39,9 @@ def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, devi
     from densetnt_rt.scene import load_scene
 
     from densetnt.train.cache import find_scene_files
-    from densetnt.train.evaluation import evaluate_av2, evaluate_predictor, load_eval_predictor
+    from densetnt_rt.evaluation import evaluate_av2, evaluate_predictor
+
+    from densetnt.train.evaluation import load_eval_predictor
 
     extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
     try:

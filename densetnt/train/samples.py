@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from densetnt_rt.evaluation import scored_targets
 from densetnt_rt.goals import sample_goals
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VALID
@@ -43,14 +44,8 @@ class Sample:
 
 
 def training_targets(scene: Scene, agent_type: str) -> list[str]:
-    """The scene's targets of ``agent_type`` with at least one valid future step."""
-    c = scene.current_index
-    out = []
-    for tid in scene.targets:
-        track = scene.track(tid)
-        if track.type == agent_type and track.states[c + 1 :, VALID].max(initial=0.0) > 0.5:
-            out.append(tid)
-    return out
+    """The scene's targets of ``agent_type`` with at least one valid future step (those the evaluation scores)."""
+    return scored_targets(scene, agent_type)
 
 
 def target_future(scene: Scene, target_id: str, frame: TargetFrame, future_steps: int) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ from densetnt_rt.readers import av2
 from densetnt_rt.scene import save_scene
 
 from densetnt.cli import main
-from densetnt.train.evaluation import ade_stride, evaluate_av2
+from densetnt_rt.evaluation import ade_stride, evaluate_av2
 
 
 def test_minade_uses_the_2_hz_points_at_10_hz():

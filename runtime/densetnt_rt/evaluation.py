@@ -1,0 +1,113 @@
+"""Scoring predictions against recorded futures: predict a scene's targets and add their metrics, for any
+predictor (the onnxruntime :class:`~densetnt_rt.predictor.Predictor`, the training package's torch-backed one,
+kinematic baselines). Training validation, ``densetnt eval``, export checks and the benchmarks all score here.
+
+- Waymo metrics (minADE over the challenge's 2 Hz points, minFDE, miss rate, mAP at every horizon inside the
+  future) per agent type: :func:`evaluate_predictor`.
+- The Argoverse 2 single-agent benchmark (focal track, 6 s, K = 6): :func:`evaluate_av2`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import replace
+
+import numpy as np
+
+from densetnt_rt.metrics import MetricAccumulator, argoverse_metrics, classify_trajectory, evaluate_waymo_sample
+from densetnt_rt.metrics.waymo_miss import WAYMO_MISS_THRESHOLDS, MissThreshold, horizon_step
+from densetnt_rt.predictor import Predictor
+from densetnt_rt.scene import Scene
+from densetnt_rt.scene.model import HEADING, VALID, VX, VY
+
+
+def scored_targets(scene: Scene, agent_type: str) -> list[str]:
+    """The scene's targets of ``agent_type`` with at least one valid future step."""
+    c = scene.current_index
+    out = []
+    for tid in scene.targets:
+        track = scene.track(tid)
+        if track.type == agent_type and track.states[c + 1 :, VALID].max(initial=0.0) > 0.5:
+            out.append(tid)
+    return out
+
+
+WAYMO_ADE_HZ = 2.0  # the Waymo challenge scores trajectories at 2 Hz (16 points over 8 s)
+
+
+def ade_stride(dt_s: float) -> int:
+    """Steps between the points minADE averages over: 5 at 10 Hz (the challenge's 2 Hz), else every step."""
+    stride = round(1.0 / (WAYMO_ADE_HZ * dt_s))
+    return stride if stride >= 1 and abs(stride * dt_s * WAYMO_ADE_HZ - 1.0) < 1e-6 else 1
+
+
+def thresholds_within(future_steps: int, dt_s: float) -> tuple[MissThreshold, ...]:
+    """The Waymo horizons whose step lies inside the T predicted steps."""
+    return tuple(th for th in WAYMO_MISS_THRESHOLDS if horizon_step(th.horizon_s, dt_s) < future_steps)
+
+
+def ground_truth(scene: Scene, tid: str, steps: int):
+    """(T, 2) world positions, (T,) valid, (T,) headings, (T,) speeds; missing steps invalid."""
+    c = scene.current_index
+    s = scene.track(tid).states[c + 1 : c + 1 + steps]
+    pad = np.zeros((steps, s.shape[1]))
+    pad[: len(s)] = s
+    valid = pad[:, VALID] > 0.5
+    return pad[:, :2], valid, pad[:, HEADING], np.hypot(pad[:, VX], pad[:, VY])
+
+
+def add_scene(acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_type: str, steps: int,
+              dt_s: float) -> int:
+    """Predict the scene's targets of ``agent_type`` and add their metrics; returns how many were added."""
+    tids = scored_targets(scene, agent_type)
+    if not tids:
+        return 0
+    thresholds = thresholds_within(steps, dt_s)
+    now = scene.current_index
+    for pred in predictor.predict(replace(scene, targets=tuple(tids))):
+        gt, valid, heading, speed = ground_truth(scene, pred.track_id, steps)
+        cur = scene.track(pred.track_id).states[now]
+        cur_speed = float(np.hypot(cur[VX], cur[VY]))
+        traj = pred.trajectories[:, :steps]
+        result = evaluate_waymo_sample(traj, pred.probabilities, gt, valid, heading, cur_speed,
+                                       thresholds=thresholds, dt_s=dt_s, stride=ade_stride(dt_s))
+        kind = classify_trajectory(cur[:2], float(cur[HEADING]), cur_speed, gt, valid, heading, speed)
+        acc.add_waymo(agent_type, result, pred.probabilities, kind)
+    return len(tids)
+
+
+def evaluate_predictor(predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None,
+                       overall: str = "types") -> tuple[dict[str, dict[str, float]], dict[str, int]]:
+    """Metrics per agent type plus ``"all"`` (``overall="types"``: the mean over types; ``"samples"``: pooled
+    over targets) and the number of targets per type. ``predictor``: a :class:`Predictor` (each type scored over
+    the horizon of the model it is routed to) or anything with ``predict(scene)`` given ``steps`` (e.g. a
+    kinematic baseline)."""
+    types = list(agent_types)
+    acc = MetricAccumulator()
+    counts = dict.fromkeys(types, 0)
+    for scene in scenes:
+        for agent in types:
+            n = steps if steps is not None else predictor.route(agent).future_steps
+            counts[agent] += add_scene(acc, predictor, scene, agent, n, scene.dt_s)
+    return acc.compute(overall=overall), counts
+
+
+AV2_STEPS = 60  # Argoverse 2: 6 s at 10 Hz
+
+
+def evaluate_av2(predictor, scenes: Iterable[Scene]) -> tuple[dict[str, float], int]:
+    """The Argoverse 2 single-agent benchmark on Argoverse scenes: the focal track (``targets[0]``) of each scene
+    with a full 6 s future, K = 6: mean minADE, minFDE, miss rate at 2 m and brier-minFDE, and the count."""
+    rows = []
+    for scene in scenes:
+        focal = scene.targets[0]
+        gt, valid, _, _ = ground_truth(scene, focal, AV2_STEPS)
+        if not valid.all():
+            continue
+        (pred,) = predictor.predict(replace(scene, targets=(focal,)))
+        r = argoverse_metrics(pred.trajectories[:, :AV2_STEPS], pred.probabilities, gt, k=6)
+        rows.append((r.min_ade, r.min_fde, r.miss, r.brier_min_fde))
+    if not rows:
+        return {}, 0
+    m = np.mean(rows, axis=0)
+    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3]}, len(rows)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from densetnt.model.branch import BranchLinear, BranchMLP
+from densetnt_rt.backend import PADDED_LOG_PROB
 
-PADDED_LOG_PROB = -1.0e9
+from densetnt.model.branch import BranchLinear, BranchMLP
 
 
 class GoalScorer(nn.Module):

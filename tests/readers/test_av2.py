@@ -20,8 +20,9 @@ from densetnt_rt.readers.av2.lane_geometry import boundary_centerlines_and_width
 from densetnt_rt.errors import InputError
 from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 from densetnt_rt.scene.model import Scene
+from tests.conftest import SHARED_DATA
 
-DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
+DATA = SHARED_DATA
 AV2_ID = "0a1e6f0a-1817-4a98-b02e-db8c9327d151"
 AV2_DIR = DATA / "av2" / AV2_ID
 SENSOR_DIRS = sorted((DATA / "av2_sensor").glob("adcf7d18-*_w0_*"))

@@ -127,6 +127,7 @@ def main() -> None:
         for b in bundles:
             shutil.copytree(b, PACK / b.name)
         print(f"installed {len(bundles)} bundles into {PACK}")
+        run([sys.executable, str(ROOT / "scripts" / "pack_snapshot.py")])  # what the pack test compares with
     print(f"pack done in {(time.perf_counter() - start) / 60:.1f} min")
 
 

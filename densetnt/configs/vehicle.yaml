@@ -37,16 +37,19 @@ batch_size: 64          # global batch per optimizer step (all ranks)
 micro_batch_size: 16    # targets per forward pass and rank (gradient accumulation); 0 = whole batch
 out_dir: runs/vehicle
 max_val_scenes: 32
-# decoding (DecodeConfig keys): NMS radii at 3 / 5 / 8 s (speed-scaled x0.5-1.0). Chosen on the synthetic
-# validation split (400 scenes, seeds 100000-100399, 1725 vehicle targets): against (2.0, 3.6, 6.0) these lowered
-# minFDE and miss rate at every horizon (minFDE@8s 5.19 -> 4.73 m, MR@8s 0.314 -> 0.298, mAP 0.262 -> 0.267);
-# (3.0, 5.4, 9.0) traded 3 s misses for 8 s distance. Cyclists were mixed with them and keep the defaults.
+# decoding (DecodeConfig keys): NMS radii at 3 / 5 / 8 s (speed-scaled x0.5-1.0) and the goal-set suppression
+# radius, chosen for real roads by the rule of docs/real-roads.md section 6 (python scripts/select_decode.py; the
+# waymo_gd tune half and 150 synthetic validation scenes, 2026-12-20): 4 / 10 / 17 m and 5 m against the synthetic
+# choice 2.5 / 4.5 / 7.5 m and 3 m: tune-half minFDE@3/5/8s 1.29 / 3.13 / 7.04 -> 1.22 / 2.91 / 6.19 m, synthetic
+# validation 1.42 / 3.27 / 7.53 -> 1.24 / 2.89 / 5.61 m (MR@3s 0.259 -> 0.259, @8s 0.351 -> 0.378). Full table in
+# benchmarks/results/decode_selection/selection.json. Cyclists were mixed with vehicles and keep the defaults.
 # Reach pruning as the kinematics of a car: the current speed plus up to 2 m/s^2 of acceleration, plus 5 m
 # (instead of the default 5 m + 1.5 v dt, which a car starting from standstill leaves after 5 m): the true 3 / 5 /
 # 8 s positions fall outside the reach for 0.2 % of the validation targets instead of 4.1 % (1000 scenes, seeds
 # 100400-101399, 3470 targets), and the synthetic splits' metrics stay within 0.5 % (docs/method.md, Decoding).
 decode:
   smooth_degree: 4     # completed trajectories projected onto quartics through the goals (docs/real-roads.md)
-  nms_radius_m: [2.5, 4.5, 7.5]
+  nms_radius_m: [4.0, 10.0, 17.0]
+  set_nms_radius_m: 5.0
   reach_speed_factor: 1.0
   reach_accel_mps2: 2.0

@@ -25,6 +25,7 @@ from densetnt_export.recording import GraphCall, RecordingBackend, run_call
 from densetnt_export.signature import GraphSignature
 
 
+SAME_GOAL_M = 1e-3  # goals of the two backends this close are the same pick (candidates lie >= 1 m apart)
 MAX_DIVERGENT_SHARE = 0.1  # scenes whose decodes may pick different goals (near-ties in NMS under 1e-4 log-prob)
 
 
@@ -147,7 +148,9 @@ def compare_scene(scene: Scene, name: str, torch_backend: Backend, ort_backend: 
     for call in recorder.calls:
         diffs = _merge(diffs, output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph, call.inputs)))
     traj = max((float(np.abs(a.trajectories - b.trajectories).max()) for a, b in zip(ref, got)), default=0.0)
-    same = all(np.array_equal(a.goals, b.goals) for a, b in zip(ref, got))
+    # the same goals: the same candidates picked (sub-grid refined goals are weighted means, equal to float noise)
+    same = all(a.goals.shape == b.goals.shape and np.abs(a.goals - b.goals).max(initial=0.0) <= SAME_GOAL_M
+               for a, b in zip(ref, got))
     return recorder.calls, diffs, {"scene": name, "targets": len(ref), "trajectories_m": traj, "same_goals": same}
 
 

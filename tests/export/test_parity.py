@@ -69,6 +69,18 @@ def test_recorded_scenes_match_within_tolerance_at_sizes_unlike_the_export(kind,
     assert decoded["same_goals"] and decoded["trajectories_m"] <= TRAJ_TOL_M
 
 
+def test_sub_grid_refined_goals_of_the_two_backends_count_as_the_same_goals(model, ort):
+    """Refined goals are probability-weighted means: torch and onnxruntime give them to float noise, which is the
+    same pick (the pedestrian recipe refines; an exact comparison failed every scene of its export)."""
+    from tests.scenes import straight_road_scene
+
+    sigs = graph_signatures(model.config)
+    cfg = BundleConfig(decode=DecodeConfig(reach_m=0.0, refine_radius_m=1.5))
+    scene = straight_road_scene(heading_rad=0.4, offset=(300.0, 90.0))
+    _, _, decoded = compare_scene(scene, "s", TorchBackend(model), ort, sigs, cfg, 0.1, 80)
+    assert decoded["same_goals"] and decoded["trajectories_m"] <= TRAJ_TOL_M
+
+
 @pytest.mark.parametrize("heading", [0.0, 2.3])
 def test_hand_scenes_match_within_tolerance(heading, model, ort):
     from tests.scenes import straight_road_scene

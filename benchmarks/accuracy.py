@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, real_sets, synth_test_scenes, table
 from densetnt_rt.baselines import BaselinePredictor
-from densetnt_rt.evaluation import evaluate_predictor
+from densetnt_rt.evaluation import AV2_STEPS, evaluate_predictor
 from densetnt_rt.metrics import COVERAGE_RADII_M, argoverse_metrics, endpoint_spread_m, goal_coverage, rms_jerk_mps3
 from densetnt_rt.predictor import Predictor, TargetPrediction
 from densetnt_rt.progress import Progress
@@ -49,7 +49,6 @@ PACK, CV, FAN = "DenseTNT pack", "constant velocity", "CV fan (K=6)"
 DT_S = 0.1
 WAYMO_HORIZONS_S = (3, 5, 8)
 AV2_HORIZONS_S = (3, 6)
-AV2_STEPS = 60
 MINFDE_BAR = 0.75  # pack minFDE <= 0.75 x the fan's at every horizon
 FOCAL_KEYS = ("minADE", "minFDE", "MR@2m", "brier-minFDE", "n")
 SET_NOTES = {

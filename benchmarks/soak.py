@@ -17,8 +17,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from densetnt_rt.cli import find_scene_files
 from densetnt_rt.predictor import Predictor
+from densetnt_rt.readers.inputs import find_inputs, kind
 from densetnt_rt.scene import load_scene
 from densetnt_rt.atomic import atomic_write_text
 
@@ -44,7 +44,7 @@ def main() -> None:
     ap.add_argument("--targets-per-scene", type=int, default=0, help="predict only the first K targets (0: all)")
     ap.add_argument("--out", type=Path, help="write the RSS trace and the summary as JSON here")
     args = ap.parse_args()
-    files = find_scene_files((args.scenes,))
+    files = [f for f in find_inputs((args.scenes,)) if kind(f) == "scene"]  # scene files (load_scene below)
     predictor = Predictor.load(args.model)
     predictor.predict(load_scene(files[0]))  # warm-up: sessions and arenas allocated
     start_rss, start, targets = rss_mb(), time.perf_counter(), 0

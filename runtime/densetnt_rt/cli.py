@@ -9,14 +9,8 @@ import click
 
 from densetnt_rt.errors import DenseTNTError
 from densetnt_rt.progress import Progress
+from densetnt_rt.readers.inputs import find_inputs
 
-
-
-def find_scene_files(paths: tuple[str, ...]) -> list[Path]:
-    """Inputs as given; folders expanded (not recursively): :func:`densetnt_rt.readers.inputs.find_inputs`."""
-    from densetnt_rt.readers.inputs import find_inputs
-
-    return find_inputs(paths)
 
 
 NO_INPUTS = "no scene files (*.json, *.json.gz), Waymo TFRecords (*.tfrecord*) or Argoverse 2 scenario folders in"
@@ -36,7 +30,7 @@ def summary(scenes: tuple[str, ...]) -> None:
     from densetnt_rt.summary import summarise_scene
     from densetnt_rt.vectorise import VectoriserConfig
 
-    files = find_scene_files(scenes)
+    files = find_inputs(scenes)
     if not files:
         raise click.ClickException(f"{NO_INPUTS} {', '.join(scenes)}")
     cfg = VectoriserConfig()
@@ -82,7 +76,7 @@ def predict(scenes, model, out, plot_dir, threads, k, workers, provider) -> None
     """Predict K trajectories for every target of SCENES (files or folders)."""
     from densetnt_rt.predict_command import run_predict
 
-    files = find_scene_files(scenes)
+    files = find_inputs(scenes)
     if not files:
         raise click.ClickException(f"{NO_INPUTS} {', '.join(scenes)}")
     try:

@@ -21,13 +21,13 @@ def session_options(threads: int):
     so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     so.log_severity_level = 3
-    # Shapes change with every scene: the CPU arena kept the largest calls' blocks for good (RSS 0.7-1.1 GB
-    # after a few scenes; 130 MB flat over 10,000 scenes without it). The price, measured on the Waymo fixture
-    # with one target: p50 257 ms with the arena, 330-370 ms without (fresh pages for the scorer's tensors).
+    # Shapes change with every scene, and the CPU arena keeps the largest calls' blocks: with it RSS reaches
+    # 0.7-1.1 GB after a few scenes, without it stays at 130 MB over 10,000 scenes. It costs time (Waymo fixture,
+    # one target, p50: 257 ms with the arena, 330-370 ms without: fresh pages for the scorer's tensors).
     so.enable_cpu_mem_arena = False
     so.enable_mem_pattern = False
-    # Each of the three sessions has its own thread pool; spinning workers of the last session's pool took a
-    # core from the next one (encoder 39 -> 28 ms, one target end to end 275 -> 240 ms without spinning).
+    # Each of the three sessions has its own thread pool, and a spinning pool takes a core from the next
+    # session: the encoder takes 28 ms without spinning against 39 ms with it, one target 240 ms against 275.
     so.add_session_config_entry("session.intra_op.allow_spinning", "0")
     return so
 

@@ -15,7 +15,7 @@ from densetnt_rt.scene import Scene
 
 SCENE_SUFFIXES = (".json", ".json.gz")
 TFRECORD_MARK = ".tfrecord"
-AV2_PREFIX = "scenario_"
+AV2_PREFIX = "scenario_"  # an Argoverse 2 scenario folder holds scenario_<id>.parquet
 
 
 def kind(path: Path) -> str | None:

@@ -9,10 +9,9 @@ from pathlib import Path
 
 from densetnt_rt.atomic import atomic_open
 from densetnt_rt.errors import InputError
-from densetnt_rt.submission.read import ScenarioPredictions
+from densetnt_rt.evaluation import AV2_STEPS
+from densetnt_rt.submission.read import CHALLENGE_MAX_MODES as MAX_MODES, ScenarioPredictions
 
-AV2_STEPS = 60
-MAX_MODES = 6
 COLUMNS = ("scenario_id", "track_id", "probability", "predicted_trajectory_x", "predicted_trajectory_y")
 
 

@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from densetnt_rt.errors import InputError
+from densetnt_rt.predictions import PREDICTIONS_FORMAT
 
-PREDICTIONS_FORMAT = "densetnt.predictions/1"
+CHALLENGE_MAX_MODES = 6  # both challenges score at most six modes per object
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,9 @@ import numpy as np
 
 from densetnt_rt.errors import InputError
 from densetnt_rt.submission import protowire as pw
-from densetnt_rt.submission.read import ScenarioPredictions
+from densetnt_rt.submission.read import CHALLENGE_MAX_MODES as MAX_MODES, ScenarioPredictions
 
 MOTION_PREDICTION = 1
-MAX_MODES = 6
 STRIDE = 5  # 10 Hz -> the challenge's 2 Hz
 POINTS = 16  # 8 s at 2 Hz
 STEPS_NEEDED = STRIDE * POINTS  # 80 future steps

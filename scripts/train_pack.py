@@ -87,9 +87,16 @@ def main() -> None:
     ap.add_argument("--goals", choices=("dense", "sparse"), default="dense",
                     help="sparse: the TNT baseline pack (never installed)")
     ap.add_argument("--init-from", type=Path, default=None, help="pack whose bundle weights start each type")
+    ap.add_argument("--types", default=",".join(TYPES), help="agent types to train (comma-separated); the others' "
+                    "bundles are copied unchanged from --init-from")
     ap.add_argument("--real-repeat", type=int, default=4, help="copies of the real tune half in each training set "
                     "(0: synthetic only)")
     args = ap.parse_args()
+    train_types = tuple(t for t in TYPES if t in args.types.split(","))
+    if set(args.types.split(",")) - set(TYPES) or not train_types:
+        raise SystemExit(f"--types: expected some of {','.join(TYPES)}, got {args.types!r}")
+    if len(train_types) < len(TYPES) and args.init_from is None:
+        raise SystemExit("--types without every type needs --init-from (the pack the other bundles come from)")
     sets = [f"optim.lr_step_epochs={args.lr_step_epochs}", f"data.goals.mode={args.goals}"]
     start = time.perf_counter()
     exe = [sys.executable, "-m", "densetnt"]
@@ -97,11 +104,11 @@ def main() -> None:
     scenes = per_type(args.scenes)
     epochs = per_type(args.epochs)
     if args.data is None:
-        for agent in TYPES:
+        for agent in train_types:
             synth = exe + ["synth", "--target-type", agent, "--workers", "2"]
             run(synth + ["-n", str(scenes[agent]), "--seed", "0", "-o", str(data / agent / "train")])
             run(synth + ["-n", str(args.val_scenes), "--seed", "100000", "-o", str(data / agent / "val")])
-    parity = [str(data / "vehicle" / "val")]
+    parity = [str(data / train_types[0] / "val")]
     shared = real_data_root()
     if shared is not None:  # real recorded scenes also check onnxruntime against torch (never trained on)
         real = args.out / "real"
@@ -112,6 +119,14 @@ def main() -> None:
             write_real_tune(data, args.real_repeat)
     bundles = []
     for agent in TYPES:
+        if agent not in train_types:
+            kept = args.out / "bundles" / agent
+            if kept.exists():
+                shutil.rmtree(kept)
+            shutil.copytree(args.init_from / agent, kept)
+            print(f"{agent}: bundle kept from {args.init_from}", flush=True)
+            bundles.append(kept)
+            continue
         run_dir = args.out / agent
         init = ["--set", f"init_weights={args.init_from / agent / 'weights.npz'}"] if args.init_from else []
         run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / agent / "train"),

@@ -135,12 +135,13 @@ class ObserveConfig:
     heading_noise_rad: Range = (0.001, 0.006)
     pedestrian_heading_noise_rad: Range = (0.005, 0.02)
     velocity_noise_mps: Range = (0.01, 0.05)
-    range_m: Range = (110.0, 160.0)  # the map crop (crop_radius_m) reaches past it, as recorded maps do
+    range_m: Range = (80.0, 130.0)  # recorded tracks stay within ~140 m of the SDC; the map crop reaches past it
     p_dropout_per_track: float = 0.12
     dropout_steps: tuple[int, int] = (1, 6)
     p_late_appearance: float = 0.08
     occlusions_per_min: float = 2.0
     occlusion_s: Range = (0.3, 3.0)
+    occlusion_reference_m: float = 135.0  # occlusions grow with (distance / this)^2, whatever the range
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,9 @@ MAP_SALT = 0x5EED
 MAX_ATTEMPTS = 12
 PARKED_RADIUS_M = 110.0
 MID_BLOCK_SHARE = 0.5
+# share of scenes whose SDC is one of the farther-driving half of the candidates: recorded SDCs drive with the
+# flow, and the fast cars still tracked 8 s later are mostly the ones going its way (none oncoming in waymo_gd)
+P_SDC_IN_FLOW = 0.5
 
 
 @dataclass
@@ -153,6 +156,9 @@ def _choose_sdc(rng: np.random.Generator, truth: list[Truth], focus: np.ndarray,
         return None
     moving = [i for i in cands if np.hypot(*(truth[i].xy[-1] - truth[i].xy[0])) > 5.0]
     pool = moving if moving and rng.random() < 0.9 else cands
+    if len(pool) > 1 and rng.random() < P_SDC_IN_FLOW:
+        drive_m = np.array([np.hypot(*(truth[i].xy[-1] - truth[i].xy[0])) for i in pool])
+        pool = [pool[j] for j in np.flatnonzero(drive_m >= np.median(drive_m))]
     return pool[int(rng.integers(len(pool)))]
 
 

@@ -1,7 +1,7 @@
 """Car following: the intelligent driver model (Treiber, Hennecke, Helbing 2000) with the constant-
 acceleration heuristic of the ACC model (Kesting, Treiber, Helbing 2010), vectorised over agents.
 
-IDM: accel = a * (1 - (v / v0)^4 - (s* / gap)^2), s* = s0 + v T + v dv / (2 sqrt(a b)), dv = v - v_leader.
+IDM: accel = a * (1 - (v / v0)^delta - (s* / gap)^2), s* = s0 + v T + v dv / (2 sqrt(a b)), dv = v - v_leader.
 The ACC blend keeps IDM's behaviour but does not over-react when a leader cuts in close yet is not
 slower: drivers brake only as hard as matching the leader's speed within the gap requires.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-DELTA = 4.0
+DELTA = 2.0  # the paper's 4 keeps full acceleration almost up to v0; recorded Waymo pull-aways taper off earlier
 COOLNESS = 0.99
 
 
@@ -22,8 +22,7 @@ def desired_gap(v: np.ndarray, dv: np.ndarray, a: np.ndarray, b: np.ndarray, hea
 
 def free_accel(v: np.ndarray, v0: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(N,) free-road term; above v0 the vehicle brakes, at most at its comfortable rate b."""
-    r2 = (v / np.maximum(v0, 0.5)) ** 2
-    return np.maximum(a * (1.0 - r2 * r2), -b)
+    return np.maximum(a * (1.0 - (v / np.maximum(v0, 0.5)) ** DELTA), -b)
 
 
 def cah(v: np.ndarray, v_lead: np.ndarray, a_lead: np.ndarray, gap_m: np.ndarray, a: np.ndarray) -> np.ndarray:

@@ -58,7 +58,7 @@ def visibility(rng: np.random.Generator, cfg: ObserveConfig, truth: list[Truth],
                 seen[i, a : a + int(rng.integers(cfg.dropout_steps[0], cfg.dropout_steps[1] + 1))] = False
         if rng.random() < cfg.p_late_appearance:
             seen[i, : int(rng.integers(1, steps // 2))] = False
-        _occlude(rng, cfg, seen[i], dist[i] / range_m)
+        _occlude(rng, cfg, seen[i], dist[i] / cfg.occlusion_reference_m)
     seen[sdc] = True
     return seen
 

@@ -93,7 +93,7 @@ class RawRoute:
 
 def plan_route(ix: RouteIndex, rng: np.random.Generator, lane: int, s_m: float, min_length_m: float,
                cfg: TrafficConfig) -> RawRoute:
-    """Drive from arc length ``s_m`` on ``lane`` for at least ``min_length_m`` (less at the map's edge)."""
+    """Drive from arc length ``s_m`` on ``lane`` for at least ``min_length_m`` (straight on past the map's edge)."""
     net = ix.net
     parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     total, cur, s_start, ring_steps = 0.0, lane, s_m, 0
@@ -114,7 +114,26 @@ def plan_route(ix: RouteIndex, rng: np.random.Generator, lane: int, s_m: float, 
     pts = np.concatenate([p[0] for p in parts])
     keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-6])
     cols = [np.concatenate([p[c] for p in parts])[keep] for c in range(1, 5)]
-    return RawRoute(pts[keep], *cols)
+    raw = RawRoute(pts[keep], *cols)
+    if cur < 0 and total < min_length_m:
+        raw = _beyond_the_map(raw, min_length_m - total)
+    return raw
+
+
+def _beyond_the_map(raw: RawRoute, extra_m: float) -> RawRoute:
+    """``raw`` driven on straight past its last point for ``extra_m`` (m), on its last lane (arc length there
+    extrapolated). Where the network ends the world does not: real roads run on past a recorded map's edge and a
+    car there drives on out of sensor range, so it must not vanish (or brake) at the edge of the synthetic map."""
+    if len(raw.points) < 2 or extra_m <= 0:
+        return raw
+    d = raw.points[-1] - raw.points[-2]
+    u = d / max(float(np.hypot(*d)), 1e-9)
+    step = np.arange(1, int(np.ceil(extra_m)) + 1, dtype=np.float64)  # (E,) m past the last point, 1 m apart
+    n = len(step)
+    return RawRoute(np.concatenate([raw.points, raw.points[-1] + step[:, None] * u]),
+                    np.concatenate([raw.lane, np.full(n, raw.lane[-1])]),
+                    np.concatenate([raw.lane_s, raw.lane_s[-1] + step]),
+                    np.concatenate([raw.lane2, np.full(n, -1)]), np.concatenate([raw.lane2_s, np.zeros(n)]))
 
 
 def _next_junction_lane(net: RoadNetwork, rng: np.random.Generator, cur: int, ring_steps: int) -> tuple[int, int]:

@@ -97,6 +97,10 @@ def open_for_s(net, lane_index: int, t_s: float) -> tuple[float, float]:
     return float(elapsed), float(red)
 
 
+MAJOR_GREEN_S = (35.0, 75.0)  # green time ranges (s) of the major road's and the minor roads' phases
+MINOR_GREEN_S = (12.0, 30.0)
+
+
 def make_plan(rng: np.random.Generator, groups: int, protected: list[bool],
               major: list[bool] | None = None) -> SignalPlan:
     """A random fixed-time plan for ``groups`` phase groups; ``protected[g]``: a leading left-turn arrow;
@@ -107,7 +111,7 @@ def make_plan(rng: np.random.Generator, groups: int, protected: list[bool],
         if protected[g]:
             phases.append((float(rng.uniform(6.0, 12.0)), PROTECTED_LEFT, g))
             phases.append((3.0, LEFT_AMBER, g))
-        green = (25.0, 55.0) if major is not None and major[g] else (12.0, 30.0)
+        green = MAJOR_GREEN_S if major is not None and major[g] else MINOR_GREEN_S
         phases.append((float(rng.uniform(*green)), GREEN, g))
         phases.append((float(rng.uniform(3.0, 4.5)), AMBER_PHASE, g))
         phases.append((float(rng.uniform(1.0, 2.5)), ALL_RED, g))

@@ -16,10 +16,25 @@ def _inside(point: np.ndarray, poly: np.ndarray) -> bool:
     return inside
 
 
+def _past_dead_end(point: np.ndarray, lanes) -> bool:
+    """Whether ``point`` (2,) lies straight on past the end of a lane that leads nowhere (the network's edge),
+    within that lane's width plus a parking strip of its line: where cars drive on out of the mapped area."""
+    for ln in lanes:
+        if ln.successors:
+            continue
+        d = ln.centerline[-1] - ln.centerline[-2]
+        u = d / np.hypot(*d)
+        rel = point - ln.centerline[-1]
+        if rel @ u > 0.0 and abs(rel[0] * u[1] - rel[1] * u[0]) <= (ln.width_m or 3.5) + 2.6:
+            return True
+    return False
+
+
 def test_vehicles_stay_on_lanes_driveways_or_parking_strips(scenes):
     """Vehicle states are within their lane width of a lane centreline, or in a driveway (or lot), or in a
-    parking strip beside a lane (no further than a lane width plus 2.6 m): moving vehicles leave the lanes
-    only to pull in to or out of a parking spot. Most moving-vehicle states are on a lane."""
+    parking strip beside a lane (no further than a lane width plus 2.6 m), or straight on past the end of a
+    lane at the network's edge: moving vehicles leave the lanes only to pull in to or out of a parking spot or
+    to drive on out of the map. Most moving-vehicle states are on a lane."""
     checked, on_lane = 0, 0
     for scene in scenes[:12]:
         lanes = [ln for ln in scene.map.lanes]
@@ -29,12 +44,13 @@ def test_vehicles_stay_on_lanes_driveways_or_parking_strips(scenes):
             xy = t.states[t.valid, :2][::5]
             moving = np.hypot(*t.states[t.valid, 3:5].T).max() > 0.5
             dist = np.min([distance_to_polyline(xy, ln.centerline) - ln.width_m for ln in lanes], axis=0)
-            for p, d in zip(xy, dist):
-                if d > 2.6 and not any(_inside(p, dw.points) for dw in scene.map.driveways):
+            past_edge = np.array([_past_dead_end(p, lanes) for p in xy], dtype=bool)
+            for p, d, past in zip(xy, dist, past_edge):
+                if d > 2.6 and not past and not any(_inside(p, dw.points) for dw in scene.map.driveways):
                     raise AssertionError(f"{scene.scenario_id} track {t.id} is {d:.2f} m off the road at {p}")
             if moving:
                 checked += len(dist)
-                on_lane += int((dist <= 0.0).sum())
+                on_lane += int(((dist <= 0.0) | past_edge).sum())
     assert checked > 500 and on_lane / checked > 0.95, (checked, on_lane)
 
 

@@ -34,7 +34,8 @@ def test_targets_move_and_are_mostly_fully_observed(scenes):
             full += t.valid[11:].all()
             xy = t.states[t.valid, :2]
             moving += np.hypot(*(xy[-1] - xy[0])) > 2.0
-    assert 0.7 < full / total < 1.0, "targets are fully observed most of the time, but not always"
+    # the tracker's range (80-130 m, as far as recorded tracks reach) loses some targets that drive away
+    assert 0.6 < full / total < 1.0, "targets are fully observed most of the time, but not always"
     assert moving / total > 0.7
 
 

@@ -34,6 +34,9 @@ from pathlib import Path
 
 import numpy as np
 from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, real_sets, synth_test_scenes, table
+
+from densetnt.realdata import REAL_SETS
+from densetnt.train.config import AGENT_TYPES
 from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.evaluation import AV2_STEPS, evaluate_predictor
 from densetnt_rt.metrics import COVERAGE_RADII_M, argoverse_metrics, endpoint_spread_m, goal_coverage, rms_jerk_mps3
@@ -41,9 +44,6 @@ from densetnt_rt.predictor import Predictor, TargetPrediction
 from densetnt_rt.progress import Progress
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VALID
-
-from densetnt.realdata import REAL_SETS
-from densetnt.train.config import AGENT_TYPES
 
 PACK, CV, FAN = "DenseTNT pack", "constant velocity", "CV fan (K=6)"
 DT_S = 0.1

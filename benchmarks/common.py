@@ -6,9 +6,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from densetnt_rt.scene import Scene
-
 from densetnt.realdata import REAL_SETS, read_real_set
+from densetnt_rt.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 WAYMO_STEPS = 80

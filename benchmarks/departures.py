@@ -29,9 +29,9 @@ from pathlib import Path
 
 from accuracy import AV2_HORIZONS_S, WAYMO_HORIZONS_S, coverage, score_av2, score_waymo
 from common import ROOT, real_sets, table
-from densetnt_rt.predictor import Predictor
 
 from densetnt.realdata import REAL_SETS
+from densetnt_rt.predictor import Predictor
 
 VARIANTS: dict[str, dict[str, dict]] = {
     "as shipped": {},

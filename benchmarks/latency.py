@@ -38,10 +38,9 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-
 from common import ROOT  # noqa: E402
 from latency_cases import Case, make_cases  # noqa: E402
-from latency_report import render, plot_curve  # noqa: E402
+from latency_report import plot_curve, render  # noqa: E402
 
 from densetnt.realdata import real_data_root  # noqa: E402
 

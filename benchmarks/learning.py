@@ -24,17 +24,17 @@ from dataclasses import replace
 from pathlib import Path
 
 from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, synth_test_scenes, table
+
+from densetnt.realdata import read_real_set
+from densetnt.train.evaluation import torch_predictor
+from densetnt.train.recipes import recipe_args
+from densetnt.train.samples import training_targets
 from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.evaluation import evaluate_predictor
 from densetnt_rt.pipeline import DecodeConfig
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.progress import Progress
 from densetnt_rt.scene import Scene
-
-from densetnt.realdata import read_real_set
-from densetnt.train.evaluation import torch_predictor
-from densetnt.train.recipes import recipe_args
-from densetnt.train.samples import training_targets
 
 VARIANTS = {"DenseTNT (dense goals)": [], "TNT (sparse lane goals)": ["data.goals.mode=sparse"]}
 RUN_NAMES = {"DenseTNT (dense goals)": "dense", "TNT (sparse lane goals)": "sparse"}

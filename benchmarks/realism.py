@@ -25,10 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from densetnt.realdata import real_data_location
 from densetnt.synth import SynthConfig, generate_scene
 from densetnt_rt.scene import Scene
-
-from densetnt.realdata import real_data_root
 
 ROOT = Path(__file__).resolve().parents[1]
 HALF_WINDOW = 2  # steps each side for finite differences (0.2 s at 10 Hz)
@@ -317,7 +316,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-n", type=int, default=200, help="number of synthetic scenes")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--data", type=Path, default=real_data_root() or ROOT.parent / "shared" / "data")
+    ap.add_argument("--data", type=Path, default=real_data_location())
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "realism")
     ap.add_argument("--scenes-png", action="store_true", help="also draw 6 synthetic scenes to scenes.png")
     args = ap.parse_args(argv)

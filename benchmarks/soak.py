@@ -17,10 +17,10 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from densetnt_rt.atomic import atomic_write_text
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.readers.inputs import find_inputs, kind
 from densetnt_rt.scene import load_scene
-from densetnt_rt.atomic import atomic_write_text
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "runtime" / "densetnt_rt" / "examples"
 

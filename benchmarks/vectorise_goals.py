@@ -11,21 +11,19 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from densetnt.realdata import real_data_location
 from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.scene import Lane, MapData, Scene, Track
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
 
-from densetnt.realdata import real_data_root
-
 ROOT = Path(__file__).resolve().parents[1]
 
-SHARED = real_data_root() or ROOT.parent / "shared" / "data"  # $DENSETNT_REAL_DATA or beside the checkout
+SHARED = real_data_location()  # $DENSETNT_REAL_DATA or ../shared/data beside the checkout
 
 
 def grid_city(blocks: int = 12, block_m: float = 60.0, lanes_each_way: int = 2) -> Scene:

@@ -1,4 +1,5 @@
-"""The ``densetnt`` command: convert datasets, generate synthetic scenes, train, evaluate, export."""
+"""The ``densetnt`` command: convert datasets, generate synthetic scenes, train, evaluate (and export, when the
+``densetnt-export`` package is installed)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,31 @@ import click
 
 from densetnt_rt.progress import Progress
 
+PLUGIN_GROUP = "densetnt.commands"  # entry points of installed packages that add commands (densetnt-export: export)
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+
+def _plugins() -> dict:
+    """{name: entry point} of the commands other installed packages register under PLUGIN_GROUP."""
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=PLUGIN_GROUP)}
+
+
+class _Commands(click.Group):
+    """This package's commands plus the registered ones, each loaded only when it is asked for: ``densetnt
+    export`` comes from ``densetnt-export``, which depends on this package, not the other way round."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(super().list_commands(ctx)) | set(_plugins()))
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        cmd = super().get_command(ctx, name)
+        if cmd is None and name in (plugins := _plugins()):
+            cmd = plugins[name].load()
+        return cmd
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="densetnt")
 def main() -> None:
     """DenseTNT motion prediction: data, training, evaluation and export."""
@@ -57,13 +81,12 @@ def convert(kind: str, inputs: tuple[str, ...], out_dir: str, workers: int, gzip
 
 
 def _register_commands() -> None:
-    """Commands that live in their own modules (synthetic data, training, evaluation, export)."""
-    from densetnt.commands import evaluate, export, synth, train
+    """Commands that live in their own modules (synthetic data, training, evaluation)."""
+    from densetnt.commands import evaluate, synth, train
 
     main.add_command(synth.command, "synth")
     main.add_command(train.command, "train")
     main.add_command(evaluate.command, "eval")
-    main.add_command(export.command, "export")
 
 
 _register_commands()

@@ -27,9 +27,15 @@ REAL_SETS = ("waymo", "waymo_gd_report", "av2")  # the sets every real-scene fig
 TUNE_SET = "waymo_gd_tune"
 
 
+def real_data_location() -> Path:
+    """Where the real scenes are looked for: ``$DENSETNT_REAL_DATA``, else ``../shared/data`` beside the checkout
+    (the folder need not exist)."""
+    return Path(os.environ[ENV]) if os.environ.get(ENV) else REPO.parent / "shared" / "data"
+
+
 def real_data_root() -> Path | None:
     """The folder of real scenes, or None when there is none (tests skip, benchmarks leave the rows out)."""
-    root = Path(os.environ[ENV]) if os.environ.get(ENV) else REPO.parent / "shared" / "data"
+    root = real_data_location()
     return root if root.is_dir() else None
 
 

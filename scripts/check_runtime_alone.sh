@@ -14,7 +14,7 @@ trap 'rm -rf "$work"' EXIT
 
 # prepared with the full environment: a tiny exported bundle and the converted real scenes
 .venv/bin/python scripts/tiny_bundle.py "$work/bundle"
-shared="$root/../shared/data"
+shared="${DENSETNT_REAL_DATA:-$root/../shared/data}"  # as densetnt.realdata finds it
 if [ -d "$shared" ]; then
   .venv/bin/densetnt convert --from waymo "$shared/waymo" -o "$work/real"
   .venv/bin/densetnt convert --from av2 "$shared/av2" "$shared/av2_sensor" -o "$work/real" --workers 2
@@ -29,8 +29,11 @@ cd "$work"  # run from elsewhere so the checkout's sources cannot be picked up
 import importlib.util
 for name in ("torch", "onnx", "densetnt", "densetnt_export"):
     assert importlib.util.find_spec(name) is None, f"{name} is importable in the runtime-only venv"
+import pathlib
 import densetnt_rt.cli, densetnt_rt.predictor, densetnt_rt.pipeline  # noqa: E401
-print("runtime-only venv: densetnt_rt imports; torch, onnx and densetnt are absent")
+shipped = sorted(str(p) for p in pathlib.Path(densetnt_rt.__file__).parent.rglob("weights.npz"))
+assert not shipped, f"the runtime wheel ships torch weights it never reads: {shipped}"
+print("runtime-only venv: densetnt_rt imports; torch, onnx and densetnt are absent; no torch weights shipped")
 PY
 rt="$work/rt-venv/bin/densetnt-rt"
 examples=$("$work/rt-venv/bin/python" -c "import densetnt_rt, pathlib; print(pathlib.Path(densetnt_rt.__file__).parent / 'examples')")

@@ -23,12 +23,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from accuracy import score_waymo  # noqa: E402
-from densetnt_rt.baselines import BaselinePredictor  # noqa: E402
-from densetnt_rt.evaluation import evaluate_predictor  # noqa: E402
-from densetnt_rt.predictor import Predictor  # noqa: E402
 
 from densetnt.realdata import TUNE_SET, read_real_set  # noqa: E402
 from densetnt.synth import generate_scene  # noqa: E402
+from densetnt_rt.baselines import BaselinePredictor  # noqa: E402
+from densetnt_rt.evaluation import evaluate_predictor  # noqa: E402
+from densetnt_rt.predictor import Predictor  # noqa: E402
 
 HORIZONS_S = (3, 5, 8)
 RADII_M = ((2.5, 4.5, 7.5), (4.0, 7.0, 11.0), (4.0, 10.0, 17.0), (5.0, 9.0, 14.0), (5.0, 11.0, 17.0),

@@ -33,10 +33,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from densetnt_rt.scene.io import save_scene
-
 from densetnt.realdata import TUNE_SET, read_real_set, real_data_root, with_moving_targets
 from densetnt.train.recipes import recipe_args
+from densetnt_rt.scene.io import save_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 PACK = ROOT / "runtime" / "densetnt_rt" / "models" / "default"

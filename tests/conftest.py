@@ -7,8 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from densetnt.realdata import real_data_location
+
 REPO_ROOT = Path(__file__).resolve().parents[1]
-SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
+SHARED_DATA = real_data_location()  # $DENSETNT_REAL_DATA, else ../shared/data beside the checkout
 # subprocess timeouts are hang guards, not speed checks: generous, and scaled on slow machines
 TIMEOUT_SCALE = float(os.environ.get("DENSETNT_TEST_TIMEOUT_SCALE") or 1.0)
 

@@ -34,14 +34,12 @@ KEYS = ("minADE@3s", "minFDE@3s", "MR@3s", "minADE@5s", "minFDE@5s", "MR@5s", "m
 def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, device, threads, out_path) -> None:
     """Decode every target of the model's agent types in the --data scenes and score it (MODEL: a checkpoint
     .pt file, a bundle folder or a pack folder)."""
+    from densetnt.train.cache import find_scene_files
+    from densetnt.train.evaluation import load_eval_predictor
     from densetnt_rt.atomic import atomic_write_text
+    from densetnt_rt.evaluation import evaluate_av2, evaluate_predictor
     from densetnt_rt.progress import Progress
     from densetnt_rt.scene import load_scene
-
-    from densetnt.train.cache import find_scene_files
-    from densetnt_rt.evaluation import evaluate_av2, evaluate_predictor
-
-    from densetnt.train.evaluation import load_eval_predictor
 
     extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
     try:

@@ -13,7 +13,6 @@ from torch import nn
 
 from densetnt.model.layers import linear_2d
 
-
 MASKED_LOGIT = -1.0e9  # added to the logit of a padded key: exp() of it underflows to exactly 0
 
 

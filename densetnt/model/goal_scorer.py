@@ -10,9 +10,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from densetnt_rt.backend import PADDED_LOG_PROB
-
 from densetnt.model.branch import BranchLinear, BranchMLP
+from densetnt_rt.backend import PADDED_LOG_PROB
 
 
 class GoalScorer(nn.Module):

@@ -5,10 +5,9 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from densetnt_rt.vectorise import features as F
-
 from densetnt.model.attention import SelfAttention
 from densetnt.model.layers import MLP, masked_max_pool
+from densetnt_rt.vectorise import features as F
 
 
 def feature_scale(num_features: int, coord_scale: float) -> torch.Tensor:

@@ -16,7 +16,7 @@ class Clock:
     rec: np.ndarray
 
     @classmethod
-    def make(cls, warmup_s: float, sim_dt_s: float, rec_dt_s: float, steps: int) -> "Clock":
+    def make(cls, warmup_s: float, sim_dt_s: float, rec_dt_s: float, steps: int) -> Clock:
         rec = np.arange(steps) * rec_dt_s
         n = int(np.ceil((rec[-1] + warmup_s) / sim_dt_s - 1e-9)) + 1
         return cls(rec[-1] - sim_dt_s * np.arange(n)[::-1], rec)

@@ -6,8 +6,9 @@ Ranges are ``(low, high)`` tuples sampled uniformly per scene, road or agent. Ev
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from densetnt_rt.errors import ConfigError
 
@@ -184,7 +185,7 @@ class SynthConfig:
         return _plain(asdict(self))
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "SynthConfig":
+    def from_dict(cls, d: Mapping[str, Any]) -> SynthConfig:
         return _build(cls, d, "synth")
 
 

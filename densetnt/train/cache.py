@@ -14,14 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from densetnt_rt.atomic import atomic_open
-from densetnt_rt.readers.inputs import SCENE_SUFFIXES
-from densetnt_rt.scene import load_scene
-
 from densetnt.model.config import ModelConfig
 from densetnt.train.config import DataConfig
 from densetnt.train.samples import num_samples, scene_samples
-
+from densetnt_rt.atomic import atomic_open
+from densetnt_rt.readers.inputs import SCENE_SUFFIXES
+from densetnt_rt.scene import load_scene
 
 
 def find_scene_files(path: str | Path) -> list[Path]:

@@ -11,12 +11,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from densetnt_rt.atomic import atomic_write_bytes
-from densetnt_rt.errors import ModelError
-
 from densetnt.model.config import ModelConfig
 from densetnt.model.densetnt import DenseTNT
 from densetnt.train.config import TrainConfig
+from densetnt_rt.atomic import atomic_write_bytes
+from densetnt_rt.errors import ModelError
 
 CHECKPOINT_FORMAT = "densetnt.checkpoint/1"
 LAST = "checkpoint.pt"

@@ -15,13 +15,12 @@ from typing import Any, Literal
 
 import yaml
 
-from densetnt_rt.errors import ConfigError
-from densetnt_rt.goals import GoalConfig
-from densetnt_rt.vectorise import VectoriserConfig
-
 from densetnt.model.config import ModelConfig
 from densetnt.train.augment import AugmentConfig
 from densetnt.train.typed import build
+from densetnt_rt.errors import ConfigError
+from densetnt_rt.goals import GoalConfig
+from densetnt_rt.vectorise import VectoriserConfig
 
 AGENT_TYPES = ("vehicle", "pedestrian", "cyclist")
 CACHE_VERSION = 2  # 2: polylines without a real vector are no longer rows of the vectorised arrays
@@ -133,7 +132,7 @@ class TrainConfig:
         return _plain(dataclasses.asdict(self))
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "TrainConfig":
+    def from_dict(cls, d: dict[str, Any]) -> TrainConfig:
         d = dict(d)
         data = dict(d.get("data") or {})
         agent = data.get("agent_type", DataConfig.agent_type)

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from densetnt_rt.scene import Scene, load_scene
-
 from densetnt.train.cache import find_scene_files
 from densetnt.train.config import TrainConfig
 from densetnt.train.data import SceneFileDataset, SynthDataset
 from densetnt.train.distributed import DistInfo, barrier
+from densetnt_rt.scene import Scene, load_scene
 
 
 def cache_dir(cfg: TrainConfig) -> Path:

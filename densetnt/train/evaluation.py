@@ -10,21 +10,21 @@ from pathlib import Path
 
 import torch
 
+from densetnt.model.densetnt import DenseTNT
+from densetnt.model.torch_backend import TorchBackend
+from densetnt.train.config import DataConfig
 from densetnt_rt.evaluation import evaluate_predictor
 from densetnt_rt.pipeline import DecodeConfig
 from densetnt_rt.predictor import ModelSpec, Predictor
 from densetnt_rt.scene import Scene
 
-from densetnt.model.densetnt import DenseTNT
-from densetnt.model.torch_backend import TorchBackend
-from densetnt.train.config import DataConfig
-
 
 def torch_predictor(model: DenseTNT, data: DataConfig, decode: DecodeConfig, device: str | torch.device = "cpu"
                     ) -> Predictor:
     c = model.config
-    spec = ModelSpec(data.agent_type, TorchBackend(model, device), data.vectoriser, data.goals, decode, c.dt_s,
-                     c.future_steps, {"backend": "torch"}, c.horizons_s)
+    spec = ModelSpec(agent_type=data.agent_type, backend=TorchBackend(model, device), vectoriser=data.vectoriser,
+                     goals=data.goals, decode=decode, dt_s=c.dt_s, future_steps=c.future_steps,
+                     info={"backend": "torch"}, horizons_s=c.horizons_s)
     return Predictor({data.agent_type: spec})
 
 

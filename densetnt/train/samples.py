@@ -8,22 +8,21 @@ target's frame, ``future_valid_b`` (T,) bool; plus ``target_ids`` (B,) str and `
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from densetnt.model.config import ModelConfig
+from densetnt.train.augment import augment_scene
+from densetnt.train.config import DataConfig
 from densetnt_rt.evaluation import scored_targets
 from densetnt_rt.goals import sample_goals
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VALID
 from densetnt_rt.vectorise import prepare_scene, vectorise_targets
 from densetnt_rt.vectorise.frame import TargetFrame
-
-from densetnt.model.config import ModelConfig
-from densetnt.train.augment import augment_scene
-from densetnt.train.config import DataConfig
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,6 @@ import numpy as np
 import torch
 from torch.utils.data import DistributedSampler
 
-from densetnt_rt.pipeline import DecodeConfig
-from densetnt_rt.progress import Progress
-
 from densetnt.model.densetnt import DenseTNT
 from densetnt.train.checkpoint import BEST, LAST, load_checkpoint, save_checkpoint, set_rng_state
 from densetnt.train.config import TrainConfig, save_config
@@ -28,6 +25,8 @@ from densetnt.train.logger import RunLogger, plot_loss_curve
 from densetnt.train.losses import LossOutput, densetnt_loss
 from densetnt.train.typed import build
 from densetnt.train.validation import validate
+from densetnt_rt.pipeline import DecodeConfig
+from densetnt_rt.progress import Progress
 
 # fault injection for the resume test: the process SIGKILLs itself right after this optimizer step (unset: never)
 KILL_AT_STEP_ENV = "DENSETNT_FAULT_KILL_AT_STEP"

@@ -11,8 +11,6 @@ from densetnt_rt.errors import DenseTNTError
 from densetnt_rt.progress import Progress
 from densetnt_rt.readers.inputs import find_inputs
 
-
-
 NO_INPUTS = "no scene files (*.json, *.json.gz), Waymo TFRecords (*.tfrecord*) or Argoverse 2 scenario folders in"
 
 

@@ -58,10 +58,10 @@ def plot_target(scene: Scene, pred: TargetPrediction, path: Path, view_m: float 
                 label="prediction" if k == 0 else None)
         ax.scatter(goals[:, 0], goals[:, 1], s=[14, 20, 34], color="darkorange", edgecolor="k", lw=0.5, zorder=8)
         ax.annotate(f"{prob:.2f}", goals[2], xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=9)
-    pts = [now[None], pred.trajectories.reshape(-1, 2)]
+    parts = [now[None], pred.trajectories.reshape(-1, 2)]
     if scene.has_future:
-        pts.append(track.states[c + 1 :][track.valid[c + 1 :], :2])
-    pts = np.concatenate(pts)
+        parts.append(track.states[c + 1 :][track.valid[c + 1 :], :2])
+    pts = np.concatenate(parts)
     lo, hi = pts.min(0), pts.max(0)
     centre, half = (lo + hi) / 2, max(view_m / 2, (hi - lo).max() / 2 + 12.0)
     ax.set_xlim(centre[0] - half, centre[0] + half)

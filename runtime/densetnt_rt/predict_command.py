@@ -8,7 +8,7 @@ import json
 import multiprocessing
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import click
@@ -30,7 +30,7 @@ def run_predict(files: list[Path], model: str | None, out: Path | None, plot_dir
     start = time.perf_counter()
     bar = Progress(files, "predicting", unit="inputs")
     with _output(out) as f:
-        for path, lines, error in _results(bar, model, plot_dir, threads, k, workers, provider):
+        for _path, lines, error in _results(bar, model, plot_dir, threads, k, workers, provider):
             if error is not None:
                 click.echo(f"error: {error}", err=True)
                 failed += 1
@@ -108,7 +108,7 @@ def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool]], str | 
     return path, lines, None
 
 
-def _model_info(raw: dict) -> dict:
+def _model_info(raw: Mapping) -> dict:
     """Provenance of one bundle for every predictions line: what model, which weights, which software."""
     from densetnt_rt import __version__
 

@@ -13,6 +13,7 @@ import numpy as np
 from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
 from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalConfig, sample_goals
+from densetnt_rt.model.manifest import Manifest
 from densetnt_rt.pipeline import DecodeConfig, decode
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
@@ -36,6 +37,12 @@ class ModelSpec:
     future_steps: int
     info: Mapping
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
+
+    @classmethod
+    def from_manifest(cls, m: Manifest, backend: Backend) -> ModelSpec:
+        """The spec of bundle manifest ``m`` running on ``backend``."""
+        return cls(agent_type=m.agent_type, backend=backend, vectoriser=m.vectoriser, goals=m.goals, decode=m.decode,
+                   dt_s=m.dt_s, future_steps=m.future_steps, info=m.raw, horizons_s=m.horizons_s)
 
 
 @dataclass(frozen=True)
@@ -65,7 +72,7 @@ class Predictor:
 
     @classmethod
     def load(cls, path: str | Path | None = None, threads: int = 2, k: int | None = None,
-             provider: str = "cpu") -> "Predictor":
+             provider: str = "cpu") -> Predictor:
         """Load a bundle or a pack (default: the pack shipped with the runtime), checking every manifest.
         ``provider``: the onnxruntime execution provider (``cpu``, ``cuda``, ... or a full provider name)."""
         from densetnt_rt.model.ort_backend import OrtBackend
@@ -73,10 +80,7 @@ class Predictor:
 
         models = {}
         for m in find_manifests(Path(path) if path is not None else default_pack()):
-            models[m.agent_type] = ModelSpec(
-                m.agent_type, OrtBackend(m, threads, provider), m.vectoriser, m.goals, m.decode, m.dt_s, m.future_steps, m.raw,
-                m.horizons_s,
-            )
+            models[m.agent_type] = ModelSpec.from_manifest(m, OrtBackend(m, threads, provider))
         return cls(models, k=k)
 
     def route(self, agent_type: str) -> ModelSpec:

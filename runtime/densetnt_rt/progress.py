@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Iterable, Iterator
-from typing import TypeVar
+from collections.abc import Iterable, Iterator, Sized
+from typing import Generic, TypeVar
 
 T = TypeVar("T")
 LOG_EVERY_S = 30.0
 
 
-class Progress:
+class Progress(Generic[T]):
     """``for x in Progress(items, "converting"): ...``; ``.note`` sets a suffix (e.g. a loss); ``silent``
     shows nothing (the other ranks of a distributed run)."""
 
@@ -20,7 +20,7 @@ class Progress:
                  silent: bool = False) -> None:
         self.items = items
         self.label = label
-        self.total = total if total is not None else (len(items) if hasattr(items, "__len__") else None)
+        self.total = total if total is not None else (len(items) if isinstance(items, Sized) else None)
         self.unit = unit
         self.note = ""
         self.count = 0

@@ -8,10 +8,9 @@ import pytest
 import torch
 
 from densetnt.model import DenseTNT, ModelConfig
-from densetnt_rt.scene import Scene
-
 from densetnt_export.bundle import ExportResult, export_bundle
 from densetnt_export.config import BundleConfig
+from densetnt_rt.scene import Scene
 from tests.conftest import SHARED_DATA
 from tests.scenes import straight_road_scene
 

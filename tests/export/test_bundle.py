@@ -9,14 +9,13 @@ import numpy as np
 import onnx
 import pytest
 
-from densetnt_rt.model.manifest import BUNDLE_SCHEMA, GRAPHS, read_manifest, sha256_file
-from densetnt_rt.predictor import Predictor
-
 from densetnt_export.bundle import export_bundle
 from densetnt_export.config import BundleConfig
 from densetnt_export.manifest import model_id
 from densetnt_export.onnx_export import ExportedGraph
 from densetnt_export.parity import ParityError
+from densetnt_rt.model.manifest import BUNDLE_SCHEMA, GRAPHS, read_manifest, sha256_file
+from densetnt_rt.predictor import Predictor
 from tests.export.conftest import tiny_model
 from tests.scenes import straight_road_scene
 

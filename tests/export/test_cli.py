@@ -16,11 +16,10 @@ from densetnt.convert import convert_file
 from densetnt.model import ModelConfig
 from densetnt.train.checkpoint import save_checkpoint
 from densetnt.train.config import TrainConfig
-from densetnt_rt.predictor import Predictor
-from densetnt_rt.scene import load_scene
-
 from densetnt_export.manifest import model_id
 from densetnt_export.onnx_export import ExportedGraph
+from densetnt_rt.predictor import Predictor
+from densetnt_rt.scene import load_scene
 from tests.export.conftest import WAYMO_FILE, tiny_model
 
 

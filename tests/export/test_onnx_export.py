@@ -10,7 +10,6 @@ import torch
 from torch import nn
 
 from densetnt.model import ModelConfig
-
 from densetnt_export.inputs import PARITY_SIZES, synthetic_inputs
 from densetnt_export.onnx_export import ExportError, check_signature, export_graph
 from densetnt_export.signature import graph_signatures

@@ -7,20 +7,18 @@ import numpy as np
 import pytest
 import torch
 
+from densetnt.model import DenseTNT, TorchBackend
+from densetnt_export.bundle import export_bundle
+from densetnt_export.config import BundleConfig
+from densetnt_export.inputs import EXPORT_SIZES, PARITY_SIZES
+from densetnt_export.parity import ParityError, ParityReport, Tolerances, check_parity, compare_scene
+from densetnt_export.signature import graph_signatures
 from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.model.manifest import read_manifest
 from densetnt_rt.model.ort_backend import OrtBackend
 from densetnt_rt.pipeline import DecodeConfig, decode
 from densetnt_rt.scene.model import VX
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
-
-from densetnt.model import DenseTNT, TorchBackend
-
-from densetnt_export.bundle import export_bundle
-from densetnt_export.config import BundleConfig
-from densetnt_export.inputs import EXPORT_SIZES, PARITY_SIZES
-from densetnt_export.parity import ParityError, ParityReport, Tolerances, check_parity, compare_scene
-from densetnt_export.signature import graph_signatures
 from tests.export.conftest import real_scene, tiny_model
 
 LOG_PROB_TOL, TRAJ_TOL_M = 1e-4, 1e-3

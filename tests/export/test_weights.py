@@ -9,9 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from densetnt_rt.errors import ModelError
-
 from densetnt_export.weights import WEIGHTS_FILE, model_from_bundle
+from densetnt_rt.errors import ModelError
 
 
 def test_the_bundle_rebuilds_the_exported_model_exactly(bundle, model):

@@ -15,9 +15,9 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 
+from densetnt_rt.errors import InputError
 from densetnt_rt.readers.av2 import convert_scenario, find_inputs, read_file
 from densetnt_rt.readers.av2.lane_geometry import boundary_centerlines_and_widths, resample_by_arc_length
-from densetnt_rt.errors import InputError
 from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 from densetnt_rt.scene.model import Scene
 from tests.conftest import SHARED_DATA

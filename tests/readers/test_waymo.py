@@ -9,10 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from densetnt_rt.errors import InputError
-from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
-from densetnt_rt.scene.model import SIGNAL_STATES
 
+from densetnt_rt.errors import InputError
 from densetnt_rt.readers.waymo import Dropped, find_inputs, read_file
 from densetnt_rt.readers.waymo.crc32c import crc32c, crc32c_numpy, crc32c_table, masked_crc32c
 from densetnt_rt.readers.waymo.junctions import crossing_lanes
@@ -20,6 +18,8 @@ from densetnt_rt.readers.waymo.proto import CLASSES, RAW_CLASSES, Scenario, pars
 from densetnt_rt.readers.waymo.scenario import SIGNAL_NAMES
 from densetnt_rt.readers.waymo.tfrecord import encode_record, iter_records, write_records
 from densetnt_rt.readers.waymo.wire import BadRecord, decode_records
+from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
+from densetnt_rt.scene.model import SIGNAL_STATES
 
 FILE_637 = "637f20cafde22ff8.tfrecord"
 FILE_W0 = "eb4b91b10ca94ff2_w0.tfrecord"

@@ -7,9 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from densetnt_rt.scene.model import HEADING, VALID, VX, VY, X, Y
-
 from densetnt_rt.readers import waymo
+from densetnt_rt.scene.model import HEADING, VALID, VX, VY, X, Y
 
 
 def _scenes(shared_data):

@@ -87,9 +87,10 @@ def test_truncated_json_fails_with_one_line(cut):
         pass
     else:
         return
-    from densetnt_rt.scene.io import load_scene
     import pathlib
     import tempfile
+
+    from densetnt_rt.scene.io import load_scene
 
     with tempfile.TemporaryDirectory() as d:
         p = pathlib.Path(d) / "cut.json"

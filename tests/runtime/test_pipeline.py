@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from densetnt_rt.goals import GoalBatch, GoalConfig, sample_goals
+from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.pipeline import DecodeConfig, decode, joint_log_scores, mode_probabilities, nms_goals, top_k_sets
 from densetnt_rt.vectorise import VectoriserConfig, vectorise_scene
 from tests.scenes import straight_road_scene

@@ -55,7 +55,7 @@ def _submission_class():
 def _line(sid: str, targets: dict[str, int], k: int = 6, steps: int = 80, seed: int = 0) -> tuple[str, dict]:
     rng = np.random.default_rng(seed)
     preds, truth = [], {}
-    for tid, n in targets.items():
+    for tid in targets:
         traj = rng.normal(0, 30, (k, steps, 2)).round(3)
         prob = rng.dirichlet(np.ones(k)).round(6)
         truth[tid] = (prob, traj)
@@ -135,8 +135,9 @@ def test_bad_predictions_are_one_line_and_no_file(tmp_path, fmt, line, message):
 
 
 def test_predictions_of_the_shipped_pack_become_a_submission(tmp_path):
-    import densetnt_rt
     from pathlib import Path
+
+    import densetnt_rt
 
     example = sorted((Path(densetnt_rt.__file__).parent / "examples").glob("*.json.gz"))[0]
     preds = tmp_path / "p.jsonl"

@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from densetnt.synth import SynthConfig
+from densetnt.synth.config import TrafficConfig
 from densetnt.synth.generator import _site
 from densetnt.synth.geometry import distance_to_polyline
 from densetnt.synth.route import OFF_LANE, ROUTE_DS_M, build_route, join_from, leave_at
 from densetnt.synth.routes import plan_route
-from densetnt.synth.config import TrafficConfig
 
 
 def _off_lane_m(scene, xy: np.ndarray) -> np.ndarray:

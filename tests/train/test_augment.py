@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt_rt.scene import Lane, MapData, Polyline, Scene, SignalState, StopSign
-
 from densetnt.train.augment import AugmentConfig, augment_scene, drop_map_near, strip_map_attributes
+from densetnt_rt.scene import Lane, MapData, Polyline, Scene, SignalState, StopSign
 from tests.scenes import straight_track
 
 

@@ -45,7 +45,7 @@ def test_exact_resume(scenes):
     for k in a["model"]:
         assert torch.equal(a["model"][k], b["model"][k]), k
     for (ka, va), (kb, vb) in zip(a["optimizer"]["state"].items(), b["optimizer"]["state"].items()):
-        assert all(torch.equal(va[n], vb[n]) for n in va)
+        assert ka == kb and all(torch.equal(va[n], vb[n]) for n in va)
     assert a["scheduler"] == b["scheduler"] and a["scheduler"]["last_epoch"] == 2
     assert straight["val_loss"] == again["val_loss"] and straight["lr"] == pytest.approx(0.3e-3)
     log = [json.loads(line) for line in (scenes / "b" / "log.jsonl").read_text().splitlines()]

@@ -7,8 +7,8 @@ import math
 
 from click.testing import CliRunner
 
+from densetnt.cli import main as densetnt_cli
 from densetnt.commands.evaluate import command as eval_command
-from densetnt.commands.export import command as export_command
 from densetnt.commands.train import command as train_command
 from tests.train.scenes import write_scenes
 
@@ -38,10 +38,11 @@ def test_train_then_eval(tmp_path):
         assert key in row and key in res.output
     assert 0.0 <= row["MR@8s"] <= 1.0 and doc["metrics"]["all"]["minFDE@8s"] == row["minFDE@8s"]
 
-    # the exported bundle gives the same numbers through onnxruntime, up to the export tolerance
+    # the exported bundle gives the same numbers through onnxruntime, up to the export tolerance; `densetnt
+    # export` is the densetnt-export package's command, registered through its entry point
     bundle = tmp_path / "bundle"
-    res = CliRunner().invoke(export_command, [str(out / "checkpoint.pt"), "-o", str(bundle), "--scenes",
-                                              str(tmp_path / "val"), "--k", "3", "--goals-per-stage", "3"],
+    res = CliRunner().invoke(densetnt_cli, ["export", str(out / "checkpoint.pt"), "-o", str(bundle), "--scenes",
+                                            str(tmp_path / "val"), "--k", "3", "--goals-per-stage", "3"],
                              catch_exceptions=False)
     assert res.exit_code == 0, res.output
     report_ort = tmp_path / "metrics_ort.json"

@@ -8,12 +8,11 @@ import json
 import pytest
 from click.testing import CliRunner
 
+from densetnt.cli import main
+from densetnt_rt.evaluation import ade_stride, evaluate_av2
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.readers import av2
 from densetnt_rt.scene import save_scene
-
-from densetnt.cli import main
-from densetnt_rt.evaluation import ade_stride, evaluate_av2
 
 
 def test_minade_uses_the_2_hz_points_at_10_hz():

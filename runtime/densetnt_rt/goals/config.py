@@ -58,7 +58,7 @@ class GoalConfig:
                 raise ConfigError("goals: envelope accelerations, turn radius and margins must be positive")
 
     @classmethod
-    def for_agent_type(cls, agent_type: str, **overrides: Any) -> "GoalConfig":
+    def for_agent_type(cls, agent_type: str, **overrides: Any) -> GoalConfig:
         """Defaults per agent type: pedestrians also get crosswalks and a 15 m free-space disk, cyclists a 5 m
         disk, vehicles a 3 m disk."""
         base = cls()
@@ -74,7 +74,7 @@ class GoalConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "GoalConfig":
+    def from_dict(cls, d: dict[str, Any]) -> GoalConfig:
         unknown = set(d) - {f.name for f in fields(cls)}
         if unknown:
             raise ConfigError(f"goals: unknown keys {sorted(unknown)}")

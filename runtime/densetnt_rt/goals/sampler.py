@@ -15,7 +15,6 @@ from densetnt_rt.vectorise.frame import TargetFrame
 from densetnt_rt.vectorise.prepared import PreparedScene
 from densetnt_rt.vectorise.vectoriser import in_submap, submap_distance_m, target_frame
 
-
 MAX_HALF_WIDTH_M = 10.0  # wider "lanes" are map errors; the vectoriser's region margin covers this reach
 
 
@@ -31,7 +30,7 @@ class GoalBatch:
         """(G_b, 2) float32 real candidates of target ``b``."""
         return self.points[b, self.mask[b]]
 
-    def take(self, b: int) -> "GoalBatch":
+    def take(self, b: int) -> GoalBatch:
         """Target ``b`` alone, trimmed to its own candidates (real ones come first): (1, G_b, 2)."""
         g = max(1, int(self.mask[b].sum()))
         return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1])

@@ -87,8 +87,9 @@ __all__ = [
     "rms_jerk_mps3",
     "sample_outcomes",
     "speed_scale",
+    "top_k_modes",
     "trajectory_headings",
-    "waymo_miss",
     "waymo_min_ade",
     "waymo_min_fde",
+    "waymo_miss",
 ]

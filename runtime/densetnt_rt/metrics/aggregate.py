@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from typing import Final, Iterable, Mapping
+from collections.abc import Iterable, Mapping
+from typing import Final
 
 import numpy as np
 

@@ -122,7 +122,7 @@ class MapAccumulator:
         bucket.soft_keep.append(keep)
         bucket.num_positives += 1
 
-    def merge(self, other: "MapAccumulator") -> None:
+    def merge(self, other: MapAccumulator) -> None:
         """Pool ``other``'s samples into this accumulator (e.g. to pool agent types)."""
         for kind, src in other._buckets.items():
             dst = self._buckets.setdefault(kind, _Bucket())

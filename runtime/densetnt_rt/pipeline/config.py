@@ -76,7 +76,7 @@ class DecodeConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "DecodeConfig":
+    def from_dict(cls, d: dict[str, Any]) -> DecodeConfig:
         unknown = set(d) - {f.name for f in fields(cls)}
         if unknown:
             raise ConfigError(f"decode: unknown keys {sorted(unknown)}")

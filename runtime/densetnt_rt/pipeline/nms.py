@@ -48,7 +48,7 @@ def nms_goals(
         np.square(tmp, out=tmp)
         np.add(d2, tmp, out=d2)
         np.less_equal(d2, r2, out=near)
-        if score == "mass":
+        if prob is not None:  # score == "mass"
             np.greater(key, -np.inf, out=newly)
             np.logical_and(newly, near, out=newly)  # free and suppressed by this pick: it absorbs their mass
             newly[rows, pick] = True

@@ -102,8 +102,8 @@ def _concat(parts: list[Decoded], num_goals: int) -> Decoded:
     for b, d in enumerate(parts):
         heat[b, : d.heatmap.shape[1]] = d.heatmap[0]
     cat = lambda name: np.concatenate([getattr(d, name) for d in parts])  # noqa: E731
-    stages = tuple(np.concatenate([d.stage_goals[i] for d in parts]) for i in range(3))
-    return Decoded(cat("trajectories"), cat("probabilities"), cat("goal_sets"), cat("log_scores"), heat, stages)
+    s3, s5, s8 = (np.concatenate([d.stage_goals[i] for d in parts]) for i in range(3))
+    return Decoded(cat("trajectories"), cat("probabilities"), cat("goal_sets"), cat("log_scores"), heat, (s3, s5, s8))
 
 
 def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray,

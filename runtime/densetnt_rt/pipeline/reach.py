@@ -23,7 +23,7 @@ def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, d
     return reach_m + speed_factor * np.asarray(speed_mps, dtype=np.float64) * dt_s + 0.5 * accel_mps2 * dt_s**2
 
 
-def interval_speed_mps(speed_mps: np.ndarray, start: np.ndarray, end: np.ndarray, dt_s: float) -> np.ndarray:
+def interval_speed_mps(speed_mps: np.ndarray, start: np.ndarray | float, end: np.ndarray, dt_s: float) -> np.ndarray:
     """The v of the next stage's reach: the larger of the current speed ``speed_mps`` (broadcast) and the mean
     speed from ``start`` to ``end`` ((..., 2) points) over ``dt_s``. -> (...) float64 m/s."""
     return np.maximum(speed_mps, np.linalg.norm(np.asarray(end) - start, axis=-1) / dt_s)

@@ -1,5 +1,6 @@
 """The scene model (``densetnt.scene/1``): what readers produce and what the runtime predicts on."""
 
+from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 from densetnt_rt.scene.model import (
     AGENT_TYPES,
     LANE_TYPES,
@@ -15,7 +16,6 @@ from densetnt_rt.scene.model import (
     StopSign,
     Track,
 )
-from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_to_dict
 
 __all__ = [
     "AGENT_TYPES",

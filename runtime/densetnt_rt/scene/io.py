@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 
 from densetnt_rt.atomic import atomic_write_bytes
-from densetnt_rt.errors import InputError
 from densetnt_rt.jsonfile import read_json
 from densetnt_rt.scene.model import (
     AGENT_TYPES,
@@ -31,6 +30,7 @@ from densetnt_rt.scene.model import (
     Track,
 )
 from densetnt_rt.scene.validate import COORD_LIMIT_M, HEADING_LIMIT_RAD, SIZE_LIMIT_M, SPEED_LIMIT_MPS, Fields
+
 
 def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and validate one scene file (``.json`` or gzip-compressed ``.json.gz``)."""

@@ -146,7 +146,7 @@ class Scene:
     def track_index(self) -> dict[str, int]:
         return {t.id: i for i, t in enumerate(self.tracks)}
 
-    def observed(self) -> "Scene":
+    def observed(self) -> Scene:
         """The same scene with every state after ``current_index`` removed (what a deployed car sees)."""
         c = self.current_index + 1
         tracks = tuple(replace(t, states=t.states[:c].copy()) for t in self.tracks)

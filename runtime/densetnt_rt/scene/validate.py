@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 import math
 from collections.abc import Iterator
 from typing import Any, NoReturn
@@ -59,28 +60,28 @@ class Fields:
             return default
         return self.obj[key]
 
-    def child(self, key: str) -> "Fields":
+    def child(self, key: str) -> Fields:
         return Fields(self.name, self.raw(key), self.path(key))
 
-    def list(self, key: str, default: Any = _MISSING) -> Iterator["Fields"]:
+    def list(self, key: str, default: Any = _MISSING) -> Iterator[Fields]:
         v = self.raw(key, default)
         if not isinstance(v, list):
             self.fail(key, f"expected a list, got {_kind(v)}")
         return (Fields(self.name, item, f"{self.path(key)}[{i}]") for i, item in enumerate(v))
 
-    def str(self, key: str, default: Any = _MISSING) -> str:
+    def str(self, key: builtins.str, default: Any = _MISSING) -> builtins.str:
         v = self.raw(key, default)
         if not isinstance(v, str):
             self.fail(key, f"expected a string, got {_kind(v)}")
         return v
 
-    def optional_str(self, key: str) -> str | None:
+    def optional_str(self, key: builtins.str) -> builtins.str | None:
         v = self.raw(key, None)
         if v is not None and not isinstance(v, str):
             self.fail(key, f"expected a string or null, got {_kind(v)}")
         return v
 
-    def str_list(self, key: str, default: Any = _MISSING) -> list[str]:
+    def str_list(self, key: builtins.str, default: Any = _MISSING) -> builtins.list[builtins.str]:
         v = self.raw(key, default)
         if not isinstance(v, list):
             self.fail(key, f"expected a list of strings, got {_kind(v)}")
@@ -89,14 +90,14 @@ class Fields:
                 raise InputError(self.name, f"{self.path(key)}[{i}]", f"expected a string, got {_kind(item)}")
         return v
 
-    def bool(self, key: str, default: Any = _MISSING) -> bool:
+    def bool(self, key: builtins.str, default: Any = _MISSING) -> builtins.bool:
         v = self.raw(key, default)
         if not isinstance(v, bool):
             self.fail(key, f"expected true or false, got {_kind(v)}")
         return v
 
     def number(
-        self, key: str, default: Any = _MISSING, *, positive: bool = False, maximum: float | None = None
+        self, key: builtins.str, default: Any = _MISSING, *, positive: builtins.bool = False, maximum: float | None = None
     ) -> float:
         v = self.raw(key, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -109,12 +110,12 @@ class Fields:
             self.fail(key, f"{v:g} is larger than the plausible maximum {maximum:g}")
         return float(v)
 
-    def optional_number(self, key: str, *, positive: bool = False, maximum: float | None = None) -> float | None:
+    def optional_number(self, key: builtins.str, *, positive: builtins.bool = False, maximum: float | None = None) -> float | None:
         if self.raw(key, None) is None:
             return None
         return self.number(key, positive=positive, maximum=maximum)
 
-    def integer(self, key: str, *, minimum: int | None = None) -> int:
+    def integer(self, key: builtins.str, *, minimum: int | None = None) -> int:
         v = self.raw(key)
         if isinstance(v, bool) or not isinstance(v, int):
             self.fail(key, f"expected an integer, got {_kind(v)}")
@@ -123,7 +124,7 @@ class Fields:
         return v
 
     def matrix(
-        self, key: str, *, columns: int, min_rows: int = 0, vector: bool = False, limits: tuple[float, ...] | None = None
+        self, key: builtins.str, *, columns: int, min_rows: int = 0, vector: builtins.bool = False, limits: tuple[float, ...] | None = None
     ) -> np.ndarray:
         """A list of rows of ``columns`` finite numbers as (R, columns) float64, or one row as (columns,).
 
@@ -156,7 +157,7 @@ class Fields:
             self.fail(where, f"{arr[r, c]:g} is outside the plausible range +-{lim[c]:g}")
         return arr[0] if vector else arr
 
-    def _find_bad_row(self, key: str, rows: Any, columns: int, vector: bool) -> NoReturn:
+    def _find_bad_row(self, key: builtins.str, rows: Any, columns: int, vector: builtins.bool) -> NoReturn:
         for r, row in enumerate(rows):
             where = key if vector else f"{key}[{r}]"
             if not isinstance(row, list):

@@ -10,7 +10,8 @@ from pathlib import Path
 from densetnt_rt.atomic import atomic_open
 from densetnt_rt.errors import InputError
 from densetnt_rt.evaluation import AV2_STEPS
-from densetnt_rt.submission.read import CHALLENGE_MAX_MODES as MAX_MODES, ScenarioPredictions
+from densetnt_rt.submission.read import CHALLENGE_MAX_MODES as MAX_MODES
+from densetnt_rt.submission.read import ScenarioPredictions
 
 COLUMNS = ("scenario_id", "track_id", "probability", "predicted_trajectory_x", "predicted_trajectory_y")
 

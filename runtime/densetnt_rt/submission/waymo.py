@@ -14,11 +14,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from densetnt_rt.errors import InputError
 from densetnt_rt.submission import protowire as pw
-from densetnt_rt.submission.read import CHALLENGE_MAX_MODES as MAX_MODES, ScenarioPredictions
+from densetnt_rt.submission.read import CHALLENGE_MAX_MODES as MAX_MODES
+from densetnt_rt.submission.read import ScenarioPredictions
 
 MOTION_PREDICTION = 1
 STRIDE = 5  # 10 Hz -> the challenge's 2 Hz

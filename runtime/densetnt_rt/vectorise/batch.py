@@ -30,7 +30,7 @@ class VectorBatch:
     def size(self) -> int:
         return int(self.vectors.shape[0])
 
-    def row(self, b: int) -> "VectorBatch":
+    def row(self, b: int) -> VectorBatch:
         """Target ``b`` alone, trimmed to its own polylines: (1, P_b, V, F)."""
         p = int(self.polyline_mask[b].sum())
         return VectorBatch(
@@ -52,4 +52,4 @@ def stack_rows(rows: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, n
     for b, (v, m) in enumerate(rows):
         vectors[b, : len(v)] = v
         vmask[b, : len(m)] = m
-    return vectors, vmask, vmask.any(axis=2)
+    return vectors, vmask, np.asarray(vmask.any(axis=2))

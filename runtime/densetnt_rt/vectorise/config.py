@@ -61,7 +61,7 @@ class VectoriserConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "VectoriserConfig":
+    def from_dict(cls, d: dict[str, Any]) -> VectoriserConfig:
         known = {f.name for f in fields(cls)}
         unknown = set(d) - known
         if unknown:

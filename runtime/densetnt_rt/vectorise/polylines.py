@@ -141,7 +141,7 @@ def _near_boxes(pts: np.ndarray, counts: np.ndarray, boxes: np.ndarray) -> np.nd
         (lo_x[:, None] <= boxes[None, :, 2]) & (hi_x[:, None] >= boxes[None, :, 0])
         & (lo_y[:, None] <= boxes[None, :, 3]) & (hi_y[:, None] >= boxes[None, :, 1])
     )
-    return overlap.any(1)
+    return np.asarray(overlap.any(1))
 
 
 def _ranges_in_boxes(pts, counts, vowner, same, vstep, s_local, step, n_out, boxes, chunk):

@@ -12,9 +12,9 @@ import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from densetnt_rt.errors import InputError
 from densetnt_rt.readers.av2.scenario import PARQUET_PREFIX, Av2Conversion, convert_scenario, scenario_files
 from densetnt_rt.scene.check import check_scene_values
-from densetnt_rt.errors import InputError
 from densetnt_rt.scene.model import Scene
 
 __all__ = ["Av2Conversion", "convert_scenario", "find_inputs", "read_file"]

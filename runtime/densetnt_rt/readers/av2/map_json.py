@@ -19,8 +19,8 @@ from typing import Any, Final
 
 import numpy as np
 
-from densetnt_rt.readers.av2.lane_geometry import boundary_centerlines_and_widths, orientation_free_key
 from densetnt_rt.jsonfile import read_json
+from densetnt_rt.readers.av2.lane_geometry import boundary_centerlines_and_widths, orientation_free_key
 from densetnt_rt.scene.model import Lane, MapData, Polygon, Polyline
 from densetnt_rt.scene.validate import Fields
 

@@ -13,10 +13,10 @@ from typing import Final
 
 import numpy as np
 
-from densetnt_rt.readers.av2.map_json import read_map
-from densetnt_rt.readers.inputs import AV2_PREFIX
-from densetnt_rt.readers.av2.parquet_tracks import TrackTable, read_tracks
 from densetnt_rt.errors import InputError
+from densetnt_rt.readers.av2.map_json import read_map
+from densetnt_rt.readers.av2.parquet_tracks import TrackTable, read_tracks
+from densetnt_rt.readers.inputs import AV2_PREFIX
 from densetnt_rt.scene.model import VALID, Scene, Track
 
 SOURCE: Final = "av2"

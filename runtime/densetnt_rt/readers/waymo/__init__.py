@@ -11,15 +11,14 @@ import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from densetnt_rt.scene.check import check_scene_values
 from densetnt_rt.errors import InputError
-from densetnt_rt.scene.model import Scene
-
 from densetnt_rt.readers.inputs import TFRECORD_MARK
 from densetnt_rt.readers.waymo.dropped import Dropped
 from densetnt_rt.readers.waymo.proto import parse_scenario
 from densetnt_rt.readers.waymo.scenario import scenario_to_scene
 from densetnt_rt.readers.waymo.tfrecord import iter_records
+from densetnt_rt.scene.check import check_scene_values
+from densetnt_rt.scene.model import Scene
 
 __all__ = ["Dropped", "find_inputs", "read_file", "scenario_to_scene"]
 

@@ -18,12 +18,12 @@ from itertools import chain
 from typing import Any, Final
 
 import numpy as np
-from densetnt_rt.scene.model import Lane, MapData, Polygon, Polyline, StopSign
 
 from densetnt_rt.readers.waymo.dropped import Dropped
 from densetnt_rt.readers.waymo.junctions import crossing_lanes
 from densetnt_rt.readers.waymo.proto import CLASSES, Where, enum_names
 from densetnt_rt.readers.waymo.wire import BadRecord, decode_records
+from densetnt_rt.scene.model import Lane, MapData, Polygon, Polyline, StopSign
 
 MPH_TO_MPS: Final = 0.44704
 LANE_TYPES: Final = {0: "vehicle", 1: "vehicle", 2: "vehicle", 3: "bike"}

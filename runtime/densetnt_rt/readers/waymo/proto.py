@@ -15,8 +15,9 @@ from __future__ import annotations
 
 from typing import Final, NoReturn
 
-from densetnt_rt.errors import InputError
 from google.protobuf import descriptor_pb2, descriptor_pool, message, message_factory
+
+from densetnt_rt.errors import InputError
 
 PACKAGE: Final = "waymo.open_dataset"
 RAW_PACKAGE: Final = "densetnt.waymo_raw"

@@ -19,12 +19,12 @@ from itertools import chain
 from typing import Any, Final
 
 import numpy as np
-from densetnt_rt.scene.model import Scene, SignalState, Track
 
 from densetnt_rt.readers.waymo.dropped import Dropped
 from densetnt_rt.readers.waymo.map_features import convert_map
 from densetnt_rt.readers.waymo.proto import CLASSES, Where, enum_names
 from densetnt_rt.readers.waymo.wire import BadRecord, decode_records
+from densetnt_rt.scene.model import Scene, SignalState, Track
 
 OBJECT_TYPES: Final = {0: "other", 1: "vehicle", 2: "pedestrian", 3: "cyclist", 4: "other"}
 DEFAULT_SIZE_M: Final = {"vehicle": (4.7, 2.0), "pedestrian": (0.7, 0.7), "cyclist": (1.8, 0.7), "other": (1.0, 1.0)}

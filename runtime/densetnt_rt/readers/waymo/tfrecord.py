@@ -16,7 +16,6 @@ from typing import BinaryIO, Final
 
 from densetnt_rt.atomic import atomic_open
 from densetnt_rt.errors import InputError
-
 from densetnt_rt.readers.waymo.crc32c import masked_crc32c
 
 HEADER_BYTES: Final = 12  # uint64 length + uint32 CRC of the length

@@ -18,13 +18,7 @@ from pathlib import Path
 
 import onnx
 
-from densetnt_rt.atomic import atomic_write_bytes
-from densetnt_rt.model.manifest import GRAPHS, MANIFEST, read_manifest, sha256_file
-from densetnt_rt.model.ort_backend import OrtBackend
-from densetnt_rt.scene import Scene
-
 from densetnt.model import DenseTNT, TorchBackend
-
 from densetnt_export.config import BundleConfig
 from densetnt_export.manifest import build_manifest, graph_entry, identifiers, model_id, stamp, write_manifest
 from densetnt_export.onnx_export import OPSET, ExportedGraph, export_graph
@@ -34,6 +28,10 @@ from densetnt_export.quantize import QUANTIZE_MODES, quantization_record, quanti
 from densetnt_export.signature import graph_signatures
 from densetnt_export.weights import write_weights
 from densetnt_export.wrappers import graph_modules
+from densetnt_rt.atomic import atomic_write_bytes
+from densetnt_rt.model.manifest import GRAPHS, MANIFEST, read_manifest, sha256_file
+from densetnt_rt.model.ort_backend import OrtBackend
+from densetnt_rt.scene import Scene
 
 
 @dataclass(frozen=True)

@@ -11,11 +11,10 @@ from typing import Any
 import numpy as np
 import torch
 
+from densetnt.model import DenseTNT, ModelConfig
 from densetnt_rt.atomic import atomic_write_bytes
 from densetnt_rt.errors import ModelError
 from densetnt_rt.model.manifest import MANIFEST, read_manifest, sha256_file
-
-from densetnt.model import DenseTNT, ModelConfig
 
 WEIGHTS_FILE = "weights.npz"
 

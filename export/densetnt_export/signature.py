@@ -10,9 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Final
 
-from densetnt_rt.backend import NUM_SLOTS, NUM_STAGES
-
 from densetnt.model.config import ModelConfig
+from densetnt_rt.backend import NUM_SLOTS, NUM_STAGES
 
 DYNAMIC_DIMS: Final = ("B", "P", "V", "G", "M", "Z")
 Dim = int | str

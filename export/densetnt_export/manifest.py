@@ -12,14 +12,12 @@ from typing import Any
 import onnx
 import torch
 
-from densetnt_rt.atomic import atomic_write_text
-from densetnt_rt.model.manifest import BUNDLE_SCHEMA, MANIFEST
-
 from densetnt.model import DenseTNT
 from densetnt.model.config import ModelConfig
-
 from densetnt_export.config import BundleConfig
 from densetnt_export.signature import GraphSignature
+from densetnt_rt.atomic import atomic_write_text
+from densetnt_rt.model.manifest import BUNDLE_SCHEMA, MANIFEST
 
 
 def model_id(model: DenseTNT) -> str:

@@ -15,15 +15,13 @@ from pathlib import Path
 import numpy as np
 import onnx
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
-from densetnt_rt.predictor import ModelSpec, Predictor
-from densetnt_rt.scene import Scene
-
 from densetnt_export.config import BundleConfig
 from densetnt_export.inputs import PARITY_SIZES, synthetic_inputs
 from densetnt_export.recording import GraphCall, RecordingBackend, run_call
 from densetnt_export.signature import GraphSignature
-
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
+from densetnt_rt.predictor import ModelSpec, Predictor
+from densetnt_rt.scene import Scene
 
 SAME_GOAL_M = 1e-3  # goals of the two backends this close are the same pick (candidates lie >= 1 m apart)
 MAX_DIVERGENT_SHARE = 0.1  # scenes whose decodes may pick different goals (near-ties in NMS under 1e-4 log-prob)
@@ -132,7 +130,8 @@ def synthetic_calls(reference: Backend, sigs: dict[str, GraphSignature], seed: i
 
 def _predictor(backend: Backend, cfg: BundleConfig, dt_s: float, future_steps: int,
                horizons_s: tuple[float, ...]) -> Predictor:
-    spec = ModelSpec(cfg.agent_type, backend, cfg.vectoriser, cfg.goals, cfg.decode, dt_s, future_steps, {}, horizons_s)
+    spec = ModelSpec(agent_type=cfg.agent_type, backend=backend, vectoriser=cfg.vectoriser, goals=cfg.goals,
+                     decode=cfg.decode, dt_s=dt_s, future_steps=future_steps, info={}, horizons_s=horizons_s)
     return Predictor({cfg.agent_type: spec})
 
 

@@ -1,4 +1,7 @@
-"""``densetnt export CHECKPOINT -o BUNDLE_DIR [--quantize int8]``: a training checkpoint -> a checked bundle."""
+"""``densetnt export CHECKPOINT -o BUNDLE_DIR [--quantize int8]``: a training checkpoint -> a checked bundle.
+
+The ``densetnt`` CLI finds this command through the ``densetnt.commands`` entry point of this package, so the
+training package never imports the export package (dependencies point one way: runtime <- densetnt <- export)."""
 
 from __future__ import annotations
 
@@ -11,27 +14,25 @@ from densetnt_rt.errors import DenseTNTError
 
 
 def _load_scenes(paths: tuple[str, ...], limit: int) -> list:
-    from densetnt_rt.scene import load_scene
-
     from densetnt.train.cache import find_scene_files
+    from densetnt_rt.scene import load_scene
 
     files = [f for p in paths for f in find_scene_files(p)][:limit]
     return [(f.name, load_scene(f)) for f in files]
 
 
-SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-
-
 def _recorded_scenes() -> list:
-    """The real recorded fixtures beside a source checkout (../shared/data), when present: one Waymo and one
-    Argoverse 2 scene, always part of the parity check."""
-    if not SHARED_DATA.is_dir():
-        return []
+    """The real recorded fixtures (densetnt.realdata: ``$DENSETNT_REAL_DATA`` or ../shared/data beside a source
+    checkout), when present: one Waymo and one Argoverse 2 scene, always part of the parity check."""
+    from densetnt.realdata import real_data_root
     from densetnt_rt.readers import av2, waymo
 
+    root = real_data_root()
+    if root is None:
+        return []
     out = []
     for name, reader, sub in (("waymo", waymo, "waymo"), ("av2", av2, "av2")):
-        folder = SHARED_DATA / sub
+        folder = root / sub
         if folder.is_dir():
             files = reader.find_inputs([folder])
             if files:
@@ -71,14 +72,12 @@ def command(checkpoint, out_dir, quantize, holdout, parity_scenes, max_scenes, k
     the bundle (three graphs + model.json) that `densetnt-rt predict --model` loads."""
     import torch
 
-    from densetnt_rt.model.manifest import sha256_file
-
     from densetnt.train.checkpoint import load_checkpoint, model_from_checkpoint
-
     from densetnt_export.bundle import export_bundle
     from densetnt_export.config import BundleConfig
     from densetnt_export.onnx_export import ExportError
     from densetnt_export.parity import ParityError
+    from densetnt_rt.model.manifest import sha256_file
 
     if threads:
         torch.set_num_threads(threads)

@@ -5,11 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from densetnt.train.config import AGENT_TYPES, TrainConfig
 from densetnt_rt.goals import GoalConfig
 from densetnt_rt.pipeline import DecodeConfig
 from densetnt_rt.vectorise import VectoriserConfig
-
-from densetnt.train.config import AGENT_TYPES, TrainConfig
 
 
 @dataclass(frozen=True)
@@ -27,7 +26,7 @@ class BundleConfig:
             raise ValueError(f"agent_type must be one of {list(AGENT_TYPES)}, got {self.agent_type!r}")
 
     @classmethod
-    def from_train_config(cls, config: TrainConfig, decode_overrides: list[str] | None = None) -> "BundleConfig":
+    def from_train_config(cls, config: TrainConfig, decode_overrides: list[str] | None = None) -> BundleConfig:
         """The data section of a training config, with its ``decode`` overrides plus ``decode_overrides``
         (``KEY=VALUE`` strings, as ``densetnt eval --set``)."""
         d = config.data
@@ -35,7 +34,7 @@ class BundleConfig:
                    decode=_decode(dict(config.decode), decode_overrides))
 
     @classmethod
-    def from_manifest(cls, manifest, decode_overrides: list[str] | None = None) -> "BundleConfig":
+    def from_manifest(cls, manifest, decode_overrides: list[str] | None = None) -> BundleConfig:
         """The configs of an exported bundle (a :class:`~densetnt_rt.model.manifest.Manifest`), its decode section
         plus ``decode_overrides``."""
         return cls(agent_type=manifest.agent_type, vectoriser=manifest.vectoriser, goals=manifest.goals,

@@ -7,9 +7,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from densetnt_rt.backend import Backend
-
 from densetnt_export.recording import GraphCall, run_call
+from densetnt_rt.backend import Backend
 
 
 def call_latency_ms(backends: Mapping[str, Backend], calls: Sequence[GraphCall], repeats: int = 10

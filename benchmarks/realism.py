@@ -347,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
     histograms(synth, pooled, args.out / "realism.png")
     travel_plot(rows, args.out / "travel.png")
     if args.scenes_png:
-        from densetnt.synth.preview import save_grid
+        from densetnt.synth.scene.preview import save_grid
 
         save_grid(synth_scenes[:6], args.out / "scenes.png")
     print(header + text + "\n\n" + travel_text)

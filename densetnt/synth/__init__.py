@@ -5,6 +5,6 @@ current index 10); the same seed and config always give the same scene.
 """
 
 from densetnt.synth.config import SynthConfig
-from densetnt.synth.generator import generate_scene, iter_scenes, write_scenes
+from densetnt.synth.scene.generator import generate_scene, iter_scenes, write_scenes
 
 __all__ = ["SynthConfig", "generate_scene", "iter_scenes", "write_scenes"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt.synth.geometry import distance_to_polyline
+from densetnt.synth.roads.geometry import distance_to_polyline
 
 
 def _inside(point: np.ndarray, poly: np.ndarray) -> bool:

@@ -4,16 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt.synth import idm
 from densetnt.synth.config import MapConfig, TrafficConfig
-from densetnt.synth.crop import MapCropper
-from densetnt.synth.geometry import distance_to_polyline, headings, hermite
-from densetnt.synth.packing import braking_envelope
-from densetnt.synth.route import build_route
-from densetnt.synth.routes import index_roads, plan_route
-from densetnt.synth.signals import ALL_RED, AMBER_PHASE, CAUTION, GO, GREEN, PERMISSIVE, STOP, SignalPlan, lane_codes
-from densetnt.synth.traffic import Drivers, TrafficSim, lane_facts
-from densetnt.synth.world import build_world
+from densetnt.synth.roads.geometry import distance_to_polyline, headings, hermite
+from densetnt.synth.roads.world import build_world
+from densetnt.synth.scene.crop import MapCropper
+from densetnt.synth.traffic import idm
+from densetnt.synth.traffic.packing import braking_envelope
+from densetnt.synth.traffic.planning import index_roads, plan_route
+from densetnt.synth.traffic.route import build_route
+from densetnt.synth.traffic.signals import (
+    ALL_RED,
+    AMBER_PHASE,
+    CAUTION,
+    GO,
+    GREEN,
+    PERMISSIVE,
+    STOP,
+    SignalPlan,
+    lane_codes,
+)
+from densetnt.synth.traffic.simulation import Drivers, TrafficSim, lane_facts
 from densetnt_rt.scene import Lane, MapData
 
 

@@ -7,10 +7,10 @@ import numpy as np
 
 from densetnt.synth import SynthConfig
 from densetnt.synth.config import TrafficConfig
-from densetnt.synth.generator import _site
-from densetnt.synth.geometry import distance_to_polyline
-from densetnt.synth.route import OFF_LANE, ROUTE_DS_M, build_route, join_from, leave_at
-from densetnt.synth.routes import plan_route
+from densetnt.synth.roads.geometry import distance_to_polyline
+from densetnt.synth.scene.generator import _site
+from densetnt.synth.traffic.planning import plan_route
+from densetnt.synth.traffic.route import OFF_LANE, ROUTE_DS_M, build_route, join_from, leave_at
 
 
 def _off_lane_m(scene, xy: np.ndarray) -> np.ndarray:

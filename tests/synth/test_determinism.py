@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt.synth import SynthConfig, generate_scene, generator
+from densetnt.synth import SynthConfig, generate_scene
+from densetnt.synth.scene import generator
 from densetnt_rt.scene import scene_to_dict
 
 

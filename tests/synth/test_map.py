@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from densetnt.synth.config import LAYOUTS, MapConfig
-from densetnt.synth.world import build_world
+from densetnt.synth.roads.world import build_world
 
 
 def test_every_link_exists_and_successors_continue_the_lane(scenes):

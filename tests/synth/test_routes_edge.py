@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt.synth.routes import RawRoute, _beyond_the_map
+from densetnt.synth.traffic.planning import RawRoute, _beyond_the_map
 
 
 def _raw() -> RawRoute:
@@ -31,7 +31,7 @@ def test_nothing_to_add_leaves_the_route_alone():
 def test_fast_cars_are_still_there_8_s_later(monkeypatch):
     """Almost every vehicle moving at >= 10 m/s now is still simulated 8 s later (the tracker may have lost it,
     the world has not). With routes that ended at the network's edge, 62 % of these 94 cars were (89 % now)."""
-    import densetnt.synth.generator as gen
+    import densetnt.synth.scene.generator as gen
     from densetnt.synth import SynthConfig
 
     seen = []

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import MapConfig
-from densetnt.synth.geometry import hermite, resample, unit, wrap
-from densetnt.synth.layouts import CLASS_RANK
-from densetnt.synth.network import CONTROL_NONE, CONTROL_SIGNAL, CONTROL_STOP, CONTROL_YIELD, RoadNetwork
-from densetnt.synth.roads import RoadEnd
-from densetnt.synth.signals import make_plan
+from densetnt.synth.roads.geometry import hermite, resample, unit, wrap
+from densetnt.synth.roads.layouts import CLASS_RANK
+from densetnt.synth.roads.network import CONTROL_NONE, CONTROL_SIGNAL, CONTROL_STOP, CONTROL_YIELD, RoadNetwork
+from densetnt.synth.roads.roads import RoadEnd
+from densetnt.synth.traffic.signals import make_plan
 from densetnt_rt.scene import StopSign
 
 PRIORITY = {"straight": 3, "right": 2, "left": 1, "uturn": 0}

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import LAYOUTS, MapConfig
-from densetnt.synth.geometry import arc, hermite, resample, unit
+from densetnt.synth.roads.geometry import arc, hermite, resample, unit
 
 MPH = 0.44704
 # road class -> (lane-count weights for 1, 2, 3 lanes, speed limits in mph)

@@ -6,7 +6,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from densetnt.synth.geometry import rotation
+from densetnt.synth.roads.geometry import rotation
 from densetnt_rt.scene import MapData, Track
 
 

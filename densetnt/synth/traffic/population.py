@@ -6,19 +6,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt.synth.agents import ParkedCar, sample_drivers, spawn_cyclists, spawn_vehicles, spawn_walkers
-from densetnt.synth.clock import Clock
 from densetnt.synth.config import SynthConfig
-from densetnt.synth.conflicts import segment_crossing
-from densetnt.synth.curbside import pull_in, pull_out
-from densetnt.synth.network import Crossing
-from densetnt.synth.observe import Truth
-from densetnt.synth.pedestrians import WalkPlan, crossing_allowed, simulate_walkers
-from densetnt.synth.route import ROUTE_DS_M, Route, build_route
-from densetnt.synth.routes import RouteIndex, plan_route
-from densetnt.synth.signals import closed_for_s, open_for_s
-from densetnt.synth.traffic import G_GREEN, G_OPEN, G_RED, G_STOP, STOP_MARGIN_M, TrafficSim, _gate_kinds, lane_facts
-from densetnt.synth.world import World
+from densetnt.synth.roads.conflicts import segment_crossing
+from densetnt.synth.roads.network import Crossing
+from densetnt.synth.roads.world import World
+from densetnt.synth.tracker.observe import Truth
+from densetnt.synth.traffic.agents import ParkedCar, sample_drivers, spawn_cyclists, spawn_vehicles, spawn_walkers
+from densetnt.synth.traffic.clock import Clock
+from densetnt.synth.traffic.curbside import pull_in, pull_out
+from densetnt.synth.traffic.pedestrians import WalkPlan, crossing_allowed, simulate_walkers
+from densetnt.synth.traffic.planning import RouteIndex, plan_route
+from densetnt.synth.traffic.route import ROUTE_DS_M, Route, build_route
+from densetnt.synth.traffic.signals import closed_for_s, open_for_s
+from densetnt.synth.traffic.simulation import (
+    G_GREEN,
+    G_OPEN,
+    G_RED,
+    G_STOP,
+    STOP_MARGIN_M,
+    TrafficSim,
+    _gate_kinds,
+    lane_facts,
+)
 
 SPAWN_RADIUS_M = 140.0
 KEEP_RADIUS_M = 75.0

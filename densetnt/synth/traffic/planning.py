@@ -1,4 +1,4 @@
-"""Route planning: a lane sequence with junction choices and lane changes (:mod:`densetnt.synth.route`
+"""Route planning: a lane sequence with junction choices and lane changes (:mod:`densetnt.synth.traffic.route`
 turns it into a drivable, resampled route).
 
 Within one road direction every lane slot is an offset of the same reference samples, so a lane change is
@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import TrafficConfig
-from densetnt.synth.geometry import PolylineIndex, arc_length
-from densetnt.synth.network import RoadNetwork
-from densetnt.synth.roads import BIKE, POCKET
+from densetnt.synth.roads.geometry import PolylineIndex, arc_length
+from densetnt.synth.roads.network import RoadNetwork
+from densetnt.synth.roads.roads import BIKE, POCKET
 
 
 @dataclass

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt.synth.agents import LaneSpawn, ParkedCar
 from densetnt.synth.config import TrafficConfig
-from densetnt.synth.geometry import hermite, unit, wrap
-from densetnt.synth.network import ParkingSpot
-from densetnt.synth.route import ROUTE_DS_M, Route, build_route, join_from, leave_at
-from densetnt.synth.routes import RouteIndex, plan_route
+from densetnt.synth.roads.geometry import hermite, unit, wrap
+from densetnt.synth.roads.network import ParkingSpot
+from densetnt.synth.traffic.agents import LaneSpawn, ParkedCar
+from densetnt.synth.traffic.planning import RouteIndex, plan_route
+from densetnt.synth.traffic.route import ROUTE_DS_M, Route, build_route, join_from, leave_at
 
 MIN_RADIUS_M = 3.0  # tighter curves than this are not drivable: such a spot is not chosen
 PAST_SPOT_M = 1.5  # the route runs on this far beyond the spot, so the vehicle stops before its end

@@ -8,17 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-from densetnt.synth.agents import parked_vehicles
-from densetnt.synth.clock import Clock
 from densetnt.synth.config import TARGET_TYPES, SynthConfig
-from densetnt.synth.crop import MapCropper, crop_signals
-from densetnt.synth.observe import Truth, observed_tracks, visibility
-from densetnt.synth.population import mover_truths, parked_truths, walker_truths
-from densetnt.synth.routes import RouteIndex, index_roads
-from densetnt.synth.signals import NO_SIGNAL, SIGNAL_NAMES, lane_codes
-from densetnt.synth.targets import choose_targets
-from densetnt.synth.transform import RigidMotion
-from densetnt.synth.world import World, build_world
+from densetnt.synth.roads.world import World, build_world
+from densetnt.synth.scene.crop import MapCropper, crop_signals
+from densetnt.synth.scene.targets import choose_targets
+from densetnt.synth.scene.transform import RigidMotion
+from densetnt.synth.tracker.observe import Truth, observed_tracks, visibility
+from densetnt.synth.traffic.agents import parked_vehicles
+from densetnt.synth.traffic.clock import Clock
+from densetnt.synth.traffic.planning import RouteIndex, index_roads
+from densetnt.synth.traffic.population import mover_truths, parked_truths, walker_truths
+from densetnt.synth.traffic.signals import NO_SIGNAL, SIGNAL_NAMES, lane_codes
 from densetnt_rt.scene import Scene, SignalState, save_scene
 
 MAP_SALT = 0x5EED

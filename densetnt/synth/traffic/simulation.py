@@ -1,6 +1,6 @@
 """Lane-following traffic: IDM car following, stop lines, signals, yielding at junctions, crosswalks.
 
-Every agent moves along its own :class:`~densetnt.synth.routes.Route`; its state is the route arc length
+Every agent moves along its own :class:`~densetnt.synth.traffic.planning.Route`; its state is the route arc length
 ``s`` (centre of the vehicle) and speed ``v``. Another agent is a leader when its current lane lies on
 this agent's route ahead of it; lanes that merge into the route count too.
 """
@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt.synth import idm
-from densetnt.synth.network import CONTROL_SIGNAL, CONTROL_STOP, CONTROL_YIELD, RoadNetwork
-from densetnt.synth.packing import pack_routes
-from densetnt.synth.route import ROUTE_DS_M, Route
-from densetnt.synth.signals import AMBER, ARROW_GO, CLOSED, GO, PERMISSIVE
+from densetnt.synth.roads.network import CONTROL_SIGNAL, CONTROL_STOP, CONTROL_YIELD, RoadNetwork
+from densetnt.synth.traffic import idm
+from densetnt.synth.traffic.packing import pack_routes
+from densetnt.synth.traffic.route import ROUTE_DS_M, Route
+from densetnt.synth.traffic.signals import AMBER, ARROW_GO, CLOSED, GO, PERMISSIVE
 
 HARD_STOP_MPS2 = 5.0
 STOP_MARGIN_M = 1.0

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import PedestrianConfig
-from densetnt.synth.geometry import arc_length, tangents
-from densetnt.synth.network import RoadNetwork
-from densetnt.synth.signals import STOP, SignalPlan
+from densetnt.synth.roads.geometry import arc_length, tangents
+from densetnt.synth.roads.network import RoadNetwork
+from densetnt.synth.traffic.signals import STOP, SignalPlan
 
 DS_M = 0.25
 TURN_ACCEL_MPS2 = 0.8

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt.synth.geometry import arc_length, resample
-from densetnt.synth.network import Crossing, RoadNetwork
+from densetnt.synth.roads.geometry import arc_length, resample
+from densetnt.synth.roads.network import Crossing, RoadNetwork
 
 COARSE_M = 2.5
 

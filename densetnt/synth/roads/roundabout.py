@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from densetnt.synth.config import MapConfig
-from densetnt.synth.geometry import arc, hermite, resample, unit
-from densetnt.synth.junctions import Arm
-from densetnt.synth.network import CONTROL_NONE, CONTROL_YIELD, RoadNetwork
-from densetnt.synth.roads import RoadEnd
+from densetnt.synth.roads.geometry import arc, hermite, resample, unit
+from densetnt.synth.roads.junctions import Arm
+from densetnt.synth.roads.network import CONTROL_NONE, CONTROL_YIELD, RoadNetwork
+from densetnt.synth.roads.roads import RoadEnd
 
 RING_PRIORITY, ENTRY_PRIORITY = 9, 0
 

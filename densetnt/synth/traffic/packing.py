@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt.synth.route import ROUTE_DS_M, Route
+from densetnt.synth.traffic.route import ROUTE_DS_M, Route
 
 
 @dataclass

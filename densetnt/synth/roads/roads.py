@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from densetnt.synth.config import MapConfig
-from densetnt.synth.geometry import headings, left_normals, wrap
-from densetnt.synth.layouts import RoadSpec
-from densetnt.synth.network import ParkingSpot, RoadNetwork
+from densetnt.synth.roads.geometry import headings, left_normals, wrap
+from densetnt.synth.roads.layouts import RoadSpec
+from densetnt.synth.roads.network import ParkingSpot, RoadNetwork
 
 POCKET, BIKE = -1, -2
 BIKE_SPEED_MPS = 8.0

@@ -7,13 +7,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import MapConfig
-from densetnt.synth.conflicts import crosswalk_crossings, junction_conflicts
-from densetnt.synth.geometry import arc_length, headings, resample, wrap
-from densetnt.synth.junctions import Arm, build_junction, choose_control, size_arms, turn_of
-from densetnt.synth.layouts import Layout, RoadSpec, make_layout
-from densetnt.synth.network import RoadNetwork
-from densetnt.synth.roads import RoadEnd, build_road, cross_section
-from densetnt.synth.roundabout import build_roundabout, size_roundabout
+from densetnt.synth.roads.conflicts import crosswalk_crossings, junction_conflicts
+from densetnt.synth.roads.geometry import arc_length, headings, resample, wrap
+from densetnt.synth.roads.junctions import Arm, build_junction, choose_control, size_arms, turn_of
+from densetnt.synth.roads.layouts import Layout, RoadSpec, make_layout
+from densetnt.synth.roads.network import RoadNetwork
+from densetnt.synth.roads.roads import RoadEnd, build_road, cross_section
+from densetnt.synth.roads.roundabout import build_roundabout, size_roundabout
 
 
 @dataclass

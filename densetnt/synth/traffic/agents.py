@@ -7,11 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import CyclistConfig, DriverConfig, PedestrianConfig, TrafficConfig
-from densetnt.synth.geometry import arc_length
-from densetnt.synth.network import RoadNetwork
-from densetnt.synth.pedestrians import WalkPlan, finish_walk, jaywalk_path, plan_walk, walk_graph
-from densetnt.synth.routes import RouteIndex
-from densetnt.synth.traffic import Drivers
+from densetnt.synth.roads.geometry import arc_length
+from densetnt.synth.roads.network import RoadNetwork
+from densetnt.synth.traffic.pedestrians import WalkPlan, finish_walk, jaywalk_path, plan_walk, walk_graph
+from densetnt.synth.traffic.planning import RouteIndex
+from densetnt.synth.traffic.simulation import Drivers
 
 # (probability, length range m, width range m)
 VEHICLE_SIZES = ((0.62, (4.1, 4.95), (1.72, 1.95)), (0.27, (4.8, 5.9), (1.88, 2.12)),

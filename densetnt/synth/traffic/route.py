@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt.synth.config import LateralConfig
-from densetnt.synth.network import RoadNetwork
-from densetnt.synth.routes import RawRoute, RouteIndex
+from densetnt.synth.roads.network import RoadNetwork
+from densetnt.synth.traffic.planning import RawRoute, RouteIndex
 
 ROUTE_DS_M = 0.5
 DIVERGE_M = 15.0

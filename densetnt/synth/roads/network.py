@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from densetnt.synth.geometry import arc_length
+from densetnt.synth.roads.geometry import arc_length
 from densetnt_rt.scene import Lane, MapData, Polygon, Polyline, StopSign
 
 # junction entry control of a connector lane

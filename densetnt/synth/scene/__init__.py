@@ -1,0 +1,1 @@
+"""One scene: the generator, target choice, map cropping, rigid placement, pictures."""

@@ -1,0 +1,1 @@
+"""What a tracker on the self-driving car reports of the true motion."""

@@ -7,11 +7,12 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from densetnt.realdata import REAL_SETS, read_real_set
+from densetnt.synth.config import TEST_SEED
 from densetnt_rt.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 WAYMO_STEPS = 80
-SYNTH_TEST_SEED = 200000  # training uses seeds below 100000, validation 100000-199999
+SYNTH_TEST_SEED = TEST_SEED  # training and validation scenes use lower seeds
 WAYMO_KEYS = ("minADE@3s", "minFDE@3s", "MR@3s", "minADE@5s", "minFDE@5s", "MR@5s", "minADE@8s", "minFDE@8s",
               "MR@8s", "mAP")
 

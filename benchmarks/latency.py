@@ -43,9 +43,10 @@ from latency_cases import Case, make_cases  # noqa: E402
 from latency_report import plot_curve, render  # noqa: E402
 
 from densetnt.realdata import real_data_root  # noqa: E402
+from densetnt.synth.config import VAL_SEED  # noqa: E402
 
 PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
-HOLDOUT_SEED = 100000  # synthetic validation seeds (training uses 0-2999, the accuracy test split 200000 on)
+HOLDOUT_SEED = VAL_SEED  # synthetic validation seeds (never trained on)
 STAGES = ("vectorise", "goal sampling", "encoder", "scorer 3s", "scorer 5s", "scorer 8s", "nms + ranking",
           "completer", "back-transform")
 

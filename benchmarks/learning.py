@@ -26,6 +26,7 @@ from pathlib import Path
 from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, synth_test_scenes, table
 
 from densetnt.realdata import read_real_set
+from densetnt.synth.config import TRAIN_SEED, VAL_SEED
 from densetnt.train.evaluation import torch_predictor
 from densetnt.train.recipes import recipe_args
 from densetnt.train.samples import training_targets
@@ -48,7 +49,7 @@ def run(cmd: list[str]) -> None:
 def make_data(out: Path, train_scenes: int, val_scenes: int) -> Path:
     exe = [sys.executable, "-m", "densetnt", "synth", "--workers", "2"]
     data = out / "data"
-    for name, n, seed in (("train", train_scenes, 0), ("val", val_scenes, 100000)):
+    for name, n, seed in (("train", train_scenes, TRAIN_SEED), ("val", val_scenes, VAL_SEED)):
         if len(list((data / name).glob("*.json.gz"))) != n:
             run(exe + ["-n", str(n), "--seed", str(seed), "-o", str(data / name)])
     return data

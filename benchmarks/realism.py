@@ -27,12 +27,12 @@ import numpy as np
 
 from densetnt.realdata import real_data_location
 from densetnt.synth import SynthConfig, generate_scene
-from densetnt_rt.scene import Scene
+from densetnt_rt.scene import PREDICTED_TYPES, Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 HALF_WINDOW = 2  # steps each side for finite differences (0.2 s at 10 Hz)
 CHECKED = ("speed_mps", "accel_mps2", "yaw_rate_radps", "lane_offset_m")
-TYPES = ("vehicle", "pedestrian", "cyclist")
+TYPES = PREDICTED_TYPES
 REAL_SOURCES = {"waymo": ("waymo",), "waymo_gd": ("waymo_gd_tune", "waymo_gd_report"), "av2": ("av2",)}
 SPEED_BINS_MPS = (0.0, 1.0, 5.0, 10.0, np.inf)  # current-speed bins of the travel table: [lo, hi)
 TRAVEL_HORIZONS_S = (3.0, 5.0, 8.0)

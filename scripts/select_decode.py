@@ -25,7 +25,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from accuracy import score_waymo  # noqa: E402
 
 from densetnt.realdata import TUNE_SET, read_real_set  # noqa: E402
-from densetnt.synth import generate_scene  # noqa: E402
+from densetnt.synth import VAL_SEED, generate_scene  # noqa: E402
 from densetnt_rt.baselines import BaselinePredictor  # noqa: E402
 from densetnt_rt.evaluation import evaluate_predictor  # noqa: E402
 from densetnt_rt.predictor import Predictor  # noqa: E402
@@ -35,7 +35,6 @@ RADII_M = ((2.5, 4.5, 7.5), (4.0, 7.0, 11.0), (4.0, 10.0, 17.0), (5.0, 9.0, 14.0
            (6.0, 11.0, 17.0), (6.0, 12.0, 20.0))
 SET_RADII_M = (3.0, 5.0)
 SYNTH_SLACK = 1.03  # synthetic minFDE / MR at most 3 % worse than the previous pack's
-VAL_SEED = 100000
 
 
 def with_radii(pack: str, radii, set_radius: float) -> Predictor:

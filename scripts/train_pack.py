@@ -34,12 +34,14 @@ from dataclasses import replace
 from pathlib import Path
 
 from densetnt.realdata import TUNE_SET, read_real_set, real_data_root, with_moving_targets
+from densetnt.synth.config import TRAIN_SEED, VAL_SEED
 from densetnt.train.recipes import recipe_args
 from densetnt_rt.scene.io import save_scene
+from densetnt_rt.scene.model import PREDICTED_TYPES
 
 ROOT = Path(__file__).resolve().parents[1]
 PACK = ROOT / "runtime" / "densetnt_rt" / "models" / "default"
-TYPES = ("vehicle", "pedestrian", "cyclist")
+TYPES = PREDICTED_TYPES
 
 
 def run(cmd: list[str]) -> None:
@@ -105,8 +107,8 @@ def main() -> None:
     if args.data is None:
         for agent in train_types:
             synth = exe + ["synth", "--target-type", agent, "--workers", "2"]
-            run(synth + ["-n", str(scenes[agent]), "--seed", "0", "-o", str(data / agent / "train")])
-            run(synth + ["-n", str(args.val_scenes), "--seed", "100000", "-o", str(data / agent / "val")])
+            run(synth + ["-n", str(scenes[agent]), "--seed", str(TRAIN_SEED), "-o", str(data / agent / "train")])
+            run(synth + ["-n", str(args.val_scenes), "--seed", str(VAL_SEED), "-o", str(data / agent / "val")])
     parity = [str(data / train_types[0] / "val")]
     shared = real_data_root()
     if shared is not None:  # real recorded scenes also check onnxruntime against torch (never trained on)

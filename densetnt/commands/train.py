@@ -8,8 +8,7 @@ from pathlib import Path
 import click
 
 from densetnt_rt.errors import DenseTNTError
-
-AGENT_TYPES = ("vehicle", "pedestrian", "cyclist")
+from densetnt_rt.scene.model import PREDICTED_TYPES as AGENT_TYPES
 
 
 def default_config_path(agent_type: str) -> Path:

@@ -4,7 +4,7 @@
 current index 10); the same seed and config always give the same scene.
 """
 
-from densetnt.synth.config import SynthConfig
+from densetnt.synth.config import TEST_SEED, TRAIN_SEED, VAL_SEED, SynthConfig
 from densetnt.synth.scene.generator import generate_scene, iter_scenes, write_scenes
 
-__all__ = ["SynthConfig", "generate_scene", "iter_scenes", "write_scenes"]
+__all__ = ["TEST_SEED", "TRAIN_SEED", "VAL_SEED", "SynthConfig", "generate_scene", "iter_scenes", "write_scenes"]

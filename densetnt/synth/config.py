@@ -11,10 +11,14 @@ from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from typing import Any
 
 from densetnt_rt.errors import ConfigError
+from densetnt_rt.scene.model import PREDICTED_TYPES
 
 Range = tuple[float, float]
 LAYOUTS = ("cross", "tee", "corridor", "grid", "roundabout", "bend")
-TARGET_TYPES = ("vehicle", "pedestrian", "cyclist")
+TARGET_TYPES = PREDICTED_TYPES
+# seed splits of the synthetic world: training scenes from TRAIN_SEED, validation from VAL_SEED, the benchmarks'
+# test split from TEST_SEED (never trained or validated on)
+TRAIN_SEED, VAL_SEED, TEST_SEED = 0, 100_000, 200_000
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,10 @@ from densetnt.train.augment import AugmentConfig
 from densetnt.train.typed import build
 from densetnt_rt.errors import ConfigError
 from densetnt_rt.goals import GoalConfig
+from densetnt_rt.scene.model import PREDICTED_TYPES
 from densetnt_rt.vectorise import VectoriserConfig
 
-AGENT_TYPES = ("vehicle", "pedestrian", "cyclist")
+AGENT_TYPES = PREDICTED_TYPES  # one model per type
 CACHE_VERSION = 2  # 2: polylines without a real vector are no longer rows of the vectorised arrays
 
 

@@ -21,13 +21,11 @@ def session_options(threads: int):
     so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
     so.log_severity_level = 3
-    # Shapes change with every scene, and the CPU arena keeps the largest calls' blocks: with it RSS reaches
-    # 0.7-1.1 GB after a few scenes, without it stays at 130 MB over 10,000 scenes. It costs time (Waymo fixture,
-    # one target, p50: 257 ms with the arena, 330-370 ms without: fresh pages for the scorer's tensors).
+    # Shapes change with every scene and the CPU arena would keep the largest calls' blocks: memory stays flat
+    # without it, at some cost in time (docs/speed.md, "what was tried").
     so.enable_cpu_mem_arena = False
     so.enable_mem_pattern = False
-    # Each of the three sessions has its own thread pool, and a spinning pool takes a core from the next
-    # session: the encoder takes 28 ms without spinning against 39 ms with it, one target 240 ms against 275.
+    # Each of the three sessions has its own thread pool, and a spinning pool would take a core from the next one.
     so.add_session_config_entry("session.intra_op.allow_spinning", "0")
     return so
 

@@ -85,11 +85,8 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     reach; ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step;
     ``horizons_s``: the model's three goal horizons.
 
-    Targets go through the graphs one at a time, each trimmed to its own polylines and candidates: a call that
-    batches them pads every target to the largest one, and on two cores one call for 8 targets of the Waymo
-    fixture was slower than 8 calls (A/B, two processes alternated, AMD EPYC: encoder 246 vs 135 ms, end to end
-    615 vs 492 ms; 8 targets on the 50-lane synthetic scene 399 vs 284 ms); it also bounds the
-    memory of a call by one target's.
+    Targets go through the graphs one at a time, each trimmed to its own polylines and candidates (one padded
+    call for all of them is slower on two cores: docs/decisions.md); a call's memory is bounded by one target's.
     """
     parts = [_decode_target(backend, vectors.row(b), goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
              for b in range(vectors.size)]

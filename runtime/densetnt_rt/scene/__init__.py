@@ -4,6 +4,7 @@ from densetnt_rt.scene.io import load_scene, save_scene, scene_from_dict, scene_
 from densetnt_rt.scene.model import (
     AGENT_TYPES,
     LANE_TYPES,
+    PREDICTED_TYPES,
     SCENE_FORMAT,
     SIGNAL_STATES,
     STATE_FIELDS,
@@ -19,6 +20,7 @@ from densetnt_rt.scene.model import (
 
 __all__ = [
     "AGENT_TYPES",
+    "PREDICTED_TYPES",
     "LANE_TYPES",
     "SCENE_FORMAT",
     "SIGNAL_STATES",

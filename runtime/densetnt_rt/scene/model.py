@@ -14,6 +14,7 @@ import numpy as np
 
 SCENE_FORMAT: Final = "densetnt.scene/1"
 AGENT_TYPES: Final = ("vehicle", "pedestrian", "cyclist", "other")
+PREDICTED_TYPES: Final = AGENT_TYPES[:3]  # the types a model bundle is trained for ("other" is routed to one)
 LANE_TYPES: Final = ("vehicle", "bike", "bus")
 SIGNAL_STATES: Final = (
     "unknown",

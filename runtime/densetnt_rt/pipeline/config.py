@@ -26,10 +26,7 @@ class DecodeConfig:
     scores every candidate. Without the acceleration term a standing target cannot get past ``reach_m`` in 3 s.
     ``smooth_degree`` > 0 projects each completed trajectory onto polynomials of that degree in time through the
     current position and (weighted) its goal set (:mod:`~densetnt_rt.pipeline.smooth`); 0 keeps the completer's.
-    The default (5 m + 1.5 v dt) moved no minFDE of the synthetic validation split by more than 0.03 m against
-    scoring every candidate, in either direction (1725 vehicle targets: minFDE@8s 4.728 -> 4.704; 279 pedestrian,
-    192 cyclist targets), while the Waymo fixture's first target had 23 / 19 / 2.0x fewer candidates scored at
-    3 / 5 / 8 s (424 / 505 / 2185 of 9477).
+    How the defaults and each pack's values were chosen: docs/decisions.md.
     """
 
     goals_per_stage: int = 6

@@ -54,7 +54,7 @@ FOCAL_KEYS = ("minADE", "minFDE", "MR@2m", "brier-minFDE", "n")
 SET_NOTES = {
     "waymo": "Waymo Open Motion fixtures; tracks_to_predict, all types pooled; Waymo miss rate",
     "waymo_gd_report": "GPUDrive/Nocturne Waymo scenes, report half; tracks_to_predict, all types pooled; "
-                       "Waymo miss rate",
+    "Waymo miss rate",
     "av2": "Argoverse 2; every distinct vehicle/pedestrian/cyclist track with a full 6 s future; miss rate at 2 m",
 }
 
@@ -98,8 +98,13 @@ class Recorder:
 def av2_targets(scene: Scene) -> tuple[str, ...]:
     """Tracks of a scored type with a valid current state and all AV2_STEPS future steps valid."""
     c = scene.current_index
-    return tuple(t.id for t in scene.tracks if t.type in AGENT_TYPES and len(t.states) > c + AV2_STEPS
-                 and t.states[c : c + 1 + AV2_STEPS, VALID].min() > 0.5)
+    return tuple(
+        t.id
+        for t in scene.tracks
+        if t.type in AGENT_TYPES
+        and len(t.states) > c + AV2_STEPS
+        and t.states[c : c + 1 + AV2_STEPS, VALID].min() > 0.5
+    )
 
 
 def score_waymo(predictor, scenes: list[Scene], label: str) -> tuple[dict, list[Scored]]:
@@ -144,8 +149,14 @@ def focal_row(scored: list[Scored]) -> dict:
     """The old Argoverse table: mean 6 s metrics over the focal tracks, with each track's minFDE."""
     focal = [s for s in scored if s.focal]
     m = np.array([av2_metrics(s, AV2_STEPS) for s in focal]).reshape(-1, 4)
-    return {"minADE": m[:, 0].mean(), "minFDE": m[:, 1].mean(), "MR@2m": m[:, 2].mean(), "brier-minFDE": m[:, 3].mean(),
-            "n": len(focal), "per_track": [(s.pred.track_id, round(float(r), 3)) for s, r in zip(focal, m[:, 1])]}
+    return {
+        "minADE": m[:, 0].mean(),
+        "minFDE": m[:, 1].mean(),
+        "MR@2m": m[:, 2].mean(),
+        "brier-minFDE": m[:, 3].mean(),
+        "n": len(focal),
+        "per_track": [(s.pred.track_id, round(float(r), 3)) for s, r in zip(focal, m[:, 1])],
+    }
 
 
 def horizon_steps(horizons_s) -> list[int]:
@@ -159,9 +170,12 @@ def spread_jerk(scored: list[Scored], last_step: int) -> dict:
     full = [s for s in scored if s.valid[: last_step + 1].all()]
     jerk = [rms_jerk_mps3(path_from_now(s, top_mode(s.pred)[: last_step + 1]), DT_S) for s in full]
     jerk_true = [rms_jerk_mps3(path_from_now(s, s.gt[: last_step + 1]), DT_S) for s in full]
-    return {"spread_m": float(np.mean(spread)) if spread else float("nan"),
-            "jerk_mps3": float(np.median(jerk)) if jerk else float("nan"),
-            "true_jerk_mps3": float(np.median(jerk_true)) if jerk_true else float("nan"), "n_jerk": len(full)}
+    return {
+        "spread_m": float(np.mean(spread)) if spread else float("nan"),
+        "jerk_mps3": float(np.median(jerk)) if jerk else float("nan"),
+        "true_jerk_mps3": float(np.median(jerk_true)) if jerk_true else float("nan"),
+        "n_jerk": len(full),
+    }
 
 
 def top_mode(pred: TargetPrediction) -> np.ndarray:
@@ -193,8 +207,11 @@ def bar_check(rows: dict, horizons_s) -> dict:
     """Pack/fan minFDE ratio per horizon, whether each is <= MINFDE_BAR and whether the pack misses less."""
     pack, fan = rows[PACK], rows[FAN]
     ratio = {f"{h}s": pack[f"minFDE@{h}s"] / fan[f"minFDE@{h}s"] for h in horizons_s}
-    return {"minFDE_ratio": ratio, "ratio_bar": all(r <= MINFDE_BAR for r in ratio.values()),
-            "lower_MR": all(pack[f"MR@{h}s"] < fan[f"MR@{h}s"] for h in horizons_s)}
+    return {
+        "minFDE_ratio": ratio,
+        "ratio_bar": all(r <= MINFDE_BAR for r in ratio.values()),
+        "lower_MR": all(pack[f"MR@{h}s"] < fan[f"MR@{h}s"] for h in horizons_s),
+    }
 
 
 def score_set(name: str, scenes: list[Scene], predictors: dict) -> dict:
@@ -237,8 +254,11 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> None:
     args = parse_args(argv)
     start = time.perf_counter()
-    predictors = {PACK: Predictor.load(args.model), CV: BaselinePredictor("constant_velocity"),
-                  FAN: BaselinePredictor("cv_fan")}
+    predictors = {
+        PACK: Predictor.load(args.model),
+        CV: BaselinePredictor("constant_velocity"),
+        FAN: BaselinePredictor("cv_fan"),
+    }
     if args.previous:
         predictors[PREVIOUS] = Predictor.load(args.previous)
     result: dict = {"model": str(args.model or "installed pack"), "real": {}, "synthetic": {}}
@@ -262,8 +282,10 @@ def render(result: dict, args) -> str:
     for name, r in result["real"].items():
         out += render_set(name, r)
     if result["synthetic"]:
-        out += [f"## Synthetic test split ({args.synth_scenes} scenes per agent type, seeds from {SYNTH_TEST_SEED})",
-                ""]
+        out += [
+            f"## Synthetic test split ({args.synth_scenes} scenes per agent type, seeds from {SYNTH_TEST_SEED})",
+            "",
+        ]
         for agent, by_pred in result["synthetic"].items():
             out += [f"{agent}:", "", *table(by_pred, WAYMO_KEYS), ""]
     return "\n".join(out).rstrip()
@@ -273,19 +295,31 @@ def render_set(name: str, r: dict) -> list[str]:
     hs = r["horizons_s"]
     last = f"{hs[-1]}s"
     keys = [k for h in hs for k in (f"minFDE@{h}s", f"MR@{h}s")] + [f"spread@{last}", "jerk", "n"]
-    rows = {p: {**v, f"spread@{last}": v["spread_m"], "jerk": v["jerk_mps3"], "n": n_text(v, hs)}
-            for p, v in r["predictors"].items()}
+    rows = {
+        p: {**v, f"spread@{last}": v["spread_m"], "jerk": v["jerk_mps3"], "n": n_text(v, hs)}
+        for p, v in r["predictors"].items()
+    }
     pack = r["predictors"][PACK]
     rows["ground truth"] = {"jerk": pack["true_jerk_mps3"], "n": f"{pack['n_jerk']} (jerk)"}
     b = r["bar"]
     ratios = ", ".join(f"{h} {v:.3f}" for h, v in b["minFDE_ratio"].items())
-    out = [f"### {name}: {r['scenes']} scenes ({SET_NOTES.get(name, '')})", "", *table(rows, keys, missing=""), "",
-           f"pack/fan minFDE: {ratios}; <= {MINFDE_BAR} at every horizon: {yes(b['ratio_bar'])}; "
-           f"lower miss rate at every horizon: {yes(b['lower_MR'])}", "",
-           "Goal coverage of the pack (true position within r of a dense goal candidate):", ""]
+    out = [
+        f"### {name}: {r['scenes']} scenes ({SET_NOTES.get(name, '')})",
+        "",
+        *table(rows, keys, missing=""),
+        "",
+        f"pack/fan minFDE: {ratios}; <= {MINFDE_BAR} at every horizon: {yes(b['ratio_bar'])}; "
+        f"lower miss rate at every horizon: {yes(b['lower_MR'])}",
+        "",
+        "Goal coverage of the pack (true position within r of a dense goal candidate):",
+        "",
+    ]
     cov = r["coverage"]
-    out += table({f"{h}s": {"1 m": cov[f"1m@{h}s"], "2 m": cov[f"2m@{h}s"], "n": cov[f"n@{h}s"]} for h in hs},
-                 ("1 m", "2 m", "n"), first="horizon")
+    out += table(
+        {f"{h}s": {"1 m": cov[f"1m@{h}s"], "2 m": cov[f"2m@{h}s"], "n": cov[f"n@{h}s"]} for h in hs},
+        ("1 m", "2 m", "n"),
+        first="horizon",
+    )
     if "focal" in r:
         out += ["", "Focal tracks only (targets[0] of each scene), 6 s, K = 6:", "", *table(r["focal"], FOCAL_KEYS)]
     return out + [""]

@@ -13,8 +13,18 @@ from densetnt_rt.scene import Scene
 ROOT = Path(__file__).resolve().parents[1]
 WAYMO_STEPS = 80
 SYNTH_TEST_SEED = TEST_SEED  # training and validation scenes use lower seeds
-WAYMO_KEYS = ("minADE@3s", "minFDE@3s", "MR@3s", "minADE@5s", "minFDE@5s", "MR@5s", "minADE@8s", "minFDE@8s",
-              "MR@8s", "mAP")
+WAYMO_KEYS = (
+    "minADE@3s",
+    "minFDE@3s",
+    "MR@3s",
+    "minADE@5s",
+    "minFDE@5s",
+    "MR@5s",
+    "minADE@8s",
+    "minFDE@8s",
+    "MR@8s",
+    "mAP",
+)
 
 
 def real_sets(names: Iterable[str] = REAL_SETS, max_scenes: int | None = None) -> dict[str, list[Scene]]:

@@ -46,8 +46,9 @@ def variant(pack: str | None, switches: dict[str, dict]) -> Predictor:
     """The pack with ``switches`` ({"goals" | "vectoriser" | "decode": {field: value}}) applied to every bundle."""
     predictor = Predictor.load(pack)
     for agent, spec in predictor.models.items():
-        predictor.models[agent] = replace(spec, **{part: replace(getattr(spec, part), **kw)
-                                                   for part, kw in switches.items()})
+        predictor.models[agent] = replace(
+            spec, **{part: replace(getattr(spec, part), **kw) for part, kw in switches.items()}
+        )
     return predictor
 
 
@@ -72,8 +73,9 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     result: dict = {"model": str(args.model or "installed pack"), "sets": {}}
     for name, scenes in real_sets(REAL_SETS, args.max_scenes).items():
-        result["sets"][name] = {v: score(name, scenes, variant(args.model, sw), f"{name} {v}")
-                                for v, sw in VARIANTS.items()}
+        result["sets"][name] = {
+            v: score(name, scenes, variant(args.model, sw), f"{name} {v}") for v, sw in VARIANTS.items()
+        }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "departures.json").write_text(json.dumps(result, indent=1, default=float))
     lines = [f"## Departures from the paper, switched off one at a time (model: {result['model']})", ""]

@@ -47,8 +47,17 @@ from densetnt.synth.config import VAL_SEED  # noqa: E402
 
 PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
 HOLDOUT_SEED = VAL_SEED  # synthetic validation seeds (never trained on)
-STAGES = ("vectorise", "goal sampling", "encoder", "scorer 3s", "scorer 5s", "scorer 8s", "nms + ranking",
-          "completer", "back-transform")
+STAGES = (
+    "vectorise",
+    "goal sampling",
+    "encoder",
+    "scorer 3s",
+    "scorer 5s",
+    "scorer 8s",
+    "nms + ranking",
+    "completer",
+    "back-transform",
+)
 
 
 def pin_two_cores() -> str:
@@ -60,8 +69,9 @@ def pin_two_cores() -> str:
     return "not pinned (no sched_setaffinity)"
 
 
-def build_backends(work: Path, checkpoint: Path | None, bundle: Path | None, quantize: bool, smoke: bool,
-                   decode_sets: list[str] = ()) -> tuple[dict, object, Path]:
+def build_backends(
+    work: Path, checkpoint: Path | None, bundle: Path | None, quantize: bool, smoke: bool, decode_sets: list[str] = ()
+) -> tuple[dict, object, Path]:
     """{name: Predictor} for onnxruntime fp32 (and int8) and eager torch with the same weights: those of
     ``checkpoint`` (a vehicle training checkpoint) or ``bundle`` (a bundle folder with weights.npz; default the
     shipped pack's vehicle bundle), or with ``smoke`` seeded random ones in a tiny architecture; decoded with the
@@ -98,8 +108,9 @@ def build_backends(work: Path, checkpoint: Path | None, bundle: Path | None, qua
         from densetnt.synth import generate_scene
 
         holdout = [generate_scene(HOLDOUT_SEED + k, target_type="vehicle") for k in range(2 if smoke else 8)]
-        bundles["onnxruntime int8"] = export_bundle(model, bcfg, work / "int8", quantize="int8", holdout=holdout,
-                                                    overwrite=True).path
+        bundles["onnxruntime int8"] = export_bundle(
+            model, bcfg, work / "int8", quantize="int8", holdout=holdout, overwrite=True
+        ).path
     predictors = {name: Predictor.load(path, threads=2) for name, path in bundles.items()}
     data = DataConfig(agent_type="vehicle", vectoriser=bcfg.vectoriser, goals=bcfg.goals)
     predictors["torch eager"] = torch_predictor(model, data, bcfg.decode)
@@ -109,8 +120,14 @@ def build_backends(work: Path, checkpoint: Path | None, bundle: Path | None, qua
 
 def percentiles(ms: list[float]) -> dict[str, float]:
     a = np.asarray(ms)
-    return {"p50": float(np.percentile(a, 50)), "p90": float(np.percentile(a, 90)),
-            "p99": float(np.percentile(a, 99)), "min": float(a.min()), "max": float(a.max()), "runs": len(a)}
+    return {
+        "p50": float(np.percentile(a, 50)),
+        "p90": float(np.percentile(a, 90)),
+        "p99": float(np.percentile(a, 99)),
+        "min": float(a.min()),
+        "max": float(a.max()),
+        "runs": len(a),
+    }
 
 
 def time_case(predictor, case: Case, runs: int, warmup: int) -> dict:
@@ -274,9 +291,18 @@ def cold_start(bundle: Path, work: Path, case: Case, repeats: int = 3) -> dict[s
     scene = work / "cold" / "scene.json"
     save_scene(case.scene, scene)
     rt = shutil_which("densetnt-rt")
-    cmds = {"onnxruntime (densetnt-rt predict)": [rt, "predict", str(scene), "--model", str(bundle),
-                                                  "-o", str(work / "cold" / "out.jsonl")],
-            "torch eager": [sys.executable, "-c", TORCH_COLD, str(work / "torch_model.pt"), str(bundle), str(scene)]}
+    cmds = {
+        "onnxruntime (densetnt-rt predict)": [
+            rt,
+            "predict",
+            str(scene),
+            "--model",
+            str(bundle),
+            "-o",
+            str(work / "cold" / "out.jsonl"),
+        ],
+        "torch eager": [sys.executable, "-c", TORCH_COLD, str(work / "torch_model.pt"), str(bundle), str(scene)],
+    }
     out = {}
     for name, cmd in cmds.items():
         runs = [run_measured(cmd) for _ in range(repeats)]
@@ -300,11 +326,29 @@ def throughput(bundle: Path, work: Path, n: int) -> dict[str, dict[str, float]]:
     out = {}
     for workers, threads in ((1, 2), (2, 1)):
         target_file = work / f"throughput_{workers}.jsonl"
-        wall, rss = run_measured([shutil_which("densetnt-rt"), "predict", str(folder), "--model", str(bundle),
-                                     "-o", str(target_file), "--workers", str(workers), "--threads", str(threads)])
+        wall, rss = run_measured(
+            [
+                shutil_which("densetnt-rt"),
+                "predict",
+                str(folder),
+                "--model",
+                str(bundle),
+                "-o",
+                str(target_file),
+                "--workers",
+                str(workers),
+                "--threads",
+                str(threads),
+            ]
+        )
         targets = sum(len(json.loads(line)["predictions"]) for line in target_file.read_text().splitlines())
-        out[f"{workers} worker(s) x {threads} thread(s)"] = {"scenes": n, "targets": targets, "seconds": wall,
-                                                             "targets_per_s": targets / wall, "peak_rss_mb": rss}
+        out[f"{workers} worker(s) x {threads} thread(s)"] = {
+            "scenes": n,
+            "targets": targets,
+            "seconds": wall,
+            "targets_per_s": targets / wall,
+            "peak_rss_mb": rss,
+        }
     return out
 
 
@@ -317,8 +361,14 @@ def main() -> None:
     src = ap.add_mutually_exclusive_group()
     src.add_argument("--bundle", type=Path, help="a vehicle bundle with weights.npz (default: the shipped pack's)")
     src.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint instead of a bundle")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                    help="decode override, as `densetnt export --set`")
+    ap.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="decode override, as `densetnt export --set`",
+    )
     ap.add_argument("--quantize", action="store_true", help="also time an int8 bundle")
     ap.add_argument("--smoke", action="store_true", help="seconds: a tiny model, 2 cases, 3 runs (for CI)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "latency")
@@ -332,8 +382,9 @@ def main() -> None:
     pinned = pin_two_cores()
     with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
         work = Path(tmp)
-        predictors, model, bundle = build_backends(work, args.checkpoint, args.bundle, args.quantize, args.smoke,
-                                                    args.sets)
+        predictors, model, bundle = build_backends(
+            work, args.checkpoint, args.bundle, args.quantize, args.smoke, args.sets
+        )
         cases = make_cases(real_data_root(), smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
         rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}
@@ -349,8 +400,11 @@ def main() -> None:
         result["cases"] = rows
         result["matmul_peak_gflops"] = matmul_peak_gflops()
         first = rows[cases[0].name]
-        result["products"] = {"case": cases[0].name, "shapes": first["shapes"],
-                              "rates": product_rates(first["shapes"], model.config.hidden_size)}
+        result["products"] = {
+            "case": cases[0].name,
+            "shapes": first["shapes"],
+            "rates": product_rates(first["shapes"], model.config.hidden_size),
+        }
         result["cold_start"] = cold_start(bundle, work, cases[0], 1 if args.smoke else 3)
         result["throughput"] = throughput(bundle, work, args.throughput_scenes)
     result["seconds"] = time.perf_counter() - start
@@ -366,15 +420,25 @@ def main() -> None:
 def machine(pinned: str) -> dict[str, str]:
     cpu = "unknown"
     try:
-        cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                   if line.startswith("model name"))
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        )
     except (OSError, StopIteration):
         pass
     import onnxruntime
     import torch
 
-    return {"cpu": cpu, "cores_visible": str(os.cpu_count()), "pinning": pinned, "python": platform.python_version(),
-            "onnxruntime": onnxruntime.__version__, "torch": torch.__version__, "numpy": np.__version__}
+    return {
+        "cpu": cpu,
+        "cores_visible": str(os.cpu_count()),
+        "pinning": pinned,
+        "python": platform.python_version(),
+        "onnxruntime": onnxruntime.__version__,
+        "torch": torch.__version__,
+        "numpy": np.__version__,
+    }
 
 
 if __name__ == "__main__":

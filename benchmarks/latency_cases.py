@@ -37,8 +37,13 @@ def make_cases(shared: Path | None, smoke: bool = False) -> list[Case]:
     for name, scene in scenes:
         for n in (1,) if smoke else (1, 8):
             s = with_vehicle_targets(scene, n)
-            cases.append(Case(f"{name}, {len(s.targets)} target{'s' * (len(s.targets) > 1)}", s,
-                              {"lanes": len(s.map.lanes), "agents": len(s.tracks), "targets": len(s.targets)}))
+            cases.append(
+                Case(
+                    f"{name}, {len(s.targets)} target{'s' * (len(s.targets) > 1)}",
+                    s,
+                    {"lanes": len(s.map.lanes), "agents": len(s.tracks), "targets": len(s.targets)},
+                )
+            )
     return cases
 
 
@@ -63,11 +68,17 @@ def tiled(base: Scene, lanes: int, agents: int) -> Scene:
     for i, j in tiles:
         off, sfx = np.array([i * step[0], j * step[1]]), ("" if (i, j) == (0, 0) else f"~{i}.{j}")
         for ln in m.lanes:
-            lanes_out.append(replace(ln, id=ln.id + sfx, centerline=_shift(ln.centerline, off),
-                                     predecessors=tuple(p + sfx for p in ln.predecessors),
-                                     successors=tuple(p + sfx for p in ln.successors),
-                                     left_neighbors=tuple(p + sfx for p in ln.left_neighbors),
-                                     right_neighbors=tuple(p + sfx for p in ln.right_neighbors)))
+            lanes_out.append(
+                replace(
+                    ln,
+                    id=ln.id + sfx,
+                    centerline=_shift(ln.centerline, off),
+                    predecessors=tuple(p + sfx for p in ln.predecessors),
+                    successors=tuple(p + sfx for p in ln.successors),
+                    left_neighbors=tuple(p + sfx for p in ln.left_neighbors),
+                    right_neighbors=tuple(p + sfx for p in ln.right_neighbors),
+                )
+            )
         for src, dst in ((m.road_lines, lines), (m.road_edges, edges)):
             dst += [replace(p, id=p.id + sfx, points=_shift(p.points, off)) for p in src]
         for src, dst in ((m.crosswalks, cross), (m.drivable_areas, areas), (m.driveways, ways)):
@@ -83,8 +94,16 @@ def tiled(base: Scene, lanes: int, agents: int) -> Scene:
             tracks.append(replace(t, id=f"{t.id}~{i}.{j}", states=s))
     keep = set(base.targets) | {base.sdc}
     tracks = [t for t in tracks if t.id in keep] + [t for t in tracks if t.id not in keep][: max(0, agents - len(keep))]
-    new_map = replace(m, lanes=tuple(lanes_out), road_lines=tuple(lines), road_edges=tuple(edges),
-                      crosswalks=tuple(cross), drivable_areas=tuple(areas), driveways=tuple(ways), stop_signs=())
+    new_map = replace(
+        m,
+        lanes=tuple(lanes_out),
+        road_lines=tuple(lines),
+        road_edges=tuple(edges),
+        crosswalks=tuple(cross),
+        drivable_areas=tuple(areas),
+        driveways=tuple(ways),
+        stop_signs=(),
+    )
     return replace(base, map=new_map, tracks=tuple(tracks), signals=())
 
 

@@ -60,9 +60,27 @@ def train(out: Path, data: Path, agent: str, epochs: int, extra: list[str], name
     log = run_dir / "log.jsonl"
     done = log.is_file() and sum('"event": "epoch"' in line for line in log.read_text().splitlines()) >= epochs
     if not done:
-        run([sys.executable, "-m", "densetnt", "train", "--agent-type", agent, "--train-dir", str(data / "train"),
-             "--val-dir", str(data / "val"), "--cache-dir", str(out / "cache" / name), "-o", str(run_dir),
-             "--epochs", str(epochs), *recipe_args(extra)])
+        run(
+            [
+                sys.executable,
+                "-m",
+                "densetnt",
+                "train",
+                "--agent-type",
+                agent,
+                "--train-dir",
+                str(data / "train"),
+                "--val-dir",
+                str(data / "val"),
+                "--cache-dir",
+                str(out / "cache" / name),
+                "-o",
+                str(run_dir),
+                "--epochs",
+                str(epochs),
+                *recipe_args(extra),
+            ]
+        )
     return run_dir / "best.pt"
 
 
@@ -114,11 +132,21 @@ def main() -> None:
         predictors[name] = torch_predictor(model, cfg.data, build(DecodeConfig, cfg.decode, "decode"))
     predictors["constant velocity"] = BaselinePredictor("constant_velocity")
     predictors["CV fan (K=6)"] = BaselinePredictor("cv_fan")
-    test = list(Progress(synth_test_scenes(args.agent_type, args.test_scenes), "synthetic test split",
-                         total=args.test_scenes, unit="scenes"))
-    result = {"args": {k: str(v) for k, v in vars(args).items()}, "train_seconds": train_s,
-              "synthetic": evaluate(predictors, focal(test, args.agent_type, args.targets_per_scene),
-                                    args.agent_type, "synthetic")}
+    test = list(
+        Progress(
+            synth_test_scenes(args.agent_type, args.test_scenes),
+            "synthetic test split",
+            total=args.test_scenes,
+            unit="scenes",
+        )
+    )
+    result = {
+        "args": {k: str(v) for k, v in vars(args).items()},
+        "train_seconds": train_s,
+        "synthetic": evaluate(
+            predictors, focal(test, args.agent_type, args.targets_per_scene), args.agent_type, "synthetic"
+        ),
+    }
     waymo = read_real_set("waymo")
     if waymo:
         result["waymo"] = evaluate(predictors, waymo, args.agent_type, "waymo")
@@ -132,12 +160,20 @@ def main() -> None:
 
 def render(result: dict, args) -> str:
     keys = (*WAYMO_KEYS, "targets")
-    out = [f"Synthetic test split: {args.test_scenes} scenes (seeds from {SYNTH_TEST_SEED}), {args.agent_type}, "
-           f"first {args.targets_per_scene} target(s) per scene; models trained {args.epochs} epochs on "
-           f"{args.train_scenes} scenes:", "", *table(result["synthetic"], keys)]
+    out = [
+        f"Synthetic test split: {args.test_scenes} scenes (seeds from {SYNTH_TEST_SEED}), {args.agent_type}, "
+        f"first {args.targets_per_scene} target(s) per scene; models trained {args.epochs} epochs on "
+        f"{args.train_scenes} scenes:",
+        "",
+        *table(result["synthetic"], keys),
+    ]
     if "waymo" in result:
-        out += ["", f"Real Waymo scenes in ../shared/data, every {args.agent_type} target:", "",
-                *table(result["waymo"], keys)]
+        out += [
+            "",
+            f"Real Waymo scenes in ../shared/data, every {args.agent_type} target:",
+            "",
+            *table(result["waymo"], keys),
+        ]
     out += ["", "Training time: " + ", ".join(f"{k} {v / 60:.1f} min" for k, v in result["train_seconds"].items())]
     return "\n".join(out)
 

@@ -75,8 +75,10 @@ def main() -> None:
         from densetnt.realdata import read_real_set
 
         sources["real Waymo"] = read_real_set("waymo")
-    print(f"reach {cfg.reach_m} m + {cfg.reach_speed_factor} v dt + {cfg.reach_accel_mps2} / 2 dt^2 "
-          f"({args.agent_type})\n\n| scenes | targets | outside at 3s | 5s | 8s | any |\n|---|---|---|---|---|---|")
+    print(
+        f"reach {cfg.reach_m} m + {cfg.reach_speed_factor} v dt + {cfg.reach_accel_mps2} / 2 dt^2 "
+        f"({args.agent_type})\n\n| scenes | targets | outside at 3s | 5s | 8s | any |\n|---|---|---|---|---|---|"
+    )
     for name, scenes in sources.items():
         speeds, points = true_stages(scenes, args.agent_type)
         o = outside(speeds, points, cfg)

@@ -80,8 +80,11 @@ def kinematics(scene: Scene, stats: dict) -> None:
 
 def lane_offsets(scene: Scene, stats: dict) -> None:
     """Distance and heading error to the nearest lane segment within 45 degrees of the vehicle's heading."""
-    segs = [(lane.centerline[:-1], lane.centerline[1:]) for lane in scene.map.lanes
-            if lane.type in ("vehicle", "bus") and len(lane.centerline) > 1]
+    segs = [
+        (lane.centerline[:-1], lane.centerline[1:])
+        for lane in scene.map.lanes
+        if lane.type in ("vehicle", "bus") and len(lane.centerline) > 1
+    ]
     if not segs:
         return
     a = np.concatenate([s[0] for s in segs])
@@ -176,8 +179,11 @@ def quantiles(values) -> tuple[float, float, float] | None:
 
 def table(synth: dict, real: dict[str, dict], pooled: dict) -> str:
     keys = sorted(set(synth) | set(pooled), key=lambda k: (k[1], k[0]))
-    head = "| statistic | type | synthetic p10 / p50 / p90 | " + " | ".join(
-        f"{n} p10 / p50 / p90" for n in real) + " | real (pooled) | inside pooled 10-90 | inside per-source 10-90 envelope |"
+    head = (
+        "| statistic | type | synthetic p10 / p50 / p90 | "
+        + " | ".join(f"{n} p10 / p50 / p90" for n in real)
+        + " | real (pooled) | inside pooled 10-90 | inside per-source 10-90 envelope |"
+    )
     lines = [head, "|" + "---|" * (6 + len(real))]
     for key in keys:
         if key[0].startswith("turn_share") or key[0] in ("off_lane_share", "junction_lane_share"):
@@ -209,11 +215,17 @@ def histograms(synth: dict, pooled: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = [("speed_mps", "vehicle", (0, 25)), ("accel_mps2", "vehicle", (-5, 5)),
-              ("yaw_rate_radps", "vehicle", (-0.8, 0.8)), ("lane_offset_m", "vehicle", (0, 3)),
-              ("heading_error_rad", "vehicle", (0, 0.4)), ("speed_mps", "pedestrian", (0, 3)),
-              ("accel_mps2", "pedestrian", (-2, 2)), ("yaw_rate_radps", "pedestrian", (-2, 2)),
-              ("lane_length_m", "map", (0, 120))]
+    panels = [
+        ("speed_mps", "vehicle", (0, 25)),
+        ("accel_mps2", "vehicle", (-5, 5)),
+        ("yaw_rate_radps", "vehicle", (-0.8, 0.8)),
+        ("lane_offset_m", "vehicle", (0, 3)),
+        ("heading_error_rad", "vehicle", (0, 0.4)),
+        ("speed_mps", "pedestrian", (0, 3)),
+        ("accel_mps2", "pedestrian", (-2, 2)),
+        ("yaw_rate_radps", "pedestrian", (-2, 2)),
+        ("lane_length_m", "map", (0, 120)),
+    ]
     fig, axes = plt.subplots(3, 3, figsize=(13, 10))
     for ax, (name, kind, rng) in zip(axes.ravel(), panels):
         bins = np.linspace(*rng, 41)
@@ -263,10 +275,20 @@ def travel_rows(real: list[Scene], synth: list[Scene]) -> list[dict]:
             sm = float(np.median(s)) if s else None
             ratio = sm / rm if rm and sm is not None else None
             judged = len(r) >= TRAVEL_MIN_TRACKS and len(s) >= TRAVEL_MIN_TRACKS and ratio is not None
-            rows.append({"bin": f"{lo:g}-{hi:g} m/s" if np.isfinite(hi) else f">= {lo:g} m/s", "horizon_s": h_s,
-                         "real_share": float(rn[b] / max(rn.sum(), 1)), "synth_share": float(sn[b] / max(sn.sum(), 1)),
-                         "real_n": len(r), "real_median_m": rm, "synth_n": len(s), "synth_median_m": sm,
-                         "ratio": ratio, "within": (abs(ratio - 1.0) <= TRAVEL_TOLERANCE) if judged else None})
+            rows.append(
+                {
+                    "bin": f"{lo:g}-{hi:g} m/s" if np.isfinite(hi) else f">= {lo:g} m/s",
+                    "horizon_s": h_s,
+                    "real_share": float(rn[b] / max(rn.sum(), 1)),
+                    "synth_share": float(sn[b] / max(sn.sum(), 1)),
+                    "real_n": len(r),
+                    "real_median_m": rm,
+                    "synth_n": len(s),
+                    "synth_median_m": sm,
+                    "ratio": ratio,
+                    "within": (abs(ratio - 1.0) <= TRAVEL_TOLERANCE) if judged else None,
+                }
+            )
     return rows
 
 
@@ -274,15 +296,20 @@ def travel_table(rows: list[dict]) -> str:
     def f(x, fmt):
         return "-" if x is None else format(x, fmt)
 
-    lines = ["| current speed | horizon | real share | synthetic share | real n | real median m | synthetic n | "
-             "synthetic median m | ratio synthetic/real | within 15 % |", "|" + "---|" * 10]
+    lines = [
+        "| current speed | horizon | real share | synthetic share | real n | real median m | synthetic n | "
+        "synthetic median m | ratio synthetic/real | within 15 % |",
+        "|" + "---|" * 10,
+    ]
     for r in rows:
         within = "" if r["within"] is None else ("yes" if r["within"] else "NO")
         if r["ratio"] is None and min(r["real_n"], r["synth_n"]) >= TRAVEL_MIN_TRACKS:
             within = "n/a (real median 0)"
-        lines.append(f"| {r['bin']} | {r['horizon_s']:g} s | {r['real_share']:.2f} | {r['synth_share']:.2f} | "
-                     f"{r['real_n']} | {f(r['real_median_m'], '.1f')} | {r['synth_n']} | "
-                     f"{f(r['synth_median_m'], '.1f')} | {f(r['ratio'], '.2f')} | {within} |")
+        lines.append(
+            f"| {r['bin']} | {r['horizon_s']:g} s | {r['real_share']:.2f} | {r['synth_share']:.2f} | "
+            f"{r['real_n']} | {f(r['real_median_m'], '.1f')} | {r['synth_n']} | "
+            f"{f(r['synth_median_m'], '.1f')} | {f(r['ratio'], '.2f')} | {within} |"
+        )
     return "\n".join(lines)
 
 
@@ -297,12 +324,20 @@ def travel_plot(rows: list[dict], path: Path) -> None:
     for ax, name in zip(np.atleast_1d(axes), bins):
         mine = [r for r in rows if r["bin"] == name]
         x = np.arange(len(mine))
-        for dx, key, n, label, color in ((-0.2, "real_median_m", "real_n", "real", "tab:orange"),
-                                         (0.2, "synth_median_m", "synth_n", "synthetic", "tab:blue")):
+        for dx, key, n, label, color in (
+            (-0.2, "real_median_m", "real_n", "real", "tab:orange"),
+            (0.2, "synth_median_m", "synth_n", "synthetic", "tab:blue"),
+        ):
             ax.bar(x + dx, [r[key] or 0.0 for r in mine], 0.4, label=label, color=color)
             for xi, r in zip(x, mine):
-                ax.annotate(f"n={r[n]}", (xi + dx, r[key] or 0.0), xytext=(0, 2), textcoords="offset points",
-                            ha="center", fontsize=6)
+                ax.annotate(
+                    f"n={r[n]}",
+                    (xi + dx, r[key] or 0.0),
+                    xytext=(0, 2),
+                    textcoords="offset points",
+                    ha="center",
+                    fontsize=6,
+                )
         ax.set_xticks(x, [f"{r['horizon_s']:g} s" for r in mine])
         ax.set_title(f"vehicles now at {name}", fontsize=9)
         ax.set_ylabel("median travel (m)")
@@ -332,17 +367,25 @@ def main(argv: list[str] | None = None) -> int:
     text = table(synth, per_source, pooled)
     rows = travel_rows(all_real, synth_scenes)
     counts = ", ".join(f"{name}: {len(sc)}" for name, sc in real.items())
-    header = (f"# Realism: synthetic vs real scenes\n\nsynthetic: {args.n} scenes (seed {args.seed}, "
-              f"{rate:.1f} scenes/s generated on one core); real: {counts}\n\n")
-    travel_text = ("## Vehicle travel by current speed\n\nMedian straight-line distance (m) from the current "
-                   "position to the position at the horizon, every vehicle track valid at both steps (parked ones "
-                   "too); share: of the vehicles valid now, the share in each bin. Judged where both sides have >= "
-                   f"{TRAVEL_MIN_TRACKS} tracks and the real median is not 0 (most real vehicles below 1 m/s are "
-                   "parked, their recorded positions constant, so no ratio exists there).\n\n" + travel_table(rows))
+    header = (
+        f"# Realism: synthetic vs real scenes\n\nsynthetic: {args.n} scenes (seed {args.seed}, "
+        f"{rate:.1f} scenes/s generated on one core); real: {counts}\n\n"
+    )
+    travel_text = (
+        "## Vehicle travel by current speed\n\nMedian straight-line distance (m) from the current "
+        "position to the position at the horizon, every vehicle track valid at both steps (parked ones "
+        "too); share: of the vehicles valid now, the share in each bin. Judged where both sides have >= "
+        f"{TRAVEL_MIN_TRACKS} tracks and the real median is not 0 (most real vehicles below 1 m/s are "
+        "parked, their recorded positions constant, so no ratio exists there).\n\n" + travel_table(rows)
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "realism.md").write_text(header + text + "\n\n" + travel_text + "\n")
-    report = {"synthetic": {"scenes": args.n, "seed": args.seed}, "real": {n: len(sc) for n, sc in real.items()},
-              "quantiles": _quantile_rows(synth, per_source, pooled), "travel": rows}
+    report = {
+        "synthetic": {"scenes": args.n, "seed": args.seed},
+        "real": {n: len(sc) for n, sc in real.items()},
+        "quantiles": _quantile_rows(synth, per_source, pooled),
+        "travel": rows,
+    }
     (args.out / "realism.json").write_text(json.dumps(report, indent=1) + "\n")
     histograms(synth, pooled, args.out / "realism.png")
     travel_plot(rows, args.out / "travel.png")
@@ -360,9 +403,16 @@ def _quantile_rows(synth: dict, per_source: dict[str, dict], pooled: dict) -> li
     for key in sorted(set(synth) | set(pooled), key=lambda k: (k[1], k[0])):
         sides = {"synthetic": synth, **per_source, "real": pooled}
         share = key[0].startswith("turn_share") or key[0] in ("off_lane_share", "junction_lane_share")
-        out.append({"statistic": key[0], "type": key[1], **{
-            name: (float(np.mean(d[key])) if d.get(key) else None) if share else quantiles(d.get(key, []))
-            for name, d in sides.items()}})
+        out.append(
+            {
+                "statistic": key[0],
+                "type": key[1],
+                **{
+                    name: (float(np.mean(d[key])) if d.get(key) else None) if share else quantiles(d.get(key, []))
+                    for name, d in sides.items()
+                },
+            }
+        )
     return out
 
 

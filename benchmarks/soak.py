@@ -59,12 +59,21 @@ def main() -> None:
             trace.append((i + 1, rss_mb()))
             print(f"{i + 1} scenes, {targets} targets: RSS {trace[-1][1]:.1f} MB", flush=True)
     end_rss, seconds = rss_mb(), time.perf_counter() - start
-    print(f"soak: {args.n} scenes, {targets} targets in {seconds:.0f} s; RSS {start_rss:.1f} MB at "
-          f"start, {end_rss:.1f} MB at the end ({end_rss - start_rss:+.1f} MB)")
+    print(
+        f"soak: {args.n} scenes, {targets} targets in {seconds:.0f} s; RSS {start_rss:.1f} MB at "
+        f"start, {end_rss:.1f} MB at the end ({end_rss - start_rss:+.1f} MB)"
+    )
     if args.out:
-        doc = {"scenes": args.n, "targets": targets, "seconds": seconds, "scene_files": len(files),
-               "targets_per_scene": args.targets_per_scene or "all", "rss_mb_start": start_rss,
-               "rss_mb_end": end_rss, "trace": trace}
+        doc = {
+            "scenes": args.n,
+            "targets": targets,
+            "seconds": seconds,
+            "scene_files": len(files),
+            "targets_per_scene": args.targets_per_scene or "all",
+            "rss_mb_start": start_rss,
+            "rss_mb_end": end_rss,
+            "trace": trace,
+        }
         args.out.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
 

@@ -103,13 +103,17 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=20)
     args = ap.parse_args()
     scenes = real_scenes() + [grid_city()]
-    print("| scene | lanes | polylines (target 0) | goals | prepare ms p50/p90 | vectorise ms p50/p90 | goals ms p50/p90 |")
+    print(
+        "| scene | lanes | polylines (target 0) | goals | prepare ms p50/p90 | vectorise ms p50/p90 | goals ms p50/p90 |"
+    )
     print("|---|---|---|---|---|---|---|")
     for s in scenes:
         r = measure(s, args.repeats)
         f = lambda t: f"{t[0]:.1f} / {t[1]:.1f}"  # noqa: E731
-        print(f"| {r['scene']} | {r['lanes']} | {r['polylines']} | {r['goals']} | {f(r['prepare'])} | "
-              f"{f(r['vectorise'])} | {f(r['goals_ms'])} |")
+        print(
+            f"| {r['scene']} | {r['lanes']} | {r['polylines']} | {r['goals']} | {f(r['prepare'])} | "
+            f"{f(r['vectorise'])} | {f(r['goals_ms'])} |"
+        )
 
 
 if __name__ == "__main__":

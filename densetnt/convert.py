@@ -70,7 +70,9 @@ def find_inputs(kind: str, inputs: list[str]) -> list[Path]:
     return _reader(kind).find_inputs([Path(p) for p in inputs])
 
 
-def run_convert(kind: str, inputs: list[Path], out_dir: Path, workers: int, suffix: str, progress) -> tuple[list[FileResult], float]:
+def run_convert(
+    kind: str, inputs: list[Path], out_dir: Path, workers: int, suffix: str, progress
+) -> tuple[list[FileResult], float]:
     """Convert ``inputs`` with ``workers`` processes, calling ``progress(result)`` after each file."""
     start = time.perf_counter()
     jobs = [(kind, p, out_dir, suffix) for p in inputs]

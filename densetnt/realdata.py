@@ -41,8 +41,10 @@ def real_data_root() -> Path | None:
 
 def waymo_gd_split(folder: Path) -> tuple[list[Path], list[Path]]:
     """(tune, report) TFRecord files of ``folder``: sorted by SHA-256 of the file name, first half tune."""
-    files = sorted((p for p in folder.iterdir() if ".tfrecord" in p.name),
-                   key=lambda p: hashlib.sha256(p.name.encode()).hexdigest())
+    files = sorted(
+        (p for p in folder.iterdir() if ".tfrecord" in p.name),
+        key=lambda p: hashlib.sha256(p.name.encode()).hexdigest(),
+    )
     half = len(files) // 2
     return files[:half], files[half:]
 
@@ -60,8 +62,9 @@ def real_set_files(name: str, root: Path | None = None) -> tuple[str, list[Path]
         tune, report = waymo_gd_split(root / "waymo_gd")
         return "waymo", tune if name == "waymo_gd_tune" else report
     if name == "av2":
-        return "av2", sorted(p for d in ("av2", "av2_sensor") if (root / d).is_dir() for p in (root / d).iterdir()
-                             if p.is_dir())
+        return "av2", sorted(
+            p for d in ("av2", "av2_sensor") if (root / d).is_dir() for p in (root / d).iterdir() if p.is_dir()
+        )
     raise ValueError(f"unknown real set {name!r}; expected one of {(*REAL_SETS, TUNE_SET)}")
 
 
@@ -92,4 +95,3 @@ def with_moving_targets(scene, future_steps: int, min_travel_m: float = 2.0):
         if np.linalg.norm(xy.max(0) - xy.min(0)) >= min_travel_m:
             targets.append(t.id)
     return replace(scene, targets=tuple(targets))
-

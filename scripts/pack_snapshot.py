@@ -28,9 +28,14 @@ def snapshot() -> dict:
     out = {"models": {m.agent_type: m.raw["model_id"] for m in find_manifests(default_pack())}, "scenes": {}}
     for path in sorted(EXAMPLES.glob("*.json.gz")):
         preds = predictor.predict(load_scene(path), path.name)
-        out["scenes"][path.name] = {p.track_id: {"model": p.model,
-                                                 "probabilities": [round(float(x), 6) for x in p.probabilities],
-                                                 "goals": p.goals.round(3).tolist()} for p in preds}
+        out["scenes"][path.name] = {
+            p.track_id: {
+                "model": p.model,
+                "probabilities": [round(float(x), 6) for x in p.probabilities],
+                "goals": p.goals.round(3).tolist(),
+            }
+            for p in preds
+        }
     return out
 
 

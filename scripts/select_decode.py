@@ -31,8 +31,15 @@ from densetnt_rt.evaluation import evaluate_predictor  # noqa: E402
 from densetnt_rt.predictor import Predictor  # noqa: E402
 
 HORIZONS_S = (3, 5, 8)
-RADII_M = ((2.5, 4.5, 7.5), (4.0, 7.0, 11.0), (4.0, 10.0, 17.0), (5.0, 9.0, 14.0), (5.0, 11.0, 17.0),
-           (6.0, 11.0, 17.0), (6.0, 12.0, 20.0))
+RADII_M = (
+    (2.5, 4.5, 7.5),
+    (4.0, 7.0, 11.0),
+    (4.0, 10.0, 17.0),
+    (5.0, 9.0, 14.0),
+    (5.0, 11.0, 17.0),
+    (6.0, 11.0, 17.0),
+    (6.0, 12.0, 20.0),
+)
 SET_RADII_M = (3.0, 5.0)
 SYNTH_SLACK = 1.03  # synthetic minFDE / MR at most 3 % worse than the previous pack's
 
@@ -64,18 +71,34 @@ def main(argv=None) -> None:
         p = with_radii(args.pack, radii, set_radius)
         r = figures(score_waymo(p, real, f"tune half: {radii} / {set_radius}")[0])
         s = figures(evaluate_predictor(p, synth, ["vehicle"], 80)[0]["vehicle"])
-        rows.append({"nms_radius_m": list(radii), "set_nms_radius_m": set_radius, "real": r, "synthetic": s,
-                     "ratio": sum(r[f"minFDE@{h}s"] / fan[f"minFDE@{h}s"] for h in HORIZONS_S) / len(HORIZONS_S),
-                     "lower_MR": all(r[f"MR@{h}s"] < fan[f"MR@{h}s"] for h in HORIZONS_S),
-                     "synth_worst": max(s[k] / prev[k] for k in s)})
+        rows.append(
+            {
+                "nms_radius_m": list(radii),
+                "set_nms_radius_m": set_radius,
+                "real": r,
+                "synthetic": s,
+                "ratio": sum(r[f"minFDE@{h}s"] / fan[f"minFDE@{h}s"] for h in HORIZONS_S) / len(HORIZONS_S),
+                "lower_MR": all(r[f"MR@{h}s"] < fan[f"MR@{h}s"] for h in HORIZONS_S),
+                "synth_worst": max(s[k] / prev[k] for k in s),
+            }
+        )
         x = rows[-1]
-        print(f"{radii} set {set_radius}: ratio {x['ratio']:.3f}, lower MR {x['lower_MR']}, synthetic worst "
-              f"{x['synth_worst']:.3f}", flush=True)
+        print(
+            f"{radii} set {set_radius}: ratio {x['ratio']:.3f}, lower MR {x['lower_MR']}, synthetic worst "
+            f"{x['synth_worst']:.3f}",
+            flush=True,
+        )
     ok = [x for x in rows if x["lower_MR"] and x["synth_worst"] <= SYNTH_SLACK]
     chosen = min(ok, key=lambda x: x["ratio"]) if ok else None
     args.out.mkdir(parents=True, exist_ok=True)
-    result = {"pack": args.pack, "previous": args.previous, "fan": fan, "previous_synthetic": prev,
-              "candidates": rows, "chosen": chosen}
+    result = {
+        "pack": args.pack,
+        "previous": args.previous,
+        "fan": fan,
+        "previous_synthetic": prev,
+        "candidates": rows,
+        "chosen": chosen,
+    }
     (args.out / "selection.json").write_text(json.dumps(result, indent=1))
     print("chosen:", (chosen["nms_radius_m"], chosen["set_nms_radius_m"]) if chosen else "none admissible")
 

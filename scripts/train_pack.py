@@ -50,7 +50,7 @@ def run(cmd: list[str]) -> None:
 
 
 def per_type(value: str) -> dict[str, int]:
-    """"2500,1500,1500" -> {"vehicle": 2500, "pedestrian": 1500, "cyclist": 1500} (one number: every type)."""
+    """ "2500,1500,1500" -> {"vehicle": 2500, "pedestrian": 1500, "cyclist": 1500} (one number: every type)."""
     parts = [int(v) for v in value.split(",")]
     if len(parts) == 1:
         parts *= len(TYPES)
@@ -77,21 +77,30 @@ def write_real_tune(data: Path, repeat: int) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenes", default="3000,1500,1500", help="synthetic training scenes per type (vehicle, "
-                    "pedestrian, cyclist)")
+    ap.add_argument(
+        "--scenes", default="3000,1500,1500", help="synthetic training scenes per type (vehicle, pedestrian, cyclist)"
+    )
     ap.add_argument("--val-scenes", type=int, default=80, help="validation scenes per type")
     ap.add_argument("--epochs", default="3,3,3", help="epochs per type (vehicle, pedestrian, cyclist)")
     ap.add_argument("--lr-step-epochs", type=int, default=2, help="learning rate x 0.3 every this many epochs")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "pack")
     ap.add_argument("--data", type=Path, default=None, help="existing folder with TYPE/train/ and TYPE/val/ scenes")
     ap.add_argument("--no-install", action="store_true", help="do not copy the bundles into the runtime")
-    ap.add_argument("--goals", choices=("dense", "sparse"), default="dense",
-                    help="sparse: the TNT baseline pack (never installed)")
+    ap.add_argument(
+        "--goals", choices=("dense", "sparse"), default="dense", help="sparse: the TNT baseline pack (never installed)"
+    )
     ap.add_argument("--init-from", type=Path, default=None, help="pack whose bundle weights start each type")
-    ap.add_argument("--types", default=",".join(TYPES), help="agent types to train (comma-separated); the others' "
-                    "bundles are copied unchanged from --init-from")
-    ap.add_argument("--real-repeat", type=int, default=4, help="copies of the real tune half in each training set "
-                    "(0: synthetic only)")
+    ap.add_argument(
+        "--types",
+        default=",".join(TYPES),
+        help="agent types to train (comma-separated); the others' bundles are copied unchanged from --init-from",
+    )
+    ap.add_argument(
+        "--real-repeat",
+        type=int,
+        default=4,
+        help="copies of the real tune half in each training set (0: synthetic only)",
+    )
     args = ap.parse_args()
     train_types = tuple(t for t in TYPES if t in args.types.split(","))
     if set(args.types.split(",")) - set(TYPES) or not train_types:
@@ -130,12 +139,40 @@ def main() -> None:
             continue
         run_dir = args.out / agent
         init = ["--set", f"init_weights={args.init_from / agent / 'weights.npz'}"] if args.init_from else []
-        run(exe + ["train", "--agent-type", agent, "--train-dir", str(data / agent / "train"),
-                   "--val-dir", str(data / agent / "val"), "--cache-dir", str(args.out / "cache"), "-o", str(run_dir),
-                   "--epochs", str(epochs[agent]), *recipe_args(sets), *init])
+        run(
+            exe
+            + [
+                "train",
+                "--agent-type",
+                agent,
+                "--train-dir",
+                str(data / agent / "train"),
+                "--val-dir",
+                str(data / agent / "val"),
+                "--cache-dir",
+                str(args.out / "cache"),
+                "-o",
+                str(run_dir),
+                "--epochs",
+                str(epochs[agent]),
+                *recipe_args(sets),
+                *init,
+            ]
+        )
         bundle = args.out / "bundles" / agent
-        run(exe + ["export", str(run_dir / "best.pt"), "-o", str(bundle), "--force", "--max-scenes", "6",
-                   *[a for s in parity for a in ("--scenes", s)]])
+        run(
+            exe
+            + [
+                "export",
+                str(run_dir / "best.pt"),
+                "-o",
+                str(bundle),
+                "--force",
+                "--max-scenes",
+                "6",
+                *[a for s in parity for a in ("--scenes", s)],
+            ]
+        )
         bundles.append(bundle)
     if not args.no_install and args.goals == "dense":
         if PACK.exists():

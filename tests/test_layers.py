@@ -17,8 +17,9 @@ LAYERS = {"densetnt_rt": ("densetnt", "densetnt_export"), "densetnt": ("densetnt
 
 def _modules(pkg) -> list[str]:
     """Every module of ``pkg`` but ``__main__`` (which runs the command line)."""
-    return sorted(m.name for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + ".")
-                  if not m.name.endswith("__main__"))
+    return sorted(
+        m.name for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + ".") if not m.name.endswith("__main__")
+    )
 
 
 @pytest.mark.parametrize("package", [densetnt_rt, densetnt], ids=lambda p: p.__name__)
@@ -62,7 +63,12 @@ def test_no_source_file_names_a_higher_layer_even_inside_a_function(package):
     bad = []
     for f in files:
         for node in ast.walk(ast.parse(f.read_text(), str(f))):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom) and node.level == 0
+                else []
+            )
             bad += [f"{f.name}:{node.lineno} {n}" for n in names if n.split(".")[0] in forbidden]
     assert len(files) > 20 and not bad, bad

@@ -13,21 +13,46 @@ import click
 
 from densetnt_rt.errors import DenseTNTError
 
-KEYS = ("minADE@3s", "minFDE@3s", "MR@3s", "minADE@5s", "minFDE@5s", "MR@5s", "minADE@8s", "minFDE@8s", "MR@8s",
-        "minADE", "minFDE", "MR", "mAP")
+KEYS = (
+    "minADE@3s",
+    "minFDE@3s",
+    "MR@3s",
+    "minADE@5s",
+    "minFDE@5s",
+    "MR@5s",
+    "minADE@8s",
+    "minFDE@8s",
+    "MR@8s",
+    "minADE",
+    "minFDE",
+    "MR",
+    "mAP",
+)
 
 
 @click.command("eval")
 @click.argument("model", type=click.Path(exists=True))
-@click.option("--data", "data", multiple=True, required=True, type=click.Path(exists=True),
-              help="Scene file or folder (repeatable); every target of an evaluated agent type is scored.")
-@click.option("--agent-type", "agent_types", multiple=True, type=click.Choice(["vehicle", "pedestrian", "cyclist"]),
-              help="Evaluate only these types [every type the model has].")
+@click.option(
+    "--data",
+    "data",
+    multiple=True,
+    required=True,
+    type=click.Path(exists=True),
+    help="Scene file or folder (repeatable); every target of an evaluated agent type is scored.",
+)
+@click.option(
+    "--agent-type",
+    "agent_types",
+    multiple=True,
+    type=click.Choice(["vehicle", "pedestrian", "cyclist"]),
+    help="Evaluate only these types [every type the model has].",
+)
 @click.option("--max-scenes", type=click.IntRange(1), help="Evaluate only the first N scene files.")
 @click.option("--k", type=click.IntRange(1), help="Modes per target [the decode config's, 6].")
 @click.option("--goals-per-stage", type=click.IntRange(1), help="Goals kept by NMS at each stage [6].")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="DecodeConfig override, e.g. nms_radius_m=[2,3,5].")
+@click.option(
+    "--set", "sets", multiple=True, metavar="KEY=VALUE", help="DecodeConfig override, e.g. nms_radius_m=[2,3,5]."
+)
 @click.option("--device", default="cpu", show_default=True, help="cpu or cuda[:N] (checkpoints only).")
 @click.option("--threads", type=click.IntRange(1), default=2, show_default=True, help="CPU threads.")
 @click.option("-o", "--out", "out_path", type=click.Path(dir_okay=False), help="Write the metrics as JSON here.")
@@ -66,16 +91,27 @@ def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, devi
         raise click.ClickException(str(e)) from None
     elapsed = time.perf_counter() - start
     n = sum(counts.values()) + av2_n
-    report = {"model": str(model), "backend": backend, "scenes": len(files), "targets": counts, "seconds": elapsed,
-              "decode": {t: predictor.models[t].decode.to_dict() for t in types}, "metrics": table}
+    report = {
+        "model": str(model),
+        "backend": backend,
+        "scenes": len(files),
+        "targets": counts,
+        "seconds": elapsed,
+        "decode": {t: predictor.models[t].decode.to_dict() for t in types},
+        "metrics": table,
+    }
     if len(av2) < len(files):
         click.echo(render_table(table, counts))
     if av2:
         report["argoverse2"] = {"focal_tracks": av2_n, **av2_row}
-        click.echo(f"Argoverse 2 (focal tracks with a full 6 s future, K = 6): {av2_n} of {len(av2)} scenes; "
-                   + ", ".join(f"{k} {v:.3f}" for k, v in av2_row.items()))
-    click.echo(f"{n} targets ({', '.join(f'{c} {t}' for t, c in counts.items())}) in {len(files)} scenes, "
-               f"{backend} backend, {elapsed:.1f} s ({n / max(elapsed, 1e-9):.2f} targets/s)")
+        click.echo(
+            f"Argoverse 2 (focal tracks with a full 6 s future, K = 6): {av2_n} of {len(av2)} scenes; "
+            + ", ".join(f"{k} {v:.3f}" for k, v in av2_row.items())
+        )
+    click.echo(
+        f"{n} targets ({', '.join(f'{c} {t}' for t, c in counts.items())}) in {len(files)} scenes, "
+        f"{backend} backend, {elapsed:.1f} s ({n / max(elapsed, 1e-9):.2f} targets/s)"
+    )
     if out_path:
         atomic_write_text(out_path, json.dumps(report, indent=2, default=float) + "\n")
         click.echo(f"wrote {Path(out_path)}")

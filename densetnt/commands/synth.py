@@ -25,8 +25,11 @@ def _one(args: tuple[int, str, str | None, dict]) -> tuple[int, int]:
 @click.option("-n", "count", type=click.IntRange(1), required=True, help="Number of scenes.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the first scene (then +1, +2, ...).")
 @click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Output folder.")
-@click.option("--target-type", type=click.Choice(["vehicle", "pedestrian", "cyclist"]),
-              help="Make sure every scene has a target of this type.")
+@click.option(
+    "--target-type",
+    type=click.Choice(["vehicle", "pedestrian", "cyclist"]),
+    help="Make sure every scene has a target of this type.",
+)
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64), help="Worker processes.")
 def command(count: int, seed: int, out_dir: str, target_type: str | None, workers: int) -> None:
     """Generate N synthetic scenes (Waymo layout: 91 steps at 10 Hz, current index 10) into OUT."""
@@ -52,5 +55,7 @@ def command(count: int, seed: int, out_dir: str, target_type: str | None, worker
             pool.join()
     bar.close()
     elapsed = time.perf_counter() - start
-    click.echo(f"wrote {count} scenes ({tracks} tracks, {targets} targets) to {out_dir} in {elapsed:.1f} s "
-               f"({count / max(elapsed, 1e-9):.1f} scenes/s)")
+    click.echo(
+        f"wrote {count} scenes ({tracks} tracks, {targets} targets) to {out_dir} in {elapsed:.1f} s "
+        f"({count / max(elapsed, 1e-9):.1f} scenes/s)"
+    )

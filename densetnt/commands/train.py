@@ -18,9 +18,19 @@ def default_config_path(agent_type: str) -> Path:
 
 def option_overrides(**given) -> list[str]:
     """Dotted overrides for the options the user gave (None means not given)."""
-    keys = {"agent_type": "data.agent_type", "train_dir": "data.train_dir", "val_dir": "data.val_dir",
-            "cache_dir": "data.cache_dir", "workers": "data.num_workers", "out_dir": "out_dir", "epochs": "epochs",
-            "batch_size": "batch_size", "device": "device", "seed": "seed", "lr": "optim.lr"}
+    keys = {
+        "agent_type": "data.agent_type",
+        "train_dir": "data.train_dir",
+        "val_dir": "data.val_dir",
+        "cache_dir": "data.cache_dir",
+        "workers": "data.num_workers",
+        "out_dir": "out_dir",
+        "epochs": "epochs",
+        "batch_size": "batch_size",
+        "device": "device",
+        "seed": "seed",
+        "lr": "optim.lr",
+    }
     out = [f"{keys[k]}={v}" for k, v in given.items() if k in keys and v is not None]
     if given.get("synth"):
         out.append("data.source=synth")
@@ -79,9 +89,12 @@ def command(config_path, resume, sets, **given) -> None:
         trainer = Trainer(cfg, info, resume=resume)
         if info.is_main:
             n = sum(p.numel() for p in trainer.model.parameters())
-            click.echo(f"training the {cfg.data.agent_type} model ({n / 1e6:.2f} M parameters, {cfg.data.goals.mode}"
-                       f" goals) on {len(trainer.train_set)} samples, {info.world_size} x {info.device}, "
-                       f"{torch.get_num_threads()} threads, from epoch {trainer.epoch} -> {cfg.out_dir}", err=True)
+            click.echo(
+                f"training the {cfg.data.agent_type} model ({n / 1e6:.2f} M parameters, {cfg.data.goals.mode}"
+                f" goals) on {len(trainer.train_set)} samples, {info.world_size} x {info.device}, "
+                f"{torch.get_num_threads()} threads, from epoch {trainer.epoch} -> {cfg.out_dir}",
+                err=True,
+            )
         record = trainer.fit()
     except (DenseTNTError, ValueError, FileNotFoundError) as e:
         raise click.ClickException(str(e)) from None

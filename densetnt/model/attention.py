@@ -16,8 +16,9 @@ from densetnt.model.layers import linear_2d
 MASKED_LOGIT = -1.0e9  # added to the logit of a padded key: exp() of it underflows to exactly 0
 
 
-def masked_attention(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, key_mask: torch.Tensor,
-                     fold_mask: bool = False) -> torch.Tensor:
+def masked_attention(
+    q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, key_mask: torch.Tensor, fold_mask: bool = False
+) -> torch.Tensor:
     """softmax(q k^T / sqrt(d)) v over the keys where ``key_mask`` is True.
 
     q: (..., Nq, D); k, v: (..., Nk, D) with the same leading dims; key_mask: (..., Nk) bool, broadcast over the

@@ -32,8 +32,9 @@ class Completer(nn.Module):
     metres) from the piecewise-linear path through the goals.
     """
 
-    def __init__(self, branches: int, hidden_size: int, horizon_steps: tuple[int, ...], future_steps: int,
-                 coord_scale: float) -> None:
+    def __init__(
+        self, branches: int, hidden_size: int, horizon_steps: tuple[int, ...], future_steps: int, coord_scale: float
+    ) -> None:
         super().__init__()
         self.coord_scale = coord_scale
         self.future_steps = future_steps

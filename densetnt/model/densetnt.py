@@ -87,8 +87,9 @@ class DenseTNT(nn.Module):
         for s in range(self.config.num_stages):
             stage = torch.full((1,), s, dtype=torch.long, device=vectors.device)
             prefix_mask = (true_goal_valid[:, :slots] & self.slot_used[s]).unsqueeze(1)  # (B, 1, C)
-            lp = self.score_goals(stage, goals, goal_mask, elements[:, s], polyline_mask, context[:, s], prefixes,
-                                  prefix_mask)
+            lp = self.score_goals(
+                stage, goals, goal_mask, elements[:, s], polyline_mask, context[:, s], prefixes, prefix_mask
+            )
             stages.append(lp[:, 0])
         traj = self.complete(true_goals.unsqueeze(1), elements, polyline_mask, context)  # (B, 1, T, 2)
         return torch.stack(stages, dim=1), traj[:, 0]

@@ -26,8 +26,15 @@ class MapConfig:
     """Road network shape. Widths in metres, probabilities per road or junction."""
 
     layout_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"cross": 0.22, "tee": 0.17, "corridor": 0.2, "grid": 0.09, "roundabout": 0.07,
-                                 "bend": 0.25})
+        default_factory=lambda: {
+            "cross": 0.22,
+            "tee": 0.17,
+            "corridor": 0.2,
+            "grid": 0.09,
+            "roundabout": 0.07,
+            "bend": 0.25,
+        }
+    )
     lane_width_m: Range = (3.0, 3.9)
     bike_lane_width_m: Range = (1.5, 2.0)
     parking_width_m: Range = (2.2, 2.6)
@@ -94,7 +101,8 @@ class TrafficConfig:
     vehicles_per_lane_km: Range = (5.0, 24.0)
     max_vehicles: int = 90
     turn_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"straight": 0.58, "left": 0.19, "right": 0.2, "uturn": 0.03})
+        default_factory=lambda: {"straight": 0.58, "left": 0.19, "right": 0.2, "uturn": 0.03}
+    )
     p_lane_change: float = 0.3
     lane_change_s: Range = (3.0, 6.0)
     parking_occupancy: Range = (0.15, 0.9)
@@ -157,7 +165,8 @@ class TargetConfig:
 
     max_targets: int = 8
     type_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"vehicle": 1.0, "pedestrian": 1.0, "cyclist": 1.0})
+        default_factory=lambda: {"vehicle": 1.0, "pedestrian": 1.0, "cyclist": 1.0}
+    )
     min_future_valid: float = 0.5
     p_partial_future: float = 0.04
     p_stationary: float = 0.1

@@ -65,15 +65,26 @@ def augment_scene(scene: Scene, config: AugmentConfig, target_ids: list[str]) ->
         scene = strip_map_attributes(scene)
     if drop_elems and target_ids:
         ends = [_last_valid_xy(scene, t) for t in target_ids]
-        scene = drop_map_near(scene, np.array([e for e in ends if e is not None]).reshape(-1, 2),
-                              config.element_dropout_radius_m)
+        scene = drop_map_near(
+            scene, np.array([e for e in ends if e is not None]).reshape(-1, 2), config.element_dropout_radius_m
+        )
     return scene
 
 
 def strip_map_attributes(scene: Scene) -> Scene:
     """No junction flags, connectivity, speed limits, stop-sign lane links or signal states (geometry kept)."""
-    lanes = tuple(replace(l, predecessors=(), successors=(), left_neighbors=(), right_neighbors=(),
-                          is_intersection=False, speed_limit_mps=None) for l in scene.map.lanes)
+    lanes = tuple(
+        replace(
+            l,
+            predecessors=(),
+            successors=(),
+            left_neighbors=(),
+            right_neighbors=(),
+            is_intersection=False,
+            speed_limit_mps=None,
+        )
+        for l in scene.map.lanes
+    )
     stops = tuple(replace(s, lanes=()) for s in scene.map.stop_signs)
     return replace(scene, map=replace(scene.map, lanes=lanes, stop_signs=stops), signals=())
 
@@ -91,8 +102,12 @@ def drop_map_near(scene: Scene, points: np.ndarray, radius_m: float) -> Scene:
     lanes = tuple(l for l in m.lanes if far(l.centerline))
     kept = {l.id for l in lanes}
     signals = tuple(s for s in scene.signals if s.lane in kept)
-    new_map = replace(m, lanes=lanes, road_lines=tuple(p for p in m.road_lines if far(p.points)),
-                      road_edges=tuple(p for p in m.road_edges if far(p.points)))
+    new_map = replace(
+        m,
+        lanes=lanes,
+        road_lines=tuple(p for p in m.road_lines if far(p.points)),
+        road_edges=tuple(p for p in m.road_edges if far(p.points)),
+    )
     return replace(scene, map=new_map, signals=signals)
 
 

@@ -67,8 +67,9 @@ def open_cached(path: Path):
     return np.load(path, allow_pickle=False)
 
 
-def load_cached(scene_file: str | Path, data: DataConfig, model: ModelConfig,
-                cache_dir: str | Path | None) -> dict[str, np.ndarray]:
+def load_cached(
+    scene_file: str | Path, data: DataConfig, model: ModelConfig, cache_dir: str | Path | None
+) -> dict[str, np.ndarray]:
     """All of the scene's arrays, through the cache when ``cache_dir`` is given."""
     if cache_dir is None:
         return scene_samples(load_scene(scene_file), data, model)
@@ -82,8 +83,9 @@ def _count(args: tuple) -> int:
         return num_samples(z)
 
 
-def build_cache(files: list[Path], data: DataConfig, model: ModelConfig, cache_dir: str | Path,
-                workers: int = 0) -> list[int]:
+def build_cache(
+    files: list[Path], data: DataConfig, model: ModelConfig, cache_dir: str | Path, workers: int = 0
+) -> list[int]:
     """Preprocess every file (in ``workers`` processes when > 1); returns the number of samples of each."""
     jobs = [(f, data, model, cache_dir) for f in files]
     if workers > 1 and len(files) > 1:

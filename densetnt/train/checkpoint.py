@@ -27,8 +27,12 @@ def rng_state() -> dict[str, Any]:
     state = {
         "torch": torch.get_rng_state(),
         "python": random.getstate(),
-        "numpy": {"keys": torch.from_numpy(np_state[1].astype(np.int64)), "pos": int(np_state[2]),
-                  "has_gauss": int(np_state[3]), "cached_gaussian": float(np_state[4])},
+        "numpy": {
+            "keys": torch.from_numpy(np_state[1].astype(np.int64)),
+            "pos": int(np_state[2]),
+            "has_gauss": int(np_state[3]),
+            "cached_gaussian": float(np_state[4]),
+        },
     }
     if torch.cuda.is_available():
         state["cuda"] = torch.cuda.get_rng_state_all()
@@ -49,8 +53,16 @@ def _tuples(x: Any) -> Any:
     return tuple(_tuples(v) for v in x) if isinstance(x, (list, tuple)) else x
 
 
-def save_checkpoint(path: str | Path, config: TrainConfig, model: torch.nn.Module, optimizer, scheduler,
-                    epoch: int, step: int, metrics: dict[str, float] | None = None) -> None:
+def save_checkpoint(
+    path: str | Path,
+    config: TrainConfig,
+    model: torch.nn.Module,
+    optimizer,
+    scheduler,
+    epoch: int,
+    step: int,
+    metrics: dict[str, float] | None = None,
+) -> None:
     """``epoch`` is the number of completed epochs; ``model`` may be wrapped in DDP."""
     model = getattr(model, "module", model)
     doc = {

@@ -63,9 +63,16 @@ class DataConfig:
 
     def cache_key(self, model: ModelConfig) -> str:
         """Hash of everything that changes a cached sample (16 hex digits)."""
-        doc = {"version": CACHE_VERSION, "agent_type": self.agent_type, "vectoriser": self.vectoriser.to_dict(),
-               "goals": self.goals.to_dict(), "augment": self.augment.to_dict(), "future_steps": model.future_steps, "dt_s": model.dt_s,
-               "horizons_s": list(model.horizons_s)}
+        doc = {
+            "version": CACHE_VERSION,
+            "agent_type": self.agent_type,
+            "vectoriser": self.vectoriser.to_dict(),
+            "goals": self.goals.to_dict(),
+            "augment": self.augment.to_dict(),
+            "future_steps": model.future_steps,
+            "dt_s": model.dt_s,
+            "horizons_s": list(model.horizons_s),
+        }
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -170,8 +177,9 @@ def apply_overrides(d: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
     return out
 
 
-def load_config(path: str | Path | None, overrides: list[str] | None = None,
-                base: dict[str, Any] | None = None) -> TrainConfig:
+def load_config(
+    path: str | Path | None, overrides: list[str] | None = None, base: dict[str, Any] | None = None
+) -> TrainConfig:
     """A YAML file (or ``base``) with overrides on top. A missing/invalid file is a ConfigError."""
     d: dict[str, Any] = dict(base or {})
     if path is not None:

@@ -24,8 +24,15 @@ class SceneFileDataset(Dataset):
     held in memory.
     """
 
-    def __init__(self, files: list[Path], data: DataConfig, model: ModelConfig, cache_dir: str | Path | None,
-                 workers: int = 0, max_goals: int = 0) -> None:
+    def __init__(
+        self,
+        files: list[Path],
+        data: DataConfig,
+        model: ModelConfig,
+        cache_dir: str | Path | None,
+        workers: int = 0,
+        max_goals: int = 0,
+    ) -> None:
         self.files, self.data, self.model, self.cache_dir = list(files), data, model, cache_dir
         self.max_goals = max_goals
         if cache_dir is None:
@@ -111,8 +118,15 @@ class Batch:
 
     def model_inputs(self) -> tuple[torch.Tensor, ...]:
         """The arguments of :meth:`DenseTNT.forward`."""
-        return (self.vectors, self.vector_mask, self.polyline_mask, self.goals, self.goal_mask, self.true_goals,
-                self.true_goal_valid)
+        return (
+            self.vectors,
+            self.vector_mask,
+            self.polyline_mask,
+            self.goals,
+            self.goal_mask,
+            self.true_goals,
+            self.true_goal_valid,
+        )
 
 
 def _pad(arrays: list[np.ndarray], dtype) -> torch.Tensor:
@@ -153,5 +167,13 @@ class ShardSampler(Sampler[int]):
 
 
 def make_loader(dataset: Dataset, batch_size: int, sampler: Sampler, workers: int, pin: bool = False) -> DataLoader:
-    return DataLoader(dataset, batch_size=batch_size, sampler=sampler, num_workers=workers, collate_fn=collate,
-                      pin_memory=pin, persistent_workers=workers > 0, drop_last=False)
+    return DataLoader(
+        dataset,
+        batch_size=batch_size,
+        sampler=sampler,
+        num_workers=workers,
+        collate_fn=collate,
+        pin_memory=pin,
+        persistent_workers=workers > 0,
+        drop_last=False,
+    )

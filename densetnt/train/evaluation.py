@@ -19,25 +19,36 @@ from densetnt_rt.predictor import ModelSpec, Predictor
 from densetnt_rt.scene import Scene
 
 
-def torch_predictor(model: DenseTNT, data: DataConfig, decode: DecodeConfig, device: str | torch.device = "cpu"
-                    ) -> Predictor:
+def torch_predictor(
+    model: DenseTNT, data: DataConfig, decode: DecodeConfig, device: str | torch.device = "cpu"
+) -> Predictor:
     c = model.config
-    spec = ModelSpec(agent_type=data.agent_type, backend=TorchBackend(model, device), vectoriser=data.vectoriser,
-                     goals=data.goals, decode=decode, dt_s=c.dt_s, future_steps=c.future_steps,
-                     info={"backend": "torch"}, horizons_s=c.horizons_s)
+    spec = ModelSpec(
+        agent_type=data.agent_type,
+        backend=TorchBackend(model, device),
+        vectoriser=data.vectoriser,
+        goals=data.goals,
+        decode=decode,
+        dt_s=c.dt_s,
+        future_steps=c.future_steps,
+        info={"backend": "torch"},
+        horizons_s=c.horizons_s,
+    )
     return Predictor({data.agent_type: spec})
 
 
-def evaluate_scenes(model: DenseTNT, scenes: Iterable[Scene], data: DataConfig, decode: DecodeConfig,
-                    device: str | torch.device = "cpu") -> tuple[dict[str, float], int]:
+def evaluate_scenes(
+    model: DenseTNT, scenes: Iterable[Scene], data: DataConfig, decode: DecodeConfig, device: str | torch.device = "cpu"
+) -> tuple[dict[str, float], int]:
     """Metrics row of ``data.agent_type`` (``{"minADE@3s": ..., "minADE": ..., "mAP": ...}``) and the number of
     targets evaluated."""
     table, counts = evaluate_predictor(torch_predictor(model, data, decode, device), scenes, [data.agent_type])
     return table.get(data.agent_type, {}), counts[data.agent_type]
 
 
-def load_eval_predictor(path: str | Path, decode_overrides: list[str], device: str = "cpu", threads: int = 2
-                        ) -> tuple[Predictor, str]:
+def load_eval_predictor(
+    path: str | Path, decode_overrides: list[str], device: str = "cpu", threads: int = 2
+) -> tuple[Predictor, str]:
     """(predictor, backend name) for a checkpoint file (torch) or a bundle / pack folder (onnxruntime), with
     DecodeConfig overrides (``["k=3", "nms_radius_m=[2,3,5]"]``) on top of the model's own decode config."""
     from densetnt.train.checkpoint import model_from_checkpoint
@@ -54,5 +65,3 @@ def load_eval_predictor(path: str | Path, decode_overrides: list[str], device: s
         decode = build(DecodeConfig, apply_overrides(spec.decode.to_dict(), decode_overrides), "decode")
         predictor.models[t] = replace(spec, decode=decode)
     return predictor, "onnxruntime"
-
-

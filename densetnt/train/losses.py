@@ -29,8 +29,13 @@ def nearest_candidate(goals: torch.Tensor, goal_mask: torch.Tensor, points: torc
     return d2.masked_fill(~goal_mask.unsqueeze(1), float("inf")).argmin(dim=-1)
 
 
-def goal_losses(log_probs: torch.Tensor, goals: torch.Tensor, goal_mask: torch.Tensor, true_goals: torch.Tensor,
-                true_goal_valid: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def goal_losses(
+    log_probs: torch.Tensor,
+    goals: torch.Tensor,
+    goal_mask: torch.Tensor,
+    true_goals: torch.Tensor,
+    true_goal_valid: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Per-stage summed CE (S,) over the targets whose horizon step is valid, and their counts (S,)."""
     target = nearest_candidate(goals, goal_mask, true_goals)  # (B, S)
     nll = -log_probs.gather(-1, target.unsqueeze(-1)).squeeze(-1)  # (B, S)
@@ -38,8 +43,9 @@ def goal_losses(log_probs: torch.Tensor, goals: torch.Tensor, goal_mask: torch.T
     return (nll * w).sum(0), w.sum(0)
 
 
-def completion_loss(traj: torch.Tensor, future: torch.Tensor, future_valid: torch.Tensor, beta_m: float
-                    ) -> tuple[torch.Tensor, torch.Tensor]:
+def completion_loss(
+    traj: torch.Tensor, future: torch.Tensor, future_valid: torch.Tensor, beta_m: float
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Smooth-L1 summed over x, y and the valid steps, summed over targets; and the number of valid steps."""
     per_step = F.smooth_l1_loss(traj, future, reduction="none", beta=beta_m).sum(-1)  # (B, T)
     w = future_valid.to(per_step.dtype)

@@ -87,8 +87,13 @@ def scene_samples(scene: Scene, data: DataConfig, model: ModelConfig) -> dict[st
     for b, tid in enumerate(tids):
         row = vb.row(b)
         future, valid = target_future(scene, tid, vb.frames[b], model.future_steps)
-        out |= {f"vectors_{b}": row.vectors[0], f"vector_mask_{b}": row.vector_mask[0], f"goals_{b}": gb.row(b),
-                f"future_{b}": future, f"future_valid_{b}": valid}
+        out |= {
+            f"vectors_{b}": row.vectors[0],
+            f"vector_mask_{b}": row.vector_mask[0],
+            f"goals_{b}": gb.row(b),
+            f"future_{b}": future,
+            f"future_valid_{b}": valid,
+        }
     return out
 
 

@@ -54,8 +54,7 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         self.model = DenseTNT(cfg.model).to(info.device)
         self.optimizer = make_optimizer(self.model, cfg)
-        self.scheduler = torch.optim.lr_scheduler.StepLR(self.optimizer, cfg.optim.lr_step_epochs,
-                                                         cfg.optim.lr_gamma)
+        self.scheduler = torch.optim.lr_scheduler.StepLR(self.optimizer, cfg.optim.lr_step_epochs, cfg.optim.lr_gamma)
         self.epoch, self.step, self.best = 0, 0, float("inf")
         self.kill_at_step = int(os.environ.get(KILL_AT_STEP_ENV) or 0)
         if resume:
@@ -65,8 +64,9 @@ class Trainer:
         self.net = wrap_model(self.model, info)
         self.train_set, self.val_set = build_datasets(cfg, info)
         self.micro, self.accum = cfg.per_rank_batch(info.world_size)
-        self.sampler = DistributedSampler(self.train_set, num_replicas=info.world_size, rank=info.rank,
-                                          shuffle=True, seed=cfg.seed)
+        self.sampler = DistributedSampler(
+            self.train_set, num_replicas=info.world_size, rank=info.rank, shuffle=True, seed=cfg.seed
+        )
         pin = info.device.type == "cuda"
         self.loader = make_loader(self.train_set, self.micro, self.sampler, cfg.data.num_workers, pin)
         self.val_loader = None
@@ -103,8 +103,13 @@ class Trainer:
         train_loss, seconds, samples = self._train_epoch()
         self.scheduler.step()
         self.epoch += 1
-        record = {"epoch": self.epoch, "lr": lr, "train_loss": train_loss, "epoch_s": seconds,
-                  "samples_per_s": samples / max(seconds, 1e-9)}
+        record = {
+            "epoch": self.epoch,
+            "lr": lr,
+            "train_loss": train_loss,
+            "epoch_s": seconds,
+            "samples_per_s": samples / max(seconds, 1e-9),
+        }
         if self.val_loader is not None:
             record.update(validate(self.model, self.val_loader, cfg.loss, cfg.model.horizons_s, self.info))
         if self.info.is_main:
@@ -126,8 +131,9 @@ class Trainer:
         scenes = validation_scenes(self.cfg)
         if not scenes:
             return {}
-        row, n = evaluate_scenes(self.model, scenes, self.cfg.data, build(DecodeConfig, self.cfg.decode, "decode"),
-                                 self.info.device)
+        row, n = evaluate_scenes(
+            self.model, scenes, self.cfg.data, build(DecodeConfig, self.cfg.decode, "decode"), self.info.device
+        )
         self.model.train()
         return {"val_targets_decoded": n, **{f"val_{k}": v for k, v in row.items()}}
 
@@ -154,8 +160,13 @@ class Trainer:
         self.model.train()
         self.optimizer.zero_grad(set_to_none=True)
         info, cfg, n_micro = self.info, self.cfg, len(self.loader)
-        bar = Progress([], f"epoch {self.epoch + 1}/{cfg.epochs}", total=len(self.sampler) * info.world_size,
-                       unit="samples", silent=not info.is_main)
+        bar = Progress(
+            [],
+            f"epoch {self.epoch + 1}/{cfg.epochs}",
+            total=len(self.sampler) * info.world_size,
+            unit="samples",
+            silent=not info.is_main,
+        )
         start = window_start = time.perf_counter()
         window: list[LossOutput] = []
         loss_sum, local_n, window_n = 0.0, 0, 0
@@ -183,8 +194,12 @@ class Trainer:
         if self.logger is None or not window:
             return
         goal = torch.stack([o.goal for o in window]).mean(0).tolist()
-        record = {"epoch": self.epoch, "loss": sum(float(o.total.detach()) for o in window) / len(window),
-                  "completion_loss": sum(float(o.completion) for o in window) / len(window),
-                  "lr": self.optimizer.param_groups[0]["lr"], "samples_per_s": samples_per_s}
+        record = {
+            "epoch": self.epoch,
+            "loss": sum(float(o.total.detach()) for o in window) / len(window),
+            "completion_loss": sum(float(o.completion) for o in window) / len(window),
+            "lr": self.optimizer.param_groups[0]["lr"],
+            "samples_per_s": samples_per_s,
+        }
         record.update({f"goal_loss@{h:g}s": g for h, g in zip(self.cfg.model.horizons_s, goal)})
         self.logger.log("train", self.step, **record)

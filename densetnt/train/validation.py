@@ -26,14 +26,23 @@ def batch_stats(log_probs: torch.Tensor, traj: torch.Tensor, batch, loss: LossCo
     err = (traj - batch.future).norm(dim=-1)  # (B, T)
     valid = batch.future_valid.to(traj.dtype)
     last = batch.future_valid.shape[1] - 1
-    return {"goal_sum": goal_sum, "goal_n": goal_n, "comp_sum": comp_sum, "comp_n": comp_n, "top1_err_sum": top1,
-            "ade_sum": (err * valid).sum(), "ade_n": valid.sum(), "fde_sum": (err[:, last] * valid[:, last]).sum(),
-            "fde_n": valid[:, last].sum()}
+    return {
+        "goal_sum": goal_sum,
+        "goal_n": goal_n,
+        "comp_sum": comp_sum,
+        "comp_n": comp_n,
+        "top1_err_sum": top1,
+        "ade_sum": (err * valid).sum(),
+        "ade_n": valid.sum(),
+        "fde_sum": (err[:, last] * valid[:, last]).sum(),
+        "fde_n": valid[:, last].sum(),
+    }
 
 
 @torch.no_grad()
-def validate(model: DenseTNT, loader: DataLoader, loss: LossConfig, horizons_s: tuple[float, ...], info: DistInfo
-             ) -> dict[str, float]:
+def validate(
+    model: DenseTNT, loader: DataLoader, loss: LossConfig, horizons_s: tuple[float, ...], info: DistInfo
+) -> dict[str, float]:
     """``val_loss`` (same weighting as training), per-stage ``val_goal_loss@3s``..., ``val_completion_loss``,
     ``val_goal_err_m@3s``... (distance from the top-1 candidate to the true position, teacher-forced prefixes),
     ``val_tf_ade_m``, ``val_tf_fde_m`` (trajectory completed from the true goals)."""
@@ -52,8 +61,10 @@ def validate(model: DenseTNT, loader: DataLoader, loss: LossConfig, horizons_s: 
         return {}
     goal = s["goal_sum"] / s["goal_n"].clamp(min=1)
     comp = s["comp_sum"] / s["comp_n"].clamp(min=1)
-    out = {"val_loss": float(loss.goal_weight * goal.sum() + loss.completion_weight * comp),
-           "val_completion_loss": float(comp)}
+    out = {
+        "val_loss": float(loss.goal_weight * goal.sum() + loss.completion_weight * comp),
+        "val_completion_loss": float(comp),
+    }
     for i, h in enumerate(horizons_s):
         n = float(s["goal_n"][i])
         out[f"val_goal_loss@{h:g}s"] = float(goal[i]) if n else float("nan")

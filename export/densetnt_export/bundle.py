@@ -45,11 +45,21 @@ class ExportResult:
     int8_parity: ParityReport | None = None
 
 
-def export_bundle(model: DenseTNT, config: BundleConfig, out_dir: str | Path, *,
-                  scenes: Sequence[tuple[str, Scene]] = (), quantize: str | None = None,
-                  holdout: Sequence[Scene] = (), opset: int = OPSET, exporter: str = "auto",
-                  tolerances: Tolerances = Tolerances(), overwrite: bool = False, source: dict | None = None,
-                  log: Callable[[str], None] = lambda _: None) -> ExportResult:
+def export_bundle(
+    model: DenseTNT,
+    config: BundleConfig,
+    out_dir: str | Path,
+    *,
+    scenes: Sequence[tuple[str, Scene]] = (),
+    quantize: str | None = None,
+    holdout: Sequence[Scene] = (),
+    opset: int = OPSET,
+    exporter: str = "auto",
+    tolerances: Tolerances = Tolerances(),
+    overwrite: bool = False,
+    source: dict | None = None,
+    log: Callable[[str], None] = lambda _: None,
+) -> ExportResult:
     """Export ``model`` for ``config.agent_type`` into ``out_dir``.
 
     scenes: (name, scene) pairs checked for parity besides the synthetic batches and the built-in probe scenes;
@@ -67,8 +77,9 @@ def export_bundle(model: DenseTNT, config: BundleConfig, out_dir: str | Path, *,
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
-        job = _Job(model, config, list(scenes) + [(s.scenario_id, s) for s in probe_scenes()], opset, tolerances,
-                   source, log)
+        job = _Job(
+            model, config, list(scenes) + [(s.scenario_id, s) for s in probe_scenes()], opset, tolerances, source, log
+        )
         doc, parity, int8_parity = _build(job, tmp, quantize, list(holdout), exporter)
         _install(tmp, out)
     except BaseException:
@@ -93,8 +104,9 @@ class _Job:
     exported: dict[str, ExportedGraph] | None = None
 
     def manifest(self, graphs: dict[str, dict], precision: str, **extra) -> dict:
-        return build_manifest(self.model.config, self.config, self.mid, graphs, precision=precision,
-                              source=self.source, **extra)
+        return build_manifest(
+            self.model.config, self.config, self.mid, graphs, precision=precision, source=self.source, **extra
+        )
 
     def write_graphs(self, folder: Path, protos: dict[str, onnx.ModelProto], precision: str) -> dict[str, dict]:
         """Stamp and write each graph as ``<name>.onnx``; returns the model.json ``graphs`` section."""
@@ -103,8 +115,9 @@ class _Job:
             file, e = f"{name}.onnx", self.exported[name]
             stamped = stamp(proto, identifiers(name, self.config, self.mid, precision))
             atomic_write_bytes(folder / file, stamped.SerializeToString())
-            entries[name] = graph_entry(sigs[name], file, sha256_file(folder / file), self.opset, e.exporter,
-                                        e.fallback_reason)
+            entries[name] = graph_entry(
+                sigs[name], file, sha256_file(folder / file), self.opset, e.exporter, e.fallback_reason
+            )
         return entries
 
     def parity(self, folder: Path, strict: bool) -> ParityReport:
@@ -112,8 +125,18 @@ class _Job:
         check_onnx(sorted(folder.glob("*.onnx")))
         mc = self.model.config
         ort = OrtBackend(read_manifest(folder / MANIFEST))
-        return check_parity(TorchBackend(self.model), ort, graph_signatures(mc), self.config, mc.dt_s,
-                            mc.future_steps, self.scenes, self.tolerances, strict=strict, horizons_s=mc.horizons_s)
+        return check_parity(
+            TorchBackend(self.model),
+            ort,
+            graph_signatures(mc),
+            self.config,
+            mc.dt_s,
+            mc.future_steps,
+            self.scenes,
+            self.tolerances,
+            strict=strict,
+            horizons_s=mc.horizons_s,
+        )
 
 
 def _build(job: _Job, tmp: Path, quantize: str | None, holdout: list[Scene], exporter: str):
@@ -143,8 +166,14 @@ def _build(job: _Job, tmp: Path, quantize: str | None, holdout: list[Scene], exp
         timings["quantize"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - start
     weights = write_weights(job.model, tmp)
-    doc = job.manifest(graphs, quantize or "float32", parity=(int8_parity or parity).to_dict(), quantization=quant,
-                       timings_s=timings, weights=weights)
+    doc = job.manifest(
+        graphs,
+        quantize or "float32",
+        parity=(int8_parity or parity).to_dict(),
+        quantization=quant,
+        timings_s=timings,
+        weights=weights,
+    )
     write_manifest(tmp, doc)
     OrtBackend(read_manifest(tmp / MANIFEST))  # the runtime's own checks, on the final files
     return doc, parity, int8_parity

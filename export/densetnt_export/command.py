@@ -42,8 +42,10 @@ def _recorded_scenes() -> list:
 
 def _holdout(paths: tuple[str, ...], val_dir: str | None, limit: int) -> list:
     if not paths and not (val_dir and Path(val_dir).is_dir()):
-        raise click.UsageError("--quantize int8 measures the metric change on held-back scenes: pass --holdout "
-                               "PATH (the checkpoint's data.val_dir is not set or missing)")
+        raise click.UsageError(
+            "--quantize int8 measures the metric change on held-back scenes: pass --holdout "
+            "PATH (the checkpoint's data.val_dir is not set or missing)"
+        )
     return [s for _, s in _load_scenes(paths or (val_dir,), limit)]
 
 
@@ -51,23 +53,56 @@ def _holdout(paths: tuple[str, ...], val_dir: str | None, limit: int) -> list:
 @click.argument("checkpoint", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Bundle folder to write.")
 @click.option("--quantize", type=click.Choice(["int8"]), help="Also quantise the graphs (dynamic int8).")
-@click.option("--holdout", multiple=True, type=click.Path(exists=True),
-              help="Held-back scene files/folders for the int8 metric change [the checkpoint's data.val_dir].")
-@click.option("--scenes", "parity_scenes", multiple=True, type=click.Path(exists=True),
-              help="Scene files/folders checked for onnxruntime-vs-torch parity besides the built-in ones.")
-@click.option("--max-scenes", default=16, show_default=True, type=click.IntRange(1),
-              help="At most this many scene files from --scenes and from --holdout.")
+@click.option(
+    "--holdout",
+    multiple=True,
+    type=click.Path(exists=True),
+    help="Held-back scene files/folders for the int8 metric change [the checkpoint's data.val_dir].",
+)
+@click.option(
+    "--scenes",
+    "parity_scenes",
+    multiple=True,
+    type=click.Path(exists=True),
+    help="Scene files/folders checked for onnxruntime-vs-torch parity besides the built-in ones.",
+)
+@click.option(
+    "--max-scenes",
+    default=16,
+    show_default=True,
+    type=click.IntRange(1),
+    help="At most this many scene files from --scenes and from --holdout.",
+)
 @click.option("--k", type=click.IntRange(1), help="Modes per target written to the bundle [the checkpoint's, 6].")
 @click.option("--goals-per-stage", type=click.IntRange(1), help="Goals kept by NMS at each stage [6].")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="DecodeConfig override, e.g. nms_radius_m=[2,3,5].")
-@click.option("--exporter", type=click.Choice(["auto", "dynamo", "torchscript"]), default="auto", show_default=True,
-              help="auto: dynamo, falling back to TorchScript when dynamo fails.")
+@click.option(
+    "--set", "sets", multiple=True, metavar="KEY=VALUE", help="DecodeConfig override, e.g. nms_radius_m=[2,3,5]."
+)
+@click.option(
+    "--exporter",
+    type=click.Choice(["auto", "dynamo", "torchscript"]),
+    default="auto",
+    show_default=True,
+    help="auto: dynamo, falling back to TorchScript when dynamo fails.",
+)
 @click.option("--opset", default=18, show_default=True, type=click.IntRange(18, 23), help="ONNX opset.")
 @click.option("--force", is_flag=True, help="Replace an existing bundle at BUNDLE_DIR.")
 @click.option("--threads", type=click.IntRange(1), help="torch CPU threads.")
-def command(checkpoint, out_dir, quantize, holdout, parity_scenes, max_scenes, k, goals_per_stage, sets, exporter,
-            opset, force, threads) -> None:
+def command(
+    checkpoint,
+    out_dir,
+    quantize,
+    holdout,
+    parity_scenes,
+    max_scenes,
+    k,
+    goals_per_stage,
+    sets,
+    exporter,
+    opset,
+    force,
+    threads,
+) -> None:
     """Export CHECKPOINT's encoder, goal scorer and completer to ONNX, check onnxruntime against torch, and write
     the bundle (three graphs + model.json) that `densetnt-rt predict --model` loads."""
     import torch
@@ -89,12 +124,30 @@ def command(checkpoint, out_dir, quantize, holdout, parity_scenes, max_scenes, k
         bundle_cfg = BundleConfig.from_train_config(cfg, extra + list(sets))
         scenes = _recorded_scenes() + _load_scenes(parity_scenes, max_scenes)
         held = _holdout(holdout, cfg.data.val_dir, max_scenes) if quantize else []
-        source = {"checkpoint": str(checkpoint), "sha256": sha256_file(Path(checkpoint)), "epoch": doc.get("epoch"),
-                  "step": doc.get("step"), "metrics": doc.get("metrics", {})}
-        res = export_bundle(model, bundle_cfg, out_dir, scenes=scenes, quantize=quantize, holdout=held, opset=opset,
-                            exporter=exporter, overwrite=force, source=source, log=click.echo)
+        source = {
+            "checkpoint": str(checkpoint),
+            "sha256": sha256_file(Path(checkpoint)),
+            "epoch": doc.get("epoch"),
+            "step": doc.get("step"),
+            "metrics": doc.get("metrics", {}),
+        }
+        res = export_bundle(
+            model,
+            bundle_cfg,
+            out_dir,
+            scenes=scenes,
+            quantize=quantize,
+            holdout=held,
+            opset=opset,
+            exporter=exporter,
+            overwrite=force,
+            source=source,
+            log=click.echo,
+        )
     except (DenseTNTError, ExportError, ParityError, FileExistsError, FileNotFoundError, ValueError) as e:
         raise click.ClickException(str(e)) from None
     m = res.manifest
-    click.echo(f"{m['agent_type']} bundle {m['model_id']} ({m['precision']}) in {time.perf_counter() - start:.1f} s: "
-               f"{res.path}")
+    click.echo(
+        f"{m['agent_type']} bundle {m['model_id']} ({m['precision']}) in {time.perf_counter() - start:.1f} s: "
+        f"{res.path}"
+    )

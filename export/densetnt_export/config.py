@@ -30,19 +30,31 @@ class BundleConfig:
         """The data section of a training config, with its ``decode`` overrides plus ``decode_overrides``
         (``KEY=VALUE`` strings, as ``densetnt eval --set``)."""
         d = config.data
-        return cls(agent_type=d.agent_type, vectoriser=d.vectoriser, goals=d.goals,
-                   decode=_decode(dict(config.decode), decode_overrides))
+        return cls(
+            agent_type=d.agent_type,
+            vectoriser=d.vectoriser,
+            goals=d.goals,
+            decode=_decode(dict(config.decode), decode_overrides),
+        )
 
     @classmethod
     def from_manifest(cls, manifest, decode_overrides: list[str] | None = None) -> BundleConfig:
         """The configs of an exported bundle (a :class:`~densetnt_rt.model.manifest.Manifest`), its decode section
         plus ``decode_overrides``."""
-        return cls(agent_type=manifest.agent_type, vectoriser=manifest.vectoriser, goals=manifest.goals,
-                   decode=_decode(manifest.decode.to_dict(), decode_overrides))
+        return cls(
+            agent_type=manifest.agent_type,
+            vectoriser=manifest.vectoriser,
+            goals=manifest.goals,
+            decode=_decode(manifest.decode.to_dict(), decode_overrides),
+        )
 
     def to_dict(self) -> dict[str, Any]:
-        return {"agent_type": self.agent_type, "vectoriser": self.vectoriser.to_dict(), "goals": self.goals.to_dict(),
-                "decode": self.decode.to_dict()}
+        return {
+            "agent_type": self.agent_type,
+            "vectoriser": self.vectoriser.to_dict(),
+            "goals": self.goals.to_dict(),
+            "decode": self.decode.to_dict(),
+        }
 
 
 def _decode(section: dict[str, Any], overrides: list[str] | None) -> DecodeConfig:

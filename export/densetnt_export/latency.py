@@ -11,8 +11,9 @@ from densetnt_export.recording import GraphCall, run_call
 from densetnt_rt.backend import Backend
 
 
-def call_latency_ms(backends: Mapping[str, Backend], calls: Sequence[GraphCall], repeats: int = 10
-                    ) -> dict[str, dict[str, float]]:
+def call_latency_ms(
+    backends: Mapping[str, Backend], calls: Sequence[GraphCall], repeats: int = 10
+) -> dict[str, dict[str, float]]:
     """``{graph: {backend name: ms}}``: the median over ``repeats`` runs (after one warm-up run) of each
     recorded call, averaged over the calls of that graph."""
     per: dict[str, dict[str, list[float]]] = {}

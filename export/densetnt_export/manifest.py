@@ -36,16 +36,27 @@ def versions() -> dict[str, str]:
 
     import densetnt
 
-    return {"densetnt": densetnt.__version__, "torch": torch.__version__, "onnx": onnx.__version__,
-            "onnxscript": onnxscript.__version__, "onnxruntime": onnxruntime.__version__}
+    return {
+        "densetnt": densetnt.__version__,
+        "torch": torch.__version__,
+        "onnx": onnx.__version__,
+        "onnxscript": onnxscript.__version__,
+        "onnxruntime": onnxruntime.__version__,
+    }
 
 
 def identifiers(graph: str, config: BundleConfig, mid: str, precision: str) -> dict[str, str]:
     """The ``metadata_props`` of one graph: the same identifiers as ``model.json``."""
     import densetnt
 
-    return {"densetnt.schema": BUNDLE_SCHEMA, "densetnt.graph": graph, "densetnt.agent_type": config.agent_type,
-            "densetnt.model_id": mid, "densetnt.version": densetnt.__version__, "densetnt.precision": precision}
+    return {
+        "densetnt.schema": BUNDLE_SCHEMA,
+        "densetnt.graph": graph,
+        "densetnt.agent_type": config.agent_type,
+        "densetnt.model_id": mid,
+        "densetnt.version": densetnt.__version__,
+        "densetnt.precision": precision,
+    }
 
 
 def stamp(proto: onnx.ModelProto, props: dict[str, str]) -> onnx.ModelProto:
@@ -54,20 +65,35 @@ def stamp(proto: onnx.ModelProto, props: dict[str, str]) -> onnx.ModelProto:
     return proto
 
 
-def graph_entry(sig: GraphSignature, file: str, sha256: str, opset: int, exporter: str,
-                fallback_reason: str | None = None) -> dict[str, Any]:
+def graph_entry(
+    sig: GraphSignature, file: str, sha256: str, opset: int, exporter: str, fallback_reason: str | None = None
+) -> dict[str, Any]:
     """``graphs.<name>`` of model.json: file, sha256, opset, exporter and the signature (symbolic dims as names)."""
-    entry: dict[str, Any] = {"file": file, "sha256": sha256, "opset": opset, "exporter": exporter,
-                             "inputs": [t.to_dict() for t in sig.inputs], "outputs": [t.to_dict() for t in sig.outputs]}
+    entry: dict[str, Any] = {
+        "file": file,
+        "sha256": sha256,
+        "opset": opset,
+        "exporter": exporter,
+        "inputs": [t.to_dict() for t in sig.inputs],
+        "outputs": [t.to_dict() for t in sig.outputs],
+    }
     if fallback_reason:
         entry["dynamo_failure"] = fallback_reason
     return entry
 
 
-def build_manifest(model_config: ModelConfig, config: BundleConfig, mid: str, graphs: dict[str, dict[str, Any]],
-                   precision: str = "float32", parity: dict | None = None, quantization: dict | None = None,
-                   source: dict | None = None, timings_s: dict[str, float] | None = None,
-                   weights: dict | None = None) -> dict[str, Any]:
+def build_manifest(
+    model_config: ModelConfig,
+    config: BundleConfig,
+    mid: str,
+    graphs: dict[str, dict[str, Any]],
+    precision: str = "float32",
+    parity: dict | None = None,
+    quantization: dict | None = None,
+    source: dict | None = None,
+    timings_s: dict[str, float] | None = None,
+    weights: dict | None = None,
+) -> dict[str, Any]:
     """The whole ``model.json`` document.
 
     Besides what the runtime reads (schema, agent_type, dt_s, horizons_s, future_steps, vectoriser, goals, decode,
@@ -92,8 +118,13 @@ def build_manifest(model_config: ModelConfig, config: BundleConfig, mid: str, gr
         "graphs": graphs,
         "producer": versions(),
     }
-    for key, value in (("parity", parity), ("quantization", quantization), ("source", source),
-                       ("timings_s", timings_s), ("weights", weights)):
+    for key, value in (
+        ("parity", parity),
+        ("quantization", quantization),
+        ("source", source),
+        ("timings_s", timings_s),
+        ("weights", weights),
+    ):
         if value is not None:
             doc[key] = value
     return doc

@@ -25,8 +25,11 @@ from densetnt_export.signature import GraphSignature
 
 OPSET: Final = 18
 EXPORTERS: Final = ("auto", "dynamo", "torchscript")
-_ONNX_DTYPES: Final = {"float32": onnx.TensorProto.FLOAT, "bool": onnx.TensorProto.BOOL,
-                       "int64": onnx.TensorProto.INT64}
+_ONNX_DTYPES: Final = {
+    "float32": onnx.TensorProto.FLOAT,
+    "bool": onnx.TensorProto.BOOL,
+    "int64": onnx.TensorProto.INT64,
+}
 
 
 class ExportError(RuntimeError):
@@ -81,8 +84,15 @@ def _dynamo(module: nn.Module, sig: GraphSignature, args: tuple[torch.Tensor, ..
     shapes = {t.name: {i: dims[d] for i, d in enumerate(t.shape) if isinstance(d, str)} or None for t in sig.inputs}
     with _quiet():
         program = torch.onnx.export(
-            module, args, dynamo=True, input_names=sig.input_names, output_names=sig.output_names,
-            opset_version=opset, dynamic_shapes=shapes, optimize=True, verbose=False,
+            module,
+            args,
+            dynamo=True,
+            input_names=sig.input_names,
+            output_names=sig.output_names,
+            opset_version=opset,
+            dynamic_shapes=shapes,
+            optimize=True,
+            verbose=False,
         )
     return program.model_proto
 
@@ -92,8 +102,15 @@ def _torchscript(module: nn.Module, sig: GraphSignature, args: tuple[torch.Tenso
     buf = io.BytesIO()
     with _quiet():
         torch.onnx.export(
-            module, args, buf, dynamo=False, input_names=sig.input_names, output_names=sig.output_names,
-            opset_version=opset, dynamic_axes={k: v for k, v in axes.items() if v}, do_constant_folding=True,
+            module,
+            args,
+            buf,
+            dynamo=False,
+            input_names=sig.input_names,
+            output_names=sig.output_names,
+            opset_version=opset,
+            dynamic_axes={k: v for k, v in axes.items() if v},
+            do_constant_folding=True,
         )
     return onnx.load_from_string(buf.getvalue())
 

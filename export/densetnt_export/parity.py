@@ -63,14 +63,23 @@ class ParityReport:
         """Every output beyond tolerance; every scene decoded to the same goals but trajectories further apart
         than the trajectory tolerance; and more scenes decoded to different goals than near-ties in NMS explain
         (:data:`MAX_DIVERGENT_SHARE` of the scenes, at least one)."""
-        bad = [f"{c['case']}: {k} differs by {v:.3g} (> {self.tolerances.for_output(k):g})"
-               for c in self.cases for k, v in c["max_abs_diff"].items() if not v <= self.tolerances.for_output(k)]
-        bad += [f"scene {d['scene']}: decoded trajectories differ by {d['trajectories_m']:.3g} m"
-                for d in self.decoded if d["same_goals"] and not d["trajectories_m"] <= self.tolerances.trajectories_m]
+        bad = [
+            f"{c['case']}: {k} differs by {v:.3g} (> {self.tolerances.for_output(k):g})"
+            for c in self.cases
+            for k, v in c["max_abs_diff"].items()
+            if not v <= self.tolerances.for_output(k)
+        ]
+        bad += [
+            f"scene {d['scene']}: decoded trajectories differ by {d['trajectories_m']:.3g} m"
+            for d in self.decoded
+            if d["same_goals"] and not d["trajectories_m"] <= self.tolerances.trajectories_m
+        ]
         divergent = [d["scene"] for d in self.decoded if not d["same_goals"]]
         if len(divergent) > max(1, int(MAX_DIVERGENT_SHARE * len(self.decoded))):
-            bad.append(f"{len(divergent)} of {len(self.decoded)} scenes decode to different goals on onnxruntime "
-                       f"and torch ({', '.join(divergent[:5])}): more than near-ties explain")
+            bad.append(
+                f"{len(divergent)} of {len(self.decoded)} scenes decode to different goals on onnxruntime "
+                f"and torch ({', '.join(divergent[:5])}): more than near-ties explain"
+            )
         return bad
 
     def to_dict(self) -> dict:
@@ -128,16 +137,34 @@ def synthetic_calls(reference: Backend, sigs: dict[str, GraphSignature], seed: i
     return calls
 
 
-def _predictor(backend: Backend, cfg: BundleConfig, dt_s: float, future_steps: int,
-               horizons_s: tuple[float, ...]) -> Predictor:
-    spec = ModelSpec(agent_type=cfg.agent_type, backend=backend, vectoriser=cfg.vectoriser, goals=cfg.goals,
-                     decode=cfg.decode, dt_s=dt_s, future_steps=future_steps, info={}, horizons_s=horizons_s)
+def _predictor(
+    backend: Backend, cfg: BundleConfig, dt_s: float, future_steps: int, horizons_s: tuple[float, ...]
+) -> Predictor:
+    spec = ModelSpec(
+        agent_type=cfg.agent_type,
+        backend=backend,
+        vectoriser=cfg.vectoriser,
+        goals=cfg.goals,
+        decode=cfg.decode,
+        dt_s=dt_s,
+        future_steps=future_steps,
+        info={},
+        horizons_s=horizons_s,
+    )
     return Predictor({cfg.agent_type: spec})
 
 
-def compare_scene(scene: Scene, name: str, torch_backend: Backend, ort_backend: Backend,
-                  sigs: dict[str, GraphSignature], cfg: BundleConfig, dt_s: float, future_steps: int,
-                  horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> tuple[list[GraphCall], dict[str, float], dict]:
+def compare_scene(
+    scene: Scene,
+    name: str,
+    torch_backend: Backend,
+    ort_backend: Backend,
+    sigs: dict[str, GraphSignature],
+    cfg: BundleConfig,
+    dt_s: float,
+    future_steps: int,
+    horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
+) -> tuple[list[GraphCall], dict[str, float], dict]:
     """Predict ``scene`` on both backends. Returns the torch graph calls, the per-output diffs of replaying them on
     onnxruntime, and the decoded comparison ``{"scene", "targets", "trajectories_m", "same_goals"}``."""
     recorder = RecordingBackend(torch_backend)
@@ -148,24 +175,36 @@ def compare_scene(scene: Scene, name: str, torch_backend: Backend, ort_backend: 
         diffs = _merge(diffs, output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph, call.inputs)))
     traj = max((float(np.abs(a.trajectories - b.trajectories).max()) for a, b in zip(ref, got)), default=0.0)
     # the same goals: the same candidates picked (sub-grid refined goals are weighted means, equal to float noise)
-    same = all(a.goals.shape == b.goals.shape and np.abs(a.goals - b.goals).max(initial=0.0) <= SAME_GOAL_M
-               for a, b in zip(ref, got))
+    same = all(
+        a.goals.shape == b.goals.shape and np.abs(a.goals - b.goals).max(initial=0.0) <= SAME_GOAL_M
+        for a, b in zip(ref, got)
+    )
     return recorder.calls, diffs, {"scene": name, "targets": len(ref), "trajectories_m": traj, "same_goals": same}
 
 
-def check_parity(torch_backend: Backend, ort_backend: Backend, sigs: dict[str, GraphSignature], cfg: BundleConfig,
-                 dt_s: float, future_steps: int, scenes: Sequence[tuple[str, Scene]] = (),
-                 tolerances: Tolerances = Tolerances(), strict: bool = True,
-                 horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> ParityReport:
+def check_parity(
+    torch_backend: Backend,
+    ort_backend: Backend,
+    sigs: dict[str, GraphSignature],
+    cfg: BundleConfig,
+    dt_s: float,
+    future_steps: int,
+    scenes: Sequence[tuple[str, Scene]] = (),
+    tolerances: Tolerances = Tolerances(),
+    strict: bool = True,
+    horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
+) -> ParityReport:
     """Compare the backends on synthetic batches and on ``scenes`` ((name, scene) pairs). With ``strict``,
     raise :class:`ParityError` listing every output beyond tolerance."""
     report = ParityReport(tolerances)
     for case, call in synthetic_calls(torch_backend, sigs):
-        report.add_case(case, "synthetic", output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph,
-                                                                                          call.inputs)))
+        report.add_case(
+            case, "synthetic", output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph, call.inputs))
+        )
     for name, scene in scenes:
-        _, diffs, decoded = compare_scene(scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps,
-                                         horizons_s)
+        _, diffs, decoded = compare_scene(
+            scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps, horizons_s
+        )
         report.add_case(f"scene {name}", "scene", diffs)
         report.decoded.append(decoded)
     if strict and report.failures():

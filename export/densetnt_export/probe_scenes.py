@@ -34,8 +34,10 @@ def straight_road() -> Scene:
         Lane("l0", _line(-100, 0, 200, 0), width_m=3.5, successors=()),
         Lane("l1", _line(-100, 3.5, 200, 3.5), width_m=3.5, left_neighbors=(), right_neighbors=("l0",)),
     )
-    edges = (Polyline("e0", _line(-100, -1.75, 200, -1.75), "road_edge"),
-             Polyline("e1", _line(-100, 5.25, 200, 5.25), "road_edge"))
+    edges = (
+        Polyline("e0", _line(-100, -1.75, 200, -1.75), "road_edge"),
+        Polyline("e1", _line(-100, 5.25, 200, 5.25), "road_edge"),
+    )
     tracks = (
         _track("t", "vehicle", (-12.0, 0.0), (12.0, 0.0)),
         _track("a", "vehicle", (15.0, 3.5), (8.0, 0.0)),
@@ -65,8 +67,9 @@ def crossing() -> Scene:
         _track("c", "cyclist", (1.75, -25.0), (0.0, 5.0), size=(1.8, 0.7)),
         _track("w", "vehicle", (40.0, 1.75), (-6.0, 0.0)),
     )
-    return Scene("probe_crossing", DT_S, CURRENT, tracks, ("v", "p"),
-                 MapData(lanes=lanes, road_lines=lines, crosswalks=(walk,)))
+    return Scene(
+        "probe_crossing", DT_S, CURRENT, tracks, ("v", "p"), MapData(lanes=lanes, road_lines=lines, crosswalks=(walk,))
+    )
 
 
 def probe_scenes() -> list[Scene]:

@@ -16,8 +16,14 @@ from densetnt_rt.predictor import Predictor
 from densetnt_rt.scene import Scene
 
 QUANTIZE_MODES: Final = ("int8",)
-QUANTIZED_OPS: Final = ("MatMulInteger", "DynamicQuantizeLinear", "DynamicQuantizeMatMul", "DequantizeLinear",
-                        "ConvInteger", "QAttention")
+QUANTIZED_OPS: Final = (
+    "MatMulInteger",
+    "DynamicQuantizeLinear",
+    "DynamicQuantizeMatMul",
+    "DequantizeLinear",
+    "ConvInteger",
+    "QAttention",
+)
 
 
 def quantize_graph(src: Path, dst: Path) -> dict:
@@ -40,8 +46,9 @@ def quantize_graph(src: Path, dst: Path) -> dict:
     return {"symbolic_shape_inference": symbolic, "quantized_nodes": {k: ops[k] for k in QUANTIZED_OPS if ops[k]}}
 
 
-def holdout_metrics(predictor: Predictor, scenes: Iterable[Scene], agent_type: str, future_steps: int,
-                    dt_s: float) -> tuple[dict[str, float], int]:
+def holdout_metrics(
+    predictor: Predictor, scenes: Iterable[Scene], agent_type: str, future_steps: int, dt_s: float
+) -> tuple[dict[str, float], int]:
     """Waymo metrics (minADE, minFDE, MR, mAP per horizon and their means) of ``predictor`` on the targets of
     ``agent_type`` with ground truth in ``scenes``, as ``densetnt eval`` computes them; and the target count."""
     from densetnt_rt.evaluation import add_scene
@@ -56,13 +63,22 @@ def metric_change(fp32: dict[str, float], int8: dict[str, float]) -> dict[str, d
     return {k: {"float32": fp32[k], "int8": int8[k], "delta": int8[k] - fp32[k]} for k in sorted(fp32.keys() & int8)}
 
 
-def quantization_record(fp32_bundle: Path, int8_bundle: Path, scenes: list[Scene], agent_type: str,
-                        future_steps: int, dt_s: float, graphs: dict[str, dict]) -> dict:
+def quantization_record(
+    fp32_bundle: Path,
+    int8_bundle: Path,
+    scenes: list[Scene],
+    agent_type: str,
+    future_steps: int,
+    dt_s: float,
+    graphs: dict[str, dict],
+) -> dict:
     """The ``quantization`` section of model.json: method, per-graph info and the held-back metric change."""
     fp32_row, n = holdout_metrics(Predictor.load(fp32_bundle), scenes, agent_type, future_steps, dt_s)
     if n == 0:
-        raise ValueError(f"the {len(scenes)} held-back scenes have no {agent_type} target with ground truth: "
-                         "int8 quantisation needs them to measure its metric change")
+        raise ValueError(
+            f"the {len(scenes)} held-back scenes have no {agent_type} target with ground truth: "
+            "int8 quantisation needs them to measure its metric change"
+        )
     int8_row, _ = holdout_metrics(Predictor.load(int8_bundle), scenes, agent_type, future_steps, dt_s)
     return {
         "mode": "int8",

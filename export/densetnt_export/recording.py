@@ -37,10 +37,13 @@ class RecordingBackend:
     def encode(self, vectors, vector_mask, polyline_mask):
         return self._record("encoder", (vectors, vector_mask, polyline_mask))
 
-    def score_goals(self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes,
-                    prefix_mask):
-        return self._record("goal_scorer", (stage, goals, goal_mask, element_features, polyline_mask,
-                                            target_context, prefixes, prefix_mask))
+    def score_goals(
+        self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask
+    ):
+        return self._record(
+            "goal_scorer",
+            (stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask),
+        )
 
     def complete(self, goal_sets, element_features, polyline_mask, target_context):
         return self._record("completer", (goal_sets, element_features, polyline_mask, target_context))

@@ -64,22 +64,35 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     sigs = {
         "encoder": GraphSignature(
             "encoder",
-            (ts("vectors", "float32", ("B", "P", "V", f)), ts("vector_mask", "bool", ("B", "P", "V")),
-             ts("polyline_mask", "bool", ("B", "P"))),
+            (
+                ts("vectors", "float32", ("B", "P", "V", f)),
+                ts("vector_mask", "bool", ("B", "P", "V")),
+                ts("polyline_mask", "bool", ("B", "P")),
+            ),
             (ts("element_features", "float32", ("B", s, "P", h)), ts("target_context", "float32", ("B", s, h))),
         ),
         "goal_scorer": GraphSignature(
             "goal_scorer",
-            (ts("stage", "int64", (1,)), ts("goals", "float32", ("B", "G", 2)), ts("goal_mask", "bool", ("B", "G")),
-             ts("element_features", "float32", ("B", "P", h)), ts("polyline_mask", "bool", ("B", "P")),
-             ts("target_context", "float32", ("B", h)), ts("prefixes", "float32", ("B", "M", c, 2)),
-             ts("prefix_mask", "bool", ("B", "M", c))),
+            (
+                ts("stage", "int64", (1,)),
+                ts("goals", "float32", ("B", "G", 2)),
+                ts("goal_mask", "bool", ("B", "G")),
+                ts("element_features", "float32", ("B", "P", h)),
+                ts("polyline_mask", "bool", ("B", "P")),
+                ts("target_context", "float32", ("B", h)),
+                ts("prefixes", "float32", ("B", "M", c, 2)),
+                ts("prefix_mask", "bool", ("B", "M", c)),
+            ),
             (ts("log_probs", "float32", ("B", "M", "G")),),
         ),
         "completer": GraphSignature(
             "completer",
-            (ts("goal_sets", "float32", ("B", "Z", s, 2)), ts("element_features", "float32", ("B", s, "P", h)),
-             ts("polyline_mask", "bool", ("B", "P")), ts("target_context", "float32", ("B", s, h))),
+            (
+                ts("goal_sets", "float32", ("B", "Z", s, 2)),
+                ts("element_features", "float32", ("B", s, "P", h)),
+                ts("polyline_mask", "bool", ("B", "P")),
+                ts("target_context", "float32", ("B", s, h)),
+            ),
             (ts("trajectories", "float32", ("B", "Z", t, 2)),),
         ),
     }

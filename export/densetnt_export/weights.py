@@ -25,8 +25,11 @@ def write_weights(model: DenseTNT, folder: Path) -> dict[str, Any]:
     buf = io.BytesIO()
     np.savez(buf, **state)
     atomic_write_bytes(folder / WEIGHTS_FILE, buf.getvalue())
-    return {"file": WEIGHTS_FILE, "sha256": sha256_file(folder / WEIGHTS_FILE),
-            "parameters": int(sum(v.size for v in state.values()))}
+    return {
+        "file": WEIGHTS_FILE,
+        "sha256": sha256_file(folder / WEIGHTS_FILE),
+        "parameters": int(sum(v.size for v in state.values())),
+    }
 
 
 def model_from_bundle(folder: str | Path) -> DenseTNT:

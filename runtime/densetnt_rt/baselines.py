@@ -16,8 +16,15 @@ FAN_MODES = ((1.0, 0.0), (0.6, 0.0), (1.25, 0.0), (1.0, 0.12), (1.0, -0.12), (0.
 FAN_PRIOR = (0.4, 0.15, 0.1, 0.12, 0.12, 0.11)
 
 
-def rollout(xy: np.ndarray, heading_rad: float, speed_mps: float, yaw_rate: np.ndarray, speed_scale: np.ndarray,
-            steps: int, dt_s: float) -> np.ndarray:
+def rollout(
+    xy: np.ndarray,
+    heading_rad: float,
+    speed_mps: float,
+    yaw_rate: np.ndarray,
+    speed_scale: np.ndarray,
+    steps: int,
+    dt_s: float,
+) -> np.ndarray:
     """(K, T, 2) positions of K constant speed/yaw-rate motions from ``xy`` ((2,)), steps 1..T."""
     t = np.arange(1, steps + 1) * dt_s
     yaw = heading_rad + yaw_rate[:, None] * t[None]  # (K, T)
@@ -58,9 +65,17 @@ class BaselinePredictor:
                 yaw = np.array([m[1] for m in FAN_MODES])
                 prior = np.array(FAN_PRIOR)
             traj = rollout(xy, heading, speed, yaw, scale, self.steps, scene.dt_s)
-            out.append(TargetPrediction(
-                track_id=tid, agent_type=scene.track(tid).type, model=self.kind, probabilities=prior / prior.sum(),
-                trajectories=traj, goals=traj[:, [min(29, self.steps - 1), min(49, self.steps - 1), -1]],
-                candidates=np.zeros((0, 2)), heatmap=np.zeros(0), fallback=False,
-            ))
+            out.append(
+                TargetPrediction(
+                    track_id=tid,
+                    agent_type=scene.track(tid).type,
+                    model=self.kind,
+                    probabilities=prior / prior.sum(),
+                    trajectories=traj,
+                    goals=traj[:, [min(29, self.steps - 1), min(49, self.steps - 1), -1]],
+                    candidates=np.zeros((0, 2)),
+                    heatmap=np.zeros(0),
+                    fallback=False,
+                )
+            )
         return out

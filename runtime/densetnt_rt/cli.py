@@ -61,15 +61,30 @@ def summary(scenes: tuple[str, ...]) -> None:
 @main.command()
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(exists=True))
 @click.option("--model", "model", type=click.Path(exists=True), help="A bundle or pack (default: the installed pack).")
-@click.option("-o", "--out", "out", required=True, type=click.Path(dir_okay=False, allow_dash=True),
-              help="Output .jsonl file; - writes the JSON lines to stdout.")
+@click.option(
+    "-o",
+    "--out",
+    "out",
+    required=True,
+    type=click.Path(dir_okay=False, allow_dash=True),
+    help="Output .jsonl file; - writes the JSON lines to stdout.",
+)
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), help="Write a PNG per target here.")
 @click.option("--threads", default=2, show_default=True, type=click.IntRange(1, 256), help="onnxruntime threads.")
 @click.option("--k", "k", type=click.IntRange(1, 64), help="Modes per target (default: the model's K).")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64),
-              help="Worker processes, each with its own sessions of --threads threads.")
-@click.option("--provider", default="cpu", show_default=True,
-              help="onnxruntime execution provider: cpu, cuda, tensorrt, openvino, coreml, dml or a full name.")
+@click.option(
+    "--workers",
+    default=1,
+    show_default=True,
+    type=click.IntRange(1, 64),
+    help="Worker processes, each with its own sessions of --threads threads.",
+)
+@click.option(
+    "--provider",
+    default="cpu",
+    show_default=True,
+    help="onnxruntime execution provider: cpu, cuda, tensorrt, openvino, coreml, dml or a full name.",
+)
 def predict(scenes, model, out, plot_dir, threads, k, workers, provider) -> None:
     """Predict K trajectories for every target of SCENES (files or folders)."""
     from densetnt_rt.predict_command import run_predict
@@ -78,8 +93,16 @@ def predict(scenes, model, out, plot_dir, threads, k, workers, provider) -> None
     if not files:
         raise click.ClickException(f"{NO_INPUTS} {', '.join(scenes)}")
     try:
-        failed = run_predict(files, model, None if out == "-" else Path(out), Path(plot_dir) if plot_dir else None,
-                             threads, k, workers, provider)
+        failed = run_predict(
+            files,
+            model,
+            None if out == "-" else Path(out),
+            Path(plot_dir) if plot_dir else None,
+            threads,
+            k,
+            workers,
+            provider,
+        )
     except DenseTNTError as e:
         raise click.ClickException(str(e)) from None
     if failed:
@@ -106,8 +129,13 @@ def models(model) -> None:
 
 @main.command()
 @click.argument("predictions", type=click.Path(exists=True, dir_okay=False))
-@click.option("--format", "fmt", required=True, type=click.Choice(["waymo", "av2"]),
-              help="waymo: MotionChallengeSubmission (binary protobuf); av2: the Argoverse 2 parquet.")
+@click.option(
+    "--format",
+    "fmt",
+    required=True,
+    type=click.Choice(["waymo", "av2"]),
+    help="waymo: MotionChallengeSubmission (binary protobuf); av2: the Argoverse 2 parquet.",
+)
 @click.option("-o", "--out", "out", required=True, type=click.Path(dir_okay=False), help="The submission file.")
 @click.option("--account-name", default="", help="Waymo: the e-mail registered at waymo.com/open.")
 @click.option("--method-name", default="densetnt", show_default=True, help="Waymo: unique method name.")
@@ -115,10 +143,23 @@ def models(model) -> None:
 @click.option("--affiliation", default="", help="Waymo: affiliation.")
 @click.option("--description", default="", help="Waymo: a brief description of the method.")
 @click.option("--method-link", default="", help="Waymo: link to a paper or page.")
-@click.option("--num-model-parameters", default="",
-              help="Waymo: e.g. 650K (default: the parameters of the bundles named in the predictions).")
-def submission(predictions, fmt, out, account_name, method_name, authors, affiliation, description, method_link,
-               num_model_parameters) -> None:
+@click.option(
+    "--num-model-parameters",
+    default="",
+    help="Waymo: e.g. 650K (default: the parameters of the bundles named in the predictions).",
+)
+def submission(
+    predictions,
+    fmt,
+    out,
+    account_name,
+    method_name,
+    authors,
+    affiliation,
+    description,
+    method_link,
+    num_model_parameters,
+) -> None:
     """Write a challenge submission from a PREDICTIONS.jsonl of densetnt-rt predict."""
     from densetnt_rt.submission import WaymoMetadata, read_predictions, waymo_submission, write_av2_parquet
     from densetnt_rt.submission.waymo import parameter_count_text
@@ -131,9 +172,15 @@ def submission(predictions, fmt, out, account_name, method_name, authors, affili
             return
         counts = {info.get("model_id"): info.get("parameters") for s in scenarios for info in s.models.values()}
         total = sum(int(c) for c in counts.values() if c)
-        meta = WaymoMetadata(account_name, method_name, tuple(a.strip() for a in authors.split(",") if a.strip()),
-                             affiliation, description, method_link,
-                             num_model_parameters or (parameter_count_text(total) if total else ""))
+        meta = WaymoMetadata(
+            account_name,
+            method_name,
+            tuple(a.strip() for a in authors.split(",") if a.strip()),
+            affiliation,
+            description,
+            method_link,
+            num_model_parameters or (parameter_count_text(total) if total else ""),
+        )
         data = waymo_submission(scenarios, meta, predictions)
     except DenseTNTError as e:
         raise click.ClickException(str(e)) from None
@@ -141,5 +188,7 @@ def submission(predictions, fmt, out, account_name, method_name, authors, affili
 
     with atomic_open(out, "wb") as f:
         f.write(data)
-    click.echo(f"wrote {len(scenarios)} scenarios, {sum(len(s.track_ids) for s in scenarios)} objects "
-               f"({len(data)} bytes) to {out}")
+    click.echo(
+        f"wrote {len(scenarios)} scenarios, {sum(len(s.track_ids) for s in scenarios)} objects "
+        f"({len(data)} bytes) to {out}"
+    )

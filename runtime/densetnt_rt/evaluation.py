@@ -56,8 +56,9 @@ def ground_truth(scene: Scene, tid: str, steps: int):
     return pad[:, :2], valid, pad[:, HEADING], np.hypot(pad[:, VX], pad[:, VY])
 
 
-def add_scene(acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_type: str, steps: int,
-              dt_s: float) -> int:
+def add_scene(
+    acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_type: str, steps: int, dt_s: float
+) -> int:
     """Predict the scene's targets of ``agent_type`` and add their metrics; returns how many were added."""
     tids = scored_targets(scene, agent_type)
     if not tids:
@@ -69,15 +70,25 @@ def add_scene(acc: MetricAccumulator, predictor: Predictor, scene: Scene, agent_
         cur = scene.track(pred.track_id).states[now]
         cur_speed = float(np.hypot(cur[VX], cur[VY]))
         traj = pred.trajectories[:, :steps]
-        result = evaluate_waymo_sample(traj, pred.probabilities, gt, valid, heading, cur_speed,
-                                       thresholds=thresholds, dt_s=dt_s, stride=ade_stride(dt_s))
+        result = evaluate_waymo_sample(
+            traj,
+            pred.probabilities,
+            gt,
+            valid,
+            heading,
+            cur_speed,
+            thresholds=thresholds,
+            dt_s=dt_s,
+            stride=ade_stride(dt_s),
+        )
         kind = classify_trajectory(cur[:2], float(cur[HEADING]), cur_speed, gt, valid, heading, speed)
         acc.add_waymo(agent_type, result, pred.probabilities, kind)
     return len(tids)
 
 
-def evaluate_predictor(predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None,
-                       overall: str = "types") -> tuple[dict[str, dict[str, float]], dict[str, int]]:
+def evaluate_predictor(
+    predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None, overall: str = "types"
+) -> tuple[dict[str, dict[str, float]], dict[str, int]]:
     """Metrics per agent type plus ``"all"`` (``overall="types"``: the mean over types; ``"samples"``: pooled
     over targets) and the number of targets per type. ``predictor``: a :class:`Predictor` (each type scored over
     the horizon of the model it is routed to) or anything with ``predict(scene)`` given ``steps`` (e.g. a

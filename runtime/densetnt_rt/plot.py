@@ -46,16 +46,32 @@ def plot_target(scene: Scene, pred: TargetPrediction, path: Path, view_m: float 
             ax.scatter(h[-1, 0], h[-1, 1], s=10, color="tab:blue", alpha=0.6, zorder=2)
     heat = np.sqrt(pred.heatmap / max(pred.heatmap.max(), 1e-12))  # sqrt: the tails of the distribution show
     shown = heat > 0.03
-    ax.scatter(pred.candidates[shown, 0], pred.candidates[shown, 1], c=heat[shown], cmap="Reds", vmin=0, vmax=1,
-               s=9, marker="s", linewidths=0, zorder=3)
+    ax.scatter(
+        pred.candidates[shown, 0],
+        pred.candidates[shown, 1],
+        c=heat[shown],
+        cmap="Reds",
+        vmin=0,
+        vmax=1,
+        s=9,
+        marker="s",
+        linewidths=0,
+        zorder=3,
+    )
     hist = track.states[: c + 1][track.valid[: c + 1]]
     ax.plot(hist[:, 0], hist[:, 1], color="k", lw=2.0, zorder=5)
     if scene.has_future:
         fut = track.states[c + 1 :][track.valid[c + 1 :]]
         ax.plot(fut[:, 0], fut[:, 1], color="tab:green", lw=2.2, zorder=6, label="ground truth")
     for k, (prob, traj, goals) in enumerate(zip(pred.probabilities, pred.trajectories, pred.goals)):
-        ax.plot(np.r_[now[0], traj[:, 0]], np.r_[now[1], traj[:, 1]], color="darkorange", lw=1.6, zorder=7,
-                label="prediction" if k == 0 else None)
+        ax.plot(
+            np.r_[now[0], traj[:, 0]],
+            np.r_[now[1], traj[:, 1]],
+            color="darkorange",
+            lw=1.6,
+            zorder=7,
+            label="prediction" if k == 0 else None,
+        )
         ax.scatter(goals[:, 0], goals[:, 1], s=[14, 20, 34], color="darkorange", edgecolor="k", lw=0.5, zorder=8)
         ax.annotate(f"{prob:.2f}", goals[2], xytext=(4, 4), textcoords="offset points", fontsize=8, zorder=9)
     parts = [now[None], pred.trajectories.reshape(-1, 2)]
@@ -67,8 +83,11 @@ def plot_target(scene: Scene, pred: TargetPrediction, path: Path, view_m: float 
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_aspect("equal")
-    ax.set_title(f"{scene.scenario_id}  track {pred.track_id} ({pred.agent_type})"
-                 + ("  [fallback goals]" if pred.fallback else ""), fontsize=9)
+    ax.set_title(
+        f"{scene.scenario_id}  track {pred.track_id} ({pred.agent_type})"
+        + ("  [fallback goals]" if pred.fallback else ""),
+        fontsize=9,
+    )
     ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

@@ -21,8 +21,16 @@ from densetnt_rt.progress import Progress
 _WORKER: dict = {}
 
 
-def run_predict(files: list[Path], model: str | None, out: Path | None, plot_dir: Path | None, threads: int,
-                k: int | None, workers: int = 1, provider: str = "cpu") -> int:
+def run_predict(
+    files: list[Path],
+    model: str | None,
+    out: Path | None,
+    plot_dir: Path | None,
+    threads: int,
+    k: int | None,
+    workers: int = 1,
+    provider: str = "cpu",
+) -> int:
     """Predict every scene of every input (scene file, Waymo TFRecord, Argoverse 2 folder); a bad input is
     reported and skipped whole. Returns the number of failed inputs. ``out`` None writes the JSON lines to stdout
     (and the summary to stderr)."""
@@ -45,8 +53,11 @@ def run_predict(files: list[Path], model: str | None, out: Path | None, plot_dir
     click.echo(
         f"predicted {targets} targets in {scenes} scenes in {elapsed:.2f} s ({targets / max(elapsed, 1e-9):.1f} "
         f"targets/s, {workers} worker{'s' * (workers > 1)}); {failed} inputs failed"
-        + (f"; {off_rate} scenes with a mean step within {DT_TOLERANCE:.0%} of the model's (predicted at it)"
-           if off_rate else "")
+        + (
+            f"; {off_rate} scenes with a mean step within {DT_TOLERANCE:.0%} of the model's (predicted at it)"
+            if off_rate
+            else ""
+        )
         + (f"; predictions in {out}" if out is not None else "")
         + (f", pictures in {plot_dir}" if plot_dir else ""),
         err=out is None,
@@ -76,7 +87,9 @@ def _results(files, model, plot_dir, threads, k, workers, provider) -> Iterator[
     from densetnt_rt.predictor import Predictor
 
     Predictor.load(model, threads=1, k=k, provider=provider)
-    with multiprocessing.get_context("spawn").Pool(workers, _init_worker, (model, plot_dir, threads, k, provider)) as pool:
+    with multiprocessing.get_context("spawn").Pool(
+        workers, _init_worker, (model, plot_dir, threads, k, provider)
+    ) as pool:
         yield from pool.imap(_predict_file, files, chunksize=1)
 
 
@@ -84,8 +97,9 @@ def _init_worker(model, plot_dir, threads, k, provider="cpu") -> None:
     from densetnt_rt.predictor import Predictor
 
     predictor = Predictor.load(model, threads=threads, k=k, provider=provider)
-    _WORKER.update(predictor=predictor, plot_dir=plot_dir,
-                   info={t: _model_info(s.info) for t, s in predictor.models.items()})
+    _WORKER.update(
+        predictor=predictor, plot_dir=plot_dir, info={t: _model_info(s.info) for t, s in predictor.models.items()}
+    )
 
 
 def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool]], str | None]:
@@ -112,8 +126,13 @@ def _model_info(raw: Mapping) -> dict:
     """Provenance of one bundle for every predictions line: what model, which weights, which software."""
     from densetnt_rt import __version__
 
-    return {"agent_type": raw.get("agent_type"), "model_id": raw.get("model_id"), "schema": raw.get("schema"),
-            "weights_sha256": (raw.get("weights") or {}).get("sha256"),
-            "parameters": (raw.get("weights") or {}).get("parameters"),
-            "exported_by": (raw.get("producer") or {}).get("densetnt"), "runtime": __version__,
-            "horizons_s": raw.get("horizons_s")}
+    return {
+        "agent_type": raw.get("agent_type"),
+        "model_id": raw.get("model_id"),
+        "schema": raw.get("schema"),
+        "weights_sha256": (raw.get("weights") or {}).get("sha256"),
+        "parameters": (raw.get("weights") or {}).get("parameters"),
+        "exported_by": (raw.get("producer") or {}).get("densetnt"),
+        "runtime": __version__,
+        "horizons_s": raw.get("horizons_s"),
+    }

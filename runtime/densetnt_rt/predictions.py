@@ -36,8 +36,13 @@ def prediction_record(scenario_id: str, preds: list[TargetPrediction], model_inf
                     for prob, traj in zip(p.probabilities, p.trajectories)
                 ],
                 "goals": [
-                    {"probability": round(float(prob), 6),
-                     **{label: xy.round(3).tolist() for label, xy in zip(labels.get(p.model, goal_labels((3, 5, 8))), g)}}
+                    {
+                        "probability": round(float(prob), 6),
+                        **{
+                            label: xy.round(3).tolist()
+                            for label, xy in zip(labels.get(p.model, goal_labels((3, 5, 8))), g)
+                        },
+                    }
                     for prob, g in zip(p.probabilities, p.goals)
                 ],
             }

@@ -41,8 +41,17 @@ class ModelSpec:
     @classmethod
     def from_manifest(cls, m: Manifest, backend: Backend) -> ModelSpec:
         """The spec of bundle manifest ``m`` running on ``backend``."""
-        return cls(agent_type=m.agent_type, backend=backend, vectoriser=m.vectoriser, goals=m.goals, decode=m.decode,
-                   dt_s=m.dt_s, future_steps=m.future_steps, info=m.raw, horizons_s=m.horizons_s)
+        return cls(
+            agent_type=m.agent_type,
+            backend=backend,
+            vectoriser=m.vectoriser,
+            goals=m.goals,
+            decode=m.decode,
+            dt_s=m.dt_s,
+            future_steps=m.future_steps,
+            info=m.raw,
+            horizons_s=m.horizons_s,
+        )
 
 
 @dataclass(frozen=True)
@@ -71,8 +80,9 @@ class Predictor:
         self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
-    def load(cls, path: str | Path | None = None, threads: int = 2, k: int | None = None,
-             provider: str = "cpu") -> Predictor:
+    def load(
+        cls, path: str | Path | None = None, threads: int = 2, k: int | None = None, provider: str = "cpu"
+    ) -> Predictor:
         """Load a bundle or a pack (default: the pack shipped with the runtime), checking every manifest.
         ``provider``: the onnxruntime execution provider (``cpu``, ``cuda``, ... or a full provider name)."""
         from densetnt_rt.model.ort_backend import OrtBackend
@@ -156,6 +166,8 @@ def _check_time_layout(scene: Scene, spec: ModelSpec, name: str) -> None:
     model's is predicted as if it were the model's; a farther one is refused."""
     if abs(scene.dt_s - spec.dt_s) > DT_TOLERANCE * spec.dt_s:
         raise InputError(
-            name, "dt_s", f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s "
-            f"(+-{DT_TOLERANCE:.0%}); resample the scene to the model's rate"
+            name,
+            "dt_s",
+            f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s "
+            f"(+-{DT_TOLERANCE:.0%}); resample the scene to the model's rate",
         )

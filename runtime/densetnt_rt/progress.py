@@ -16,8 +16,9 @@ class Progress(Generic[T]):
     """``for x in Progress(items, "converting"): ...``; ``.note`` sets a suffix (e.g. a loss); ``silent``
     shows nothing (the other ranks of a distributed run)."""
 
-    def __init__(self, items: Iterable[T], label: str, total: int | None = None, unit: str = "it",
-                 silent: bool = False) -> None:
+    def __init__(
+        self, items: Iterable[T], label: str, total: int | None = None, unit: str = "it", silent: bool = False
+    ) -> None:
         self.items = items
         self.label = label
         self.total = total if total is not None else (len(items) if isinstance(items, Sized) else None)

@@ -23,8 +23,10 @@ def accuracy(monkeypatch):
 
 
 def test_bar_needs_every_horizon(accuracy) -> None:
-    rows = {accuracy.PACK: {"minFDE@3s": 0.5, "MR@3s": 0.1, "minFDE@6s": 3.0, "MR@6s": 0.2},
-            accuracy.FAN: {"minFDE@3s": 1.0, "MR@3s": 0.3, "minFDE@6s": 4.0, "MR@6s": 0.2}}
+    rows = {
+        accuracy.PACK: {"minFDE@3s": 0.5, "MR@3s": 0.1, "minFDE@6s": 3.0, "MR@6s": 0.2},
+        accuracy.FAN: {"minFDE@3s": 1.0, "MR@3s": 0.3, "minFDE@6s": 4.0, "MR@6s": 0.2},
+    }
     bar = accuracy.bar_check(rows, (3, 6))
     assert bar["minFDE_ratio"] == pytest.approx({"3s": 0.5, "6s": 0.75})
     assert bar["ratio_bar"] is True  # 0.75 itself passes
@@ -39,8 +41,12 @@ def test_av2_targets_need_a_full_future_and_a_scored_type(accuracy) -> None:
         states[: valid_until + 1, 5] = 1.0
         return Track(id=tid, type=kind, length_m=4.0, width_m=2.0, states=states)
 
-    tracks = (track("full", "vehicle", 109), track("short", "vehicle", 108), track("ped", "pedestrian", 109),
-              track("static", "other", 109))
+    tracks = (
+        track("full", "vehicle", 109),
+        track("short", "vehicle", 108),
+        track("ped", "pedestrian", 109),
+        track("static", "other", 109),
+    )
     scene = Scene(scenario_id="hand", dt_s=0.1, current_index=49, tracks=tracks, targets=("full",))
     assert accuracy.av2_targets(scene) == ("full", "ped")
 

@@ -37,8 +37,10 @@ def real_scene(kind: str) -> Scene | None:
 
 
 def hand_scenes() -> list[tuple[str, Scene]]:
-    return [("straight", straight_road_scene()),
-            ("straight_rotated", straight_road_scene(heading_rad=2.3, offset=(4000.0, -1500.0)))]
+    return [
+        ("straight", straight_road_scene()),
+        ("straight_rotated", straight_road_scene(heading_rad=2.3, offset=(4000.0, -1500.0))),
+    ]
 
 
 @pytest.fixture(scope="session")

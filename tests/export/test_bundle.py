@@ -37,8 +37,9 @@ def test_model_json_records_configs_signatures_hashes_and_parity(bundle, model):
     enc = doc["graphs"]["encoder"]
     assert enc["opset"] >= 18 and enc["exporter"] == "dynamo"
     assert [i["shape"] for i in enc["inputs"]] == [["B", "P", "V", 30], ["B", "P", "V"], ["B", "P"]]
-    assert doc["graphs"]["goal_scorer"]["outputs"] == [{"name": "log_probs", "dtype": "float32",
-                                                         "shape": ["B", "M", "G"]}]
+    assert doc["graphs"]["goal_scorer"]["outputs"] == [
+        {"name": "log_probs", "dtype": "float32", "shape": ["B", "M", "G"]}
+    ]
     assert doc["graphs"]["completer"]["outputs"][0]["shape"] == ["B", "Z", 80, 2]
     for name in GRAPHS:
         assert doc["graphs"][name]["sha256"] == sha256_file(bundle / f"{name}.onnx")
@@ -77,15 +78,22 @@ def test_a_bundle_is_never_overwritten_silently_and_no_temporary_folder_is_left(
         export_bundle(tiny_model(), BundleConfig(), out)
     assert list(tmp_path.iterdir()) == [out] and list(out.iterdir()) == []
     assert [p.name for p in exported.path.parent.iterdir()] == [exported.path.name]
-    assert sorted(p.name for p in exported.path.iterdir()) == sorted([f"{g}.onnx" for g in GRAPHS] + ["model.json", "weights.npz"])
+    assert sorted(p.name for p in exported.path.iterdir()) == sorted(
+        [f"{g}.onnx" for g in GRAPHS] + ["model.json", "weights.npz"]
+    )
 
 
 def _reuse_graphs(bundle, monkeypatch):
     """The already exported graphs stand in for the (slow, separately tested) exporter."""
     import densetnt_export.bundle as b
 
-    monkeypatch.setattr(b, "export_graph", lambda module, sig, opset, exporter: ExportedGraph(
-        sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0))
+    monkeypatch.setattr(
+        b,
+        "export_graph",
+        lambda module, sig, opset, exporter: ExportedGraph(
+            sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0
+        ),
+    )
     monkeypatch.setattr(b, "probe_scenes", lambda: [])
 
 

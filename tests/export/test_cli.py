@@ -54,13 +54,20 @@ def test_int8_export_from_a_checkpoint_records_the_holdout_metric_change(checkpo
         pytest.skip(f"recorded Waymo scene not found at {WAYMO_FILE}")
     path, model = checkpoint
     assert model_id(model) == json.loads((bundle / "model.json").read_text())["model_id"]
-    monkeypatch.setattr(b, "export_graph", lambda module, sig, opset, exporter: ExportedGraph(
-        sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0))
+    monkeypatch.setattr(
+        b,
+        "export_graph",
+        lambda module, sig, opset, exporter: ExportedGraph(
+            sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0
+        ),
+    )
     held = tmp_path / "held"
     assert convert_file("waymo", WAYMO_FILE, held, ".json.gz").error is None
     out = tmp_path / "vehicle"
-    res = CliRunner().invoke(main, ["export", str(path), "-o", str(out), "--quantize", "int8", "--holdout", str(held),
-                                    "--goals-per-stage", "4"])
+    res = CliRunner().invoke(
+        main,
+        ["export", str(path), "-o", str(out), "--quantize", "int8", "--holdout", str(held), "--goals-per-stage", "4"],
+    )
     assert res.exit_code == 0, res.output
     assert "exported encoder with the dynamo exporter" in res.output and "int8 minFDE" in res.output
     doc = json.loads((out / "model.json").read_text())
@@ -78,8 +85,13 @@ def test_int8_export_from_a_checkpoint_records_the_holdout_metric_change(checkpo
     assert doc["parity"]["max_abs_diff"]["trajectories"] > 1e-6  # the shipped int8 graphs differ from torch: recorded
     props = {p.key: p.value for p in onnx.load(str(out / "encoder.onnx")).metadata_props}
     assert props["densetnt.precision"] == "int8"
-    assert sorted(p.name for p in out.iterdir()) == ["completer.onnx", "encoder.onnx", "goal_scorer.onnx",
-                                                     "model.json", "weights.npz"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "completer.onnx",
+        "encoder.onnx",
+        "goal_scorer.onnx",
+        "model.json",
+        "weights.npz",
+    ]
     scene = load_scene(next(held.iterdir()))
     for p in Predictor.load(out).predict(scene):
         assert p.trajectories.shape == (4, 80, 2) and np.isfinite(p.trajectories).all()

@@ -122,7 +122,7 @@ def test_torch_and_onnxruntime_decode_to_the_same_trajectories(variant, model, o
         prep = prepare_scene(obs, vcfg)
         ids = list(obs.targets)
         vb, gb = vectorise_targets(prep, ids), sample_goals(prep, ids, gcfg)
-        speed = np.linalg.norm(prep.hist[[prep.agent_ids.index(t) for t in ids], -1, VX:VX + 2], axis=1)
+        speed = np.linalg.norm(prep.hist[[prep.agent_ids.index(t) for t in ids], -1, VX : VX + 2], axis=1)
         ref = decode(TorchBackend(model), vb, gb, speed, dcfg)
         got = decode(ort, vb, gb, speed, dcfg)
         assert ref.trajectories.shape == (len(ids), 6, 80, 2), name
@@ -159,10 +159,12 @@ def test_a_nan_output_is_a_failure_and_is_not_hidden_by_the_maximum():
 def test_decodes_to_different_goals_fail_beyond_what_near_ties_explain():
     report = ParityReport(Tolerances())
     for k in range(20):  # 20 scenes: up to 2 may pick different goals (near-ties), a third fails the check
-        report.decoded.append({"scene": f"s{k}", "targets": 1, "trajectories_m": 5.0 if k < 3 else 1e-5,
-                               "same_goals": k >= 3})
-    assert report.failures() == ["3 of 20 scenes decode to different goals on onnxruntime and torch (s0, s1, s2): "
-                                 "more than near-ties explain"]
+        report.decoded.append(
+            {"scene": f"s{k}", "targets": 1, "trajectories_m": 5.0 if k < 3 else 1e-5, "same_goals": k >= 3}
+        )
+    assert report.failures() == [
+        "3 of 20 scenes decode to different goals on onnxruntime and torch (s0, s1, s2): more than near-ties explain"
+    ]
     report.decoded[0]["same_goals"] = True
     report.decoded[0]["trajectories_m"] = 1e-5
     assert report.failures() == []

@@ -24,7 +24,9 @@ def _scenes(tmp_path):
 
 def test_predict_writes_one_line_per_scenario(bundle, tmp_path):
     out = tmp_path / "p.jsonl"
-    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out), "--k", "4"])
+    res = CliRunner().invoke(
+        main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out), "--k", "4"]
+    )
     assert res.exit_code == 0, res.output
     lines = [json.loads(l) for l in out.read_text().splitlines()]
     assert [l["scenario_id"] for l in lines] == ["a", "b"]
@@ -70,8 +72,9 @@ def test_future_states_never_change_a_prediction_and_output_is_deterministic(bun
 def test_other_time_layouts_are_refused_with_a_clear_line(bundle, tmp_path):
     scene = replace(straight_road_scene(), dt_s=0.2)
     save_scene(scene, tmp_path / "slow.json")
-    res = CliRunner().invoke(main, ["predict", str(tmp_path / "slow.json"), "--model", str(bundle), "-o",
-                                    str(tmp_path / "p.jsonl")])
+    res = CliRunner().invoke(
+        main, ["predict", str(tmp_path / "slow.json"), "--model", str(bundle), "-o", str(tmp_path / "p.jsonl")]
+    )
     assert res.exit_code == 1
     assert "slow.json: dt_s: 0.2 s between states but the vehicle model expects 0.1 s" in res.output
 
@@ -93,8 +96,7 @@ def test_recorded_timestamp_jitter_is_predicted_at_the_models_rate_and_said(bund
 
 
 def test_dash_writes_json_lines_to_stdout_with_provenance(bundle, tmp_path):
-    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle),
-                                                    "-o", "-"])
+    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", "-"])
     assert res.exit_code == 0, res.stderr
     lines = [json.loads(l) for l in res.stdout.splitlines()]
     assert [l["scenario_id"] for l in lines] == ["a", "b"]  # stdout holds only the JSON lines
@@ -102,7 +104,9 @@ def test_dash_writes_json_lines_to_stdout_with_provenance(bundle, tmp_path):
     doc = json.loads((bundle / "model.json").read_text())
     info = lines[0]["model"]["vehicle"]
     assert info["model_id"] == doc["model_id"] and info["weights_sha256"] == doc["weights"]["sha256"]
-    assert info["exported_by"] == doc["producer"]["densetnt"] and info["runtime"] and info["horizons_s"] == [3.0, 5.0, 8.0]
+    assert (
+        info["exported_by"] == doc["producer"]["densetnt"] and info["runtime"] and info["horizons_s"] == [3.0, 5.0, 8.0]
+    )
     assert set(lines[0]["predictions"][0]["goals"][0]) == {"probability", "3s", "5s", "8s"}
 
 
@@ -120,8 +124,9 @@ def test_worker_processes_write_the_same_lines_in_input_order(bundle, tmp_path):
     outs = []
     for workers in ("1", "2"):
         out = tmp_path / f"p{workers}.jsonl"
-        res = CliRunner().invoke(main, ["predict", str(d), "--model", str(bundle), "-o", str(out),
-                                        "--workers", workers, "--threads", "1"])
+        res = CliRunner().invoke(
+            main, ["predict", str(d), "--model", str(bundle), "-o", str(out), "--workers", workers, "--threads", "1"]
+        )
         assert res.exit_code == 1 and "c_broken.json" in res.output, res.output
         assert f"{workers} worker" in res.output
         outs.append(out.read_text())
@@ -130,11 +135,23 @@ def test_worker_processes_write_the_same_lines_in_input_order(bundle, tmp_path):
 
 def test_an_unavailable_execution_provider_is_one_line_and_writes_no_output(bundle, tmp_path):
     out = tmp_path / "p.jsonl"
-    res = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out),
-                                    "--provider", "tensorrt"])
+    res = CliRunner().invoke(
+        main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out), "--provider", "tensorrt"]
+    )
     assert res.exit_code == 1
     assert "execution provider 'tensorrt' is not available in this onnxruntime build (available: cpu" in res.output
     assert not out.exists()
-    ok = CliRunner().invoke(main, ["predict", str(_scenes(tmp_path)), "--model", str(bundle), "-o", str(out),
-                                   "--provider", "CPUExecutionProvider"])
+    ok = CliRunner().invoke(
+        main,
+        [
+            "predict",
+            str(_scenes(tmp_path)),
+            "--model",
+            str(bundle),
+            "-o",
+            str(out),
+            "--provider",
+            "CPUExecutionProvider",
+        ],
+    )
     assert ok.exit_code == 0, ok.output

@@ -61,7 +61,7 @@ def test_top_k_modes_sorts_and_normalises() -> None:
     p, w = top_k_modes(pred, probs, k=6)
     assert p[0, :, 0, 0].tolist() == [1.0, 3.0, 5.0, 7.0, 6.0, 4.0]
     np.testing.assert_allclose(w[0], np.array([8.0, 7.0, 6.0, 5.0, 4.0, 3.0]) / 33.0)
-    with pytest.raises(ValueError, match=re.escape('probs must be non-negative')):
+    with pytest.raises(ValueError, match=re.escape("probs must be non-negative")):
         top_k_modes(pred, -probs)
 
 

@@ -69,7 +69,7 @@ def test_waymo_min_is_per_metric_over_modes() -> None:
 def test_stride_uses_the_2hz_steps() -> None:
     assert measured_steps(29, 5).tolist() == [4, 9, 14, 19, 24, 29]
     assert measured_steps(3).tolist() == [0, 1, 2, 3]
-    with pytest.raises(ValueError, match=re.escape('stride 5 does not divide horizon_step + 1 = 29')):
+    with pytest.raises(ValueError, match=re.escape("stride 5 does not divide horizon_step + 1 = 29")):
         measured_steps(28, 5)
     gt = straight_gt(30)
     pred = (gt + np.stack([np.zeros(30), np.arange(30.0)], axis=-1))[None]

@@ -98,7 +98,7 @@ def test_invalid_boxes_and_last_step() -> None:
     assert has_overlap(drive_x(), TARGET, ahead)
     assert has_overlap(drive_x(), TARGET, ahead, last_step=16)
     assert not has_overlap(drive_x(), TARGET, ahead, last_step=15)
-    with pytest.raises(ValueError, match=re.escape('others has 29 steps, the trajectory 30')):
+    with pytest.raises(ValueError, match=re.escape("others has 29 steps, the trajectory 30")):
         has_overlap(drive_x(), TARGET, parked((0.0, 0.0), 0.0, n_steps=T - 1))
 
 

@@ -17,9 +17,7 @@ def path_to(end_xy: tuple[float, float], end_heading: float, speed: float = 10.0
     frac = np.arange(1, T + 1)[:, None] / T
     gt = frac * np.asarray(end_xy, dtype=float)
     heading = start_heading + frac[:, 0] * (end_heading - start_heading)
-    return classify_trajectory(
-        np.zeros(2), start_heading, speed, gt, np.ones(T, bool), heading, np.full(T, speed)
-    )
+    return classify_trajectory(np.zeros(2), start_heading, speed, gt, np.ones(T, bool), heading, np.full(T, speed))
 
 
 @pytest.mark.parametrize(

@@ -42,7 +42,7 @@ def test_ties_put_false_positives_first() -> None:
 def test_ap_edge_cases() -> None:
     assert average_precision(np.zeros(0), np.zeros(0, bool), 3) == 0.0
     assert average_precision(np.array([0.9, 0.1]), np.array([False, False]), 2) == 0.0
-    with pytest.raises(ValueError, match=re.escape('num_positives must be positive, got 0')):
+    with pytest.raises(ValueError, match=re.escape("num_positives must be positive, got 0")):
         average_precision(np.array([0.9]), np.array([True]), 0)
 
 

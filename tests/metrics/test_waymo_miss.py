@@ -117,15 +117,19 @@ def test_batch_counted_mask() -> None:
     valid2 = valid.copy()
     valid2[29] = False
     matches, counted = batch_mode_matches(
-        np.stack([pred, pred]), np.stack([gt, gt]), np.stack([valid, valid2]), np.stack([heading, heading]),
-        np.array([FAST, FAST]), AT_3S,
+        np.stack([pred, pred]),
+        np.stack([gt, gt]),
+        np.stack([valid, valid2]),
+        np.stack([heading, heading]),
+        np.array([FAST, FAST]),
+        AT_3S,
     )
     assert counted.tolist() == [True, False]
     assert matches.tolist() == [[True, False], [False, False]]
 
 
 def test_bad_inputs() -> None:
-    with pytest.raises(ValueError, match=re.escape('MissThreshold values must be positive')):
+    with pytest.raises(ValueError, match=re.escape("MissThreshold values must be positive")):
         MissThreshold(3.0, -1.0, 2.0)
     pred, gt, valid, heading = case([(0.0, 0.0)])
     with pytest.raises(ValueError, match="outside"):

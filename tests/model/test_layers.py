@@ -37,7 +37,11 @@ def test_masked_attention_broadcasts_mask_over_heads(fold_mask):
 
 def test_folding_the_mask_into_the_keys_changes_no_result():
     g = torch.Generator().manual_seed(1)
-    q, k, v = torch.randn(3, 2, 40, 16, generator=g), torch.randn(3, 2, 300, 16, generator=g), torch.randn(3, 2, 300, 16, generator=g)
+    q, k, v = (
+        torch.randn(3, 2, 40, 16, generator=g),
+        torch.randn(3, 2, 300, 16, generator=g),
+        torch.randn(3, 2, 300, 16, generator=g),
+    )
     mask = torch.rand(3, 300, generator=g) > 0.3
     mask[2] = False  # a row of queries with no real key
     a = masked_attention(q, k, v, mask[:, None, :])

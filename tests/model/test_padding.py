@@ -59,8 +59,9 @@ def test_rows_of_a_batch_are_independent():
 
 def _score(model, stage, goals, gmask, e, pmask, c, prefixes, prefix_mask):
     with torch.no_grad():
-        return model.score_goals(torch.tensor([stage]), goals, gmask, e[:, stage], pmask, c[:, stage], prefixes,
-                                 prefix_mask)
+        return model.score_goals(
+            torch.tensor([stage]), goals, gmask, e[:, stage], pmask, c[:, stage], prefixes, prefix_mask
+        )
 
 
 def test_score_goals_ignores_padded_goals_prefixes_slots_and_polylines():

@@ -22,8 +22,9 @@ def test_encode_score_complete_shapes():
         assert elements.shape == (3, 3, 7, 24) and context.shape == (3, 3, 24)
         assert torch.equal(context, elements[:, :, 0])
         goals, gmask, prefixes, prefix_mask = goal_inputs(b=3, g_count=11, m=4)
-        lp = model.score_goals(torch.tensor([2]), goals, gmask, elements[:, 2], pmask, context[:, 2], prefixes,
-                               prefix_mask)
+        lp = model.score_goals(
+            torch.tensor([2]), goals, gmask, elements[:, 2], pmask, context[:, 2], prefixes, prefix_mask
+        )
         assert lp.shape == (3, 4, 11)
         probs = lp.exp() * gmask[:, None]
         assert torch.allclose(probs.sum(-1), torch.ones(3, 4), atol=1e-5)
@@ -65,8 +66,16 @@ def test_torch_backend_speaks_numpy():
     goals, gmask, prefixes, prefix_mask = (t.numpy() for t in goal_inputs())
     elements, context = backend.encode(vectors, vmask, pmask)
     assert elements.dtype == np.float32 and elements.shape == (2, 3, 6, 16)
-    lp = backend.score_goals(np.array([1], dtype=np.int64), goals, gmask, elements[:, 1], pmask, context[:, 1],
-                             prefixes.astype(np.float32), prefix_mask)
+    lp = backend.score_goals(
+        np.array([1], dtype=np.int64),
+        goals,
+        gmask,
+        elements[:, 1],
+        pmask,
+        context[:, 1],
+        prefixes.astype(np.float32),
+        prefix_mask,
+    )
     traj = backend.complete(np.zeros((2, 4, 3, 2), np.float32), elements, pmask, context)
     assert lp.dtype == np.float32 and lp.shape == (2, 3, 12) and traj.shape == (2, 4, 80, 2)
     with torch.no_grad():
@@ -74,12 +83,15 @@ def test_torch_backend_speaks_numpy():
     np.testing.assert_array_equal(elements, ref)
 
 
-@pytest.mark.parametrize("bad, message", [
-    ({"horizons_s": (3.0, 5.0)}, "horizons_s needs 3 values, got 2"),
-    ({"horizons_s": (3.0, 9.0, 8.0)}, "horizons_s must increase"),
-    ({"future_steps": 60}, "horizon 8.0 s is past future_steps"),
-    ({"hidden_size": 30, "subgraph_heads": 4}, "subgraph_heads=4 must divide hidden_size=30"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"horizons_s": (3.0, 5.0)}, "horizons_s needs 3 values, got 2"),
+        ({"horizons_s": (3.0, 9.0, 8.0)}, "horizons_s must increase"),
+        ({"future_steps": 60}, "horizon 8.0 s is past future_steps"),
+        ({"hidden_size": 30, "subgraph_heads": 4}, "subgraph_heads=4 must divide hidden_size=30"),
+    ],
+)
 def test_model_config_rejects_inconsistent_sizes(bad, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
         ModelConfig(**bad)

@@ -294,7 +294,9 @@ PARQUET_CASES = {  # id: (edit, field, reason); rows 0..48 are track 138902 at t
     ),
     "step-range": (_edit_row("timestep", 3, 110), "timestep", TRACK.format(3, 110) + ": 110 is outside 0..109"),
     "observed-flag": (
-        _edit_row("observed", 10, False), "observed", TRACK.format(10, 10) + ": is not observed but timestep 49 is"
+        _edit_row("observed", 10, False),
+        "observed",
+        TRACK.format(10, 10) + ": is not observed but timestep 49 is",
     ),
     "type-changes": (
         _edit_row("object_type", 20, "bus"),
@@ -317,7 +319,9 @@ PARQUET_CASES = {  # id: (edit, field, reason); rows 0..48 are track 138902 at t
         "expected an integer column, got double",
     ),
     "focal-not-current": (
-        _drop_row("138951", 49), "focal_track_id", "track '138951' has no row at the current timestep 49"
+        _drop_row("138951", 49),
+        "focal_track_id",
+        "track '138951' has no row at the current timestep 49",
     ),
 }
 

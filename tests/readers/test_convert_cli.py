@@ -22,8 +22,18 @@ def test_converts_every_real_waymo_file(shared_data, tmp_path):
 
 
 def test_converts_every_real_av2_folder_with_two_workers(shared_data, tmp_path):
-    args = ["convert", "--from", "av2", str(shared_data / "av2"), str(shared_data / "av2_sensor"), "-o", str(tmp_path),
-            "--workers", "2", "--no-gzip"]
+    args = [
+        "convert",
+        "--from",
+        "av2",
+        str(shared_data / "av2"),
+        str(shared_data / "av2_sensor"),
+        "-o",
+        str(tmp_path),
+        "--workers",
+        "2",
+        "--no-gzip",
+    ]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     scenes = [load_scene(p) for p in sorted(tmp_path.glob("*.json"))]

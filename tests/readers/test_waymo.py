@@ -26,8 +26,15 @@ FILE_W0 = "eb4b91b10ca94ff2_w0.tfrecord"
 FILE_W1 = "eb4b91b10ca94ff2_w1.tfrecord"
 # Per-kind map feature counts as stored in the protos.
 FEATURES_637 = {"lane": 199, "road_line": 59, "road_edge": 28, "stop_sign": 8, "crosswalk": 4, "speed_bump": 3}
-FEATURES_EB4B = {"lane": 107, "road_line": 53, "road_edge": 33, "driveway": 9, "crosswalk": 5, "speed_bump": 1,
-                 "stop_sign": 1}
+FEATURES_EB4B = {
+    "lane": 107,
+    "road_line": 53,
+    "road_edge": 33,
+    "driveway": 9,
+    "crosswalk": 5,
+    "speed_bump": 1,
+    "stop_sign": 1,
+}
 
 
 MAP_FIELDS = ("lanes", "road_lines", "road_edges", "crosswalks", "driveways", "stop_signs")
@@ -180,15 +187,24 @@ def test_proto_counts(waymo_dir: Path, name: str, expected: dict[str, int]) -> N
 def test_scene_637f(waymo_dir: Path) -> None:
     scene, dropped = _one(waymo_dir / FILE_637)
     assert (scene.scenario_id, scene.source, scene.dt_s, scene.current_index, scene.num_steps) == (
-        "637f20cafde22ff8", "waymo", 0.1, 10, 91)
+        "637f20cafde22ff8",
+        "waymo",
+        0.1,
+        10,
+        91,
+    )
     assert len(scene.tracks) == 83 and scene.sdc == "2406"
     assert collections.Counter(t.type for t in scene.tracks) == {"vehicle": 70, "pedestrian": 10, "cyclist": 3}
     assert scene.targets == ("2320", "1676", "1675")
     assert [scene.track(t).type for t in scene.targets] == ["pedestrian", "vehicle", "vehicle"]
     assert sum(int(t.valid.sum()) for t in scene.tracks) == 4596
     car = scene.track("1676")
-    np.testing.assert_allclose(car.states[10], [-7828.3359375, -6726.958984375, 0.014262214303016663,
-                                                14.6826171875, 0.46875, 1.0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        car.states[10],
+        [-7828.3359375, -6726.958984375, 0.014262214303016663, 14.6826171875, 0.46875, 1.0],
+        rtol=0,
+        atol=1e-9,
+    )
     assert (car.length_m, car.width_m) == pytest.approx((5.471769571304321, 2.284053683280945))
     invalid = ~np.concatenate([t.valid for t in scene.tracks])
     assert not np.concatenate([t.states for t in scene.tracks])[invalid].any()  # invalid rows are all zeros
@@ -197,7 +213,8 @@ def test_scene_637f(waymo_dir: Path) -> None:
     assert counts == (198, 58, 28, 4, 0, 8)
     assert (dropped.speed_bumps, dropped.lanes_under_2_points, dropped.road_lines_under_2_points) == (3, 1, 1)
     assert dropped.describe() == (
-        "3 speed_bumps, 1 lanes_under_2_points, 1 road_lines_under_2_points, 1 dangling_lane_references")
+        "3 speed_bumps, 1 lanes_under_2_points, 1 road_lines_under_2_points, 1 dangling_lane_references"
+    )
     lane = next(lane for lane in m.lanes if lane.id == "154")
     assert (lane.predecessors, lane.successors, lane.right_neighbors) == ((), ("158",), ("169", "159"))
     assert lane.speed_limit_mps == pytest.approx(15 * 0.44704)
@@ -206,9 +223,20 @@ def test_scene_637f(waymo_dir: Path) -> None:
     assert {p.type for p in m.road_edges} == {"road_edge_boundary", "road_edge_median"}
     assert m.stop_signs[0].id == "594" and m.stop_signs[0].lanes == ("213", "212", "211", "210")
     states = [(s.lane, s.state) for s in scene.signals]
-    assert states == [("431", "unknown"), ("432", "unknown"), ("443", "stop"), ("445", "stop"), ("446", "unknown"),
-                      ("447", "unknown"), ("448", "stop"), ("449", "stop"), ("450", "unknown"), ("455", "arrow_stop"),
-                      ("456", "arrow_stop"), ("457", "unknown")]
+    assert states == [
+        ("431", "unknown"),
+        ("432", "unknown"),
+        ("443", "stop"),
+        ("445", "stop"),
+        ("446", "unknown"),
+        ("447", "unknown"),
+        ("448", "stop"),
+        ("449", "stop"),
+        ("450", "unknown"),
+        ("455", "arrow_stop"),
+        ("456", "arrow_stop"),
+        ("457", "unknown"),
+    ]
     np.testing.assert_allclose(scene.signals[2].stop_point, [-7798.494561494621, -6686.846577864206])
 
 
@@ -235,8 +263,10 @@ def test_round_trip_and_validation(waymo_dir: Path, tmp_path: Path, name: str) -
     doc = scene_to_dict(scene)
     scene_from_dict(doc)  # passes the scene format's validation
     lanes = {lane.id for lane in scene.map.lanes}
-    assert all(set(lane.predecessors + lane.successors + lane.left_neighbors + lane.right_neighbors) <= lanes
-               for lane in scene.map.lanes)
+    assert all(
+        set(lane.predecessors + lane.successors + lane.left_neighbors + lane.right_neighbors) <= lanes
+        for lane in scene.map.lanes
+    )
     path = tmp_path / "scene.json.gz"
     save_scene(scene, path)
     assert scene_to_dict(load_scene(path)) == doc
@@ -250,8 +280,9 @@ def test_signal_names_are_scene_states() -> None:
 
 
 def _state(track, valid: bool, x: float = 0.0, length: float = 4.0, width: float = 2.0) -> None:
-    track.states.add(center_x=x, center_y=-x, heading=0.5, velocity_x=1.5, velocity_y=-0.5, length=length,
-                     width=width, valid=valid)
+    track.states.add(
+        center_x=x, center_y=-x, heading=0.5, velocity_x=1.5, velocity_y=-0.5, length=length, width=width, valid=valid
+    )
 
 
 def _points(msg, *xy: tuple[float, float]) -> None:
@@ -322,7 +353,12 @@ def test_hand_built_scenario(tmp_path: Path) -> None:
     assert sorted(lanes) == ["100", "102"]
     bike = lanes["100"]
     assert (bike.type, bike.predecessors, bike.successors, bike.left_neighbors, bike.right_neighbors) == (
-        "bike", (), ("102",), (), ("102",))
+        "bike",
+        (),
+        ("102",),
+        (),
+        ("102",),
+    )
     assert bike.speed_limit_mps == pytest.approx(4.4704) and lanes["102"].type == "vehicle"
     assert not bike.is_intersection and bike.width_m is None
     np.testing.assert_array_equal(bike.centerline, [[0, 0], [1, 0], [2, 0]])
@@ -335,9 +371,16 @@ def test_hand_built_scenario(tmp_path: Path) -> None:
     (signal,) = scene.signals
     assert (signal.lane, signal.state) == ("100", "flashing_caution")
     np.testing.assert_array_equal(signal.stop_point, [3.0, 4.0])
-    assert dropped == Dropped(speed_bumps=1, lanes_under_2_points=1, road_edges_under_2_points=1,
-                              driveways_under_3_points=1, stop_signs_without_position=1, empty_map_features=1,
-                              dangling_lane_references=4, tracks_with_default_size=1)
+    assert dropped == Dropped(
+        speed_bumps=1,
+        lanes_under_2_points=1,
+        road_edges_under_2_points=1,
+        driveways_under_3_points=1,
+        stop_signs_without_position=1,
+        empty_map_features=1,
+        dangling_lane_references=4,
+        tracks_with_default_size=1,
+    )
     scene_from_dict(scene_to_dict(scene))
 
 
@@ -432,8 +475,10 @@ def test_decode_records_odd_layouts() -> None:
     np.testing.assert_array_equal(decode_records(records, MapPoint, ("x", "y")), expected)
     state = ObjectState(center_x=1.0, valid=True, length=2.5).SerializeToString()
     odd_bool = ObjectState(center_x=1.0).SerializeToString() + b"\x58\x02"  # a bool varint of 2 is true
-    np.testing.assert_array_equal(decode_records([state, odd_bool], ObjectState, ("center_x", "valid", "length")),
-                                  [[1.0, 1.0, 2.5], [1.0, 1.0, 0.0]])
+    np.testing.assert_array_equal(
+        decode_records([state, odd_bool], ObjectState, ("center_x", "valid", "length")),
+        [[1.0, 1.0, 2.5], [1.0, 1.0, 0.0]],
+    )
     with pytest.raises(BadRecord) as info:
         decode_records(records[:2] + [b"\x09\x00", b"\xff"], MapPoint, ("x",))
     assert info.value.index == 2

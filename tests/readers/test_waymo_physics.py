@@ -12,7 +12,9 @@ from densetnt_rt.scene.model import HEADING, VALID, VX, VY, X, Y
 
 
 def _scenes(shared_data):
-    files = sorted((shared_data / "waymo").glob("*.tfrecord*")) + sorted((shared_data / "waymo_gd").glob("*.tfrecord*"))[:6]
+    files = (
+        sorted((shared_data / "waymo").glob("*.tfrecord*")) + sorted((shared_data / "waymo_gd").glob("*.tfrecord*"))[:6]
+    )
     if not files:
         pytest.skip("no Waymo files in the shared data")
     return [s for f in files for s in waymo.read_file(f)]

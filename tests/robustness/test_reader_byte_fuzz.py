@@ -19,8 +19,12 @@ from tests.conftest import SHARED_DATA
 
 WAYMO_FILE = SHARED_DATA / "waymo" / "637f20cafde22ff8.tfrecord"
 AV2_DIR = SHARED_DATA / "av2" / "0a1e6f0a-1817-4a98-b02e-db8c9327d151"
-FUZZ = settings(max_examples=40, deadline=None, derandomize=True,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=40,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 
 
 def _small_waymo_record() -> bytes:
@@ -118,8 +122,9 @@ def test_truncated_file(waymo_record, tmp_path, keep):
 
 
 @FUZZ
-@given(edits=EDITS, cut=st.one_of(st.none(), st.floats(0.0, 1.0)), insert=st.binary(max_size=12),
-       where=st.floats(0.0, 1.0))
+@given(
+    edits=EDITS, cut=st.one_of(st.none(), st.floats(0.0, 1.0)), insert=st.binary(max_size=12), where=st.floats(0.0, 1.0)
+)
 def test_corrupt_payload_with_valid_crcs(waymo_record, tmp_path, edits, cut, insert, where):
     """The framing is intact, so the bytes reach the protobuf decoder and the scene converter."""
     from densetnt_rt.readers.waymo.tfrecord import write_records
@@ -198,8 +203,12 @@ def test_corrupt_parquet_bytes(av2_bytes, tmp_path, edits, keep):
 
 
 @FUZZ
-@given(edits=st.lists(st.tuples(st.integers(0, 2**31), st.sampled_from([1, 2, 4, 8, 16, 32, 64, 128])),
-                      min_size=1, max_size=6), keep=st.one_of(st.none(), st.floats(0.0, 1.0)))
+@given(
+    edits=st.lists(
+        st.tuples(st.integers(0, 2**31), st.sampled_from([1, 2, 4, 8, 16, 32, 64, 128])), min_size=1, max_size=6
+    ),
+    keep=st.one_of(st.none(), st.floats(0.0, 1.0)),
+)
 def test_corrupt_map_json_bytes(av2_bytes, tmp_path, edits, keep):
     parquet, archive = av2_bytes
     _read_av2(_av2_folder(tmp_path, parquet, _cut(_mutate(archive, edits), keep)))

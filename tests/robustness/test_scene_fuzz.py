@@ -19,9 +19,18 @@ from tests.scenes import straight_road_scene
 
 BASE = scene_to_dict(straight_road_scene())
 JUNK = st.one_of(
-    st.none(), st.booleans(), st.integers(-10**12, 10**12), st.floats(allow_nan=True, allow_infinity=True),
-    st.text(max_size=5), st.just([]), st.just({}), st.just([[1.0, 2.0]]), st.just([[0.0] * 6]),
-    st.just(1e7), st.just(-1e7), st.lists(st.floats(-1e3, 1e3), max_size=7),
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**12), 10**12),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.just([]),
+    st.just({}),
+    st.just([[1.0, 2.0]]),
+    st.just([[0.0] * 6]),
+    st.just(1e7),
+    st.just(-1e7),
+    st.lists(st.floats(-1e3, 1e3), max_size=7),
 )
 
 

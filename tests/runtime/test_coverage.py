@@ -31,7 +31,9 @@ def test_no_candidates_covers_nothing() -> None:
 
 
 def test_bad_shapes_are_refused() -> None:
-    with pytest.raises(ValueError, match=re.escape('candidates: expected a 2-d with last axis 2 array, got shape (3, 3)')):
+    with pytest.raises(
+        ValueError, match=re.escape("candidates: expected a 2-d with last axis 2 array, got shape (3, 3)")
+    ):
         goal_coverage(np.zeros((3, 3)), np.zeros((1, 2)))
 
 

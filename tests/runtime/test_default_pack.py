@@ -44,8 +44,9 @@ def test_the_committed_pack_predicts_the_example_scenes():
 
 def test_the_committed_pack_predicts_what_was_stored_when_it_was_installed():
     stored = json.loads(SNAPSHOT.read_text())
-    assert stored["models"] == {m.agent_type: m.raw["model_id"] for m in find_manifests(default_pack())}, \
+    assert stored["models"] == {m.agent_type: m.raw["model_id"] for m in find_manifests(default_pack())}, (
         "a new pack was installed without scripts/pack_snapshot.py"
+    )
     predictor = Predictor.load()
     for name, targets in stored["scenes"].items():
         preds = predictor.predict(load_scene(EXAMPLES / name), name)

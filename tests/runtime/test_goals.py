@@ -119,8 +119,11 @@ def test_no_lane_falls_back_to_the_constant_velocity_path():
     assert batch.fallback.tolist() == [True]
     g = batch.row(0)
     # heading +y at 1 m/s: the 8 s path is the segment (0,0)-(0,8); every candidate within 15 m of it
-    d = np.where(g[:, 1] < 0, np.linalg.norm(g, axis=1),
-                 np.where(g[:, 1] > 8, np.linalg.norm(g - [0, 8], axis=1), np.abs(g[:, 0])))
+    d = np.where(
+        g[:, 1] < 0,
+        np.linalg.norm(g, axis=1),
+        np.where(g[:, 1] > 8, np.linalg.norm(g - [0, 8], axis=1), np.abs(g[:, 0])),
+    )
     assert d.max() <= 15.0 and len(g) > 600
     lane_scene = straight_road_scene()
     assert _goals(lane_scene)[0].fallback.tolist() == [False]

@@ -13,8 +13,9 @@ from densetnt_rt.pipeline import nms_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, top_k_sets
 
 
-def reference_nms(lp: list[float], pts: list[tuple[float, float]], real: list[bool], n: int, radius: float,
-                  score: str) -> tuple[list[int], list[float]]:
+def reference_nms(
+    lp: list[float], pts: list[tuple[float, float]], real: list[bool], n: int, radius: float, score: str
+) -> tuple[list[int], list[float]]:
     """Take the most probable free candidate, score it (the probability of the free candidates within ``radius``,
     itself included, or its own), mark those suppressed; when none is free, take the best unselected real one
     (scored by its own probability); -inf once no real candidate is left."""
@@ -58,8 +59,9 @@ def test_nms_matches_the_greedy_definition(score, seed):
     radius = np.array([1.0, 2.5, 6.0, 1.0])  # row 2: everything suppressed after a few picks (fallback)
     idx, out = nms_goals(lp, pts, mask, n, radius, score)
     for row in range(r):
-        want_idx, want_score = reference_nms(list(lp[row]), [tuple(p) for p in pts[row]], list(mask[row]), n,
-                                             float(radius[row]), score)
+        want_idx, want_score = reference_nms(
+            list(lp[row]), [tuple(p) for p in pts[row]], list(mask[row]), n, float(radius[row]), score
+        )
         real_picks = [k for k, s in enumerate(want_score) if s > -math.inf]
         assert [int(idx[row, k]) for k in real_picks] == [want_idx[k] for k in real_picks]
         np.testing.assert_allclose(out[row], want_score, rtol=1e-6, atol=1e-6)

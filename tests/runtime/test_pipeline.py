@@ -130,8 +130,16 @@ def test_decode_ranking_is_the_product_of_stage_scores():
         # recompute each kept set's joint probability from the fake backend's stage distributions
         total = 0.0
         for stage, goal in enumerate(out.goal_sets[0, kk]):
-            lp = backend.score_goals(np.array([stage]), gb.points, gb.mask, None, None, None,
-                                     np.zeros((1, 1, 2, 2), np.float32), np.zeros((1, 1, 2), bool))[0, 0]
+            lp = backend.score_goals(
+                np.array([stage]),
+                gb.points,
+                gb.mask,
+                None,
+                None,
+                None,
+                np.zeros((1, 1, 2, 2), np.float32),
+                np.zeros((1, 1, 2), bool),
+            )[0, 0]
             total += lp[int(np.flatnonzero((pts == goal).all(1))[0])]
         assert out.log_scores[0, kk] == pytest.approx(total, rel=1e-5)
 

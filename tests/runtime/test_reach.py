@@ -24,7 +24,7 @@ def test_reach_radius_grows_with_speed_and_time():
 def test_reach_radius_lets_a_standing_target_accelerate():
     # 2 m/s^2 from standstill covers 9 m in 3 s: without the term a stopped car could not get past 5 m
     np.testing.assert_allclose(reach_radius_m(5.0, 1.0, np.array([[0.0, 10.0]]), 3.0, 2.0), [[14.0, 44.0]])
-    with pytest.raises(ConfigError, match=re.escape('reach_accel_mps2 must be >= 0')):
+    with pytest.raises(ConfigError, match=re.escape("reach_accel_mps2 must be >= 0")):
         DecodeConfig(reach_accel_mps2=-1.0)
 
 

@@ -32,21 +32,37 @@ def _submission_class():
 
     opt, rep = _F.LABEL_OPTIONAL, _F.LABEL_REPEATED
     message("Trajectory", ("center_x", 2, _F.TYPE_FLOAT, rep, None), ("center_y", 3, _F.TYPE_FLOAT, rep, None))
-    message("ScoredTrajectory", ("trajectory", 1, _F.TYPE_MESSAGE, opt, "Trajectory"),
-            ("confidence", 2, _F.TYPE_FLOAT, opt, None))
-    message("SingleObjectPrediction", ("object_id", 1, _F.TYPE_INT32, opt, None),
-            ("trajectories", 2, _F.TYPE_MESSAGE, rep, "ScoredTrajectory"))
+    message(
+        "ScoredTrajectory",
+        ("trajectory", 1, _F.TYPE_MESSAGE, opt, "Trajectory"),
+        ("confidence", 2, _F.TYPE_FLOAT, opt, None),
+    )
+    message(
+        "SingleObjectPrediction",
+        ("object_id", 1, _F.TYPE_INT32, opt, None),
+        ("trajectories", 2, _F.TYPE_MESSAGE, rep, "ScoredTrajectory"),
+    )
     message("PredictionSet", ("predictions", 1, _F.TYPE_MESSAGE, rep, "SingleObjectPrediction"))
-    message("ChallengeScenarioPredictions", ("scenario_id", 1, _F.TYPE_STRING, opt, None),
-            ("single_predictions", 2, _F.TYPE_MESSAGE, opt, "PredictionSet"))
-    message("MotionChallengeSubmission", ("scenario_predictions", 1, _F.TYPE_MESSAGE, rep, "ChallengeScenarioPredictions"),
-            ("submission_type", 2, _F.TYPE_INT32, opt, None), ("account_name", 3, _F.TYPE_STRING, opt, None),
-            ("unique_method_name", 4, _F.TYPE_STRING, opt, None), ("authors", 5, _F.TYPE_STRING, rep, None),
-            ("affiliation", 6, _F.TYPE_STRING, opt, None), ("description", 7, _F.TYPE_STRING, opt, None),
-            ("method_link", 8, _F.TYPE_STRING, opt, None), ("uses_lidar_data", 9, _F.TYPE_BOOL, opt, None),
-            ("uses_camera_data", 10, _F.TYPE_BOOL, opt, None),
-            ("uses_public_model_pretraining", 11, _F.TYPE_BOOL, opt, None),
-            ("num_model_parameters", 12, _F.TYPE_STRING, opt, None))
+    message(
+        "ChallengeScenarioPredictions",
+        ("scenario_id", 1, _F.TYPE_STRING, opt, None),
+        ("single_predictions", 2, _F.TYPE_MESSAGE, opt, "PredictionSet"),
+    )
+    message(
+        "MotionChallengeSubmission",
+        ("scenario_predictions", 1, _F.TYPE_MESSAGE, rep, "ChallengeScenarioPredictions"),
+        ("submission_type", 2, _F.TYPE_INT32, opt, None),
+        ("account_name", 3, _F.TYPE_STRING, opt, None),
+        ("unique_method_name", 4, _F.TYPE_STRING, opt, None),
+        ("authors", 5, _F.TYPE_STRING, rep, None),
+        ("affiliation", 6, _F.TYPE_STRING, opt, None),
+        ("description", 7, _F.TYPE_STRING, opt, None),
+        ("method_link", 8, _F.TYPE_STRING, opt, None),
+        ("uses_lidar_data", 9, _F.TYPE_BOOL, opt, None),
+        ("uses_camera_data", 10, _F.TYPE_BOOL, opt, None),
+        ("uses_public_model_pretraining", 11, _F.TYPE_BOOL, opt, None),
+        ("num_model_parameters", 12, _F.TYPE_STRING, opt, None),
+    )
     pool = descriptor_pool.DescriptorPool()
     pool.Add(fp)
     return message_factory.GetMessageClass(pool.FindMessageTypeByName("t.MotionChallengeSubmission"))
@@ -59,10 +75,21 @@ def _line(sid: str, targets: dict[str, int], k: int = 6, steps: int = 80, seed: 
         traj = rng.normal(0, 30, (k, steps, 2)).round(3)
         prob = rng.dirichlet(np.ones(k)).round(6)
         truth[tid] = (prob, traj)
-        preds.append({"track_id": tid, "agent_type": "vehicle", "model": "vehicle", "fallback_goals": False,
-                      "modes": [{"probability": float(p), "trajectory": t.tolist()} for p, t in zip(prob, traj)]})
-    doc = {"format": "densetnt.predictions/1", "scenario_id": sid,
-           "model": {"vehicle": {"model_id": "m1", "parameters": 218659}}, "predictions": preds}
+        preds.append(
+            {
+                "track_id": tid,
+                "agent_type": "vehicle",
+                "model": "vehicle",
+                "fallback_goals": False,
+                "modes": [{"probability": float(p), "trajectory": t.tolist()} for p, t in zip(prob, traj)],
+            }
+        )
+    doc = {
+        "format": "densetnt.predictions/1",
+        "scenario_id": sid,
+        "model": {"vehicle": {"model_id": "m1", "parameters": 218659}},
+        "predictions": preds,
+    }
     return json.dumps(doc), truth
 
 
@@ -76,8 +103,21 @@ def test_waymo_submission_decodes_to_the_2_hz_points_of_the_predictions(tmp_path
     a, ta = _line("scen-a", {"17": 0, "4": 1}, seed=1)
     b, tb = _line("scen-b", {"250": 0}, k=3, seed=2)
     out = tmp_path / "sub.binproto"
-    res = CliRunner().invoke(main, ["submission", "--format", "waymo", str(_file(tmp_path, a, b)), "-o", str(out),
-                                    "--account-name", "me@example.com", "--authors", "A. One, B. Two"])
+    res = CliRunner().invoke(
+        main,
+        [
+            "submission",
+            "--format",
+            "waymo",
+            str(_file(tmp_path, a, b)),
+            "-o",
+            str(out),
+            "--account-name",
+            "me@example.com",
+            "--authors",
+            "A. One, B. Two",
+        ],
+    )
     assert res.exit_code == 0, res.output
     sub = _submission_class().FromString(out.read_bytes())
     assert sub.submission_type == 1 and sub.account_name == "me@example.com"
@@ -105,8 +145,13 @@ def test_av2_parquet_holds_one_row_per_mode_with_60_points(tmp_path):
     res = CliRunner().invoke(main, ["submission", "--format", "av2", str(_file(tmp_path, a)), "-o", str(out)])
     assert res.exit_code == 0, res.output
     table = pq.read_table(out)
-    assert table.column_names == ["scenario_id", "track_id", "probability", "predicted_trajectory_x",
-                                  "predicted_trajectory_y"]
+    assert table.column_names == [
+        "scenario_id",
+        "track_id",
+        "probability",
+        "predicted_trajectory_x",
+        "predicted_trajectory_y",
+    ]
     rows = table.to_pylist()
     assert len(rows) == 12 and {r["scenario_id"] for r in rows} == {"av-1"}
     for tid, (prob, traj) in ta.items():
@@ -116,16 +161,22 @@ def test_av2_parquet_holds_one_row_per_mode_with_60_points(tmp_path):
         np.testing.assert_allclose(np.array([r["predicted_trajectory_y"] for r in mine]), traj[:, :60, 1])
 
 
-@pytest.mark.parametrize("fmt, line, message", [
-    ("waymo", _line("s", {"1": 0}, k=7)[0], "scenario s track 1: 7 modes; the challenge takes at most 6"),
-    ("waymo", _line("s", {"1": 0}, steps=60)[0], "scenario s track 1: 60 future steps; the challenge needs 80"),
-    ("waymo", _line("s", {"car": 0})[0], "scenario s track car: a Waymo object id must be an integer"),
-    ("av2", _line("s", {"1": 0}, steps=50)[0], "scenario s track 1: 50 future steps; Argoverse 2 needs 60"),
-    ("av2", _line("s", {"1": 0}, k=8)[0], "scenario s track 1: 8 modes; Argoverse 2 takes at most 6"),
-    ("av2", '{"format": "densetnt.predictions/1", "scenario_id": "s", "predictions": [{"modes": []}]}',
-     "line 1: predictions[0].track_id: missing track id"),
-    ("waymo", "{not json", "line 1: invalid JSON"),
-])
+@pytest.mark.parametrize(
+    "fmt, line, message",
+    [
+        ("waymo", _line("s", {"1": 0}, k=7)[0], "scenario s track 1: 7 modes; the challenge takes at most 6"),
+        ("waymo", _line("s", {"1": 0}, steps=60)[0], "scenario s track 1: 60 future steps; the challenge needs 80"),
+        ("waymo", _line("s", {"car": 0})[0], "scenario s track car: a Waymo object id must be an integer"),
+        ("av2", _line("s", {"1": 0}, steps=50)[0], "scenario s track 1: 50 future steps; Argoverse 2 needs 60"),
+        ("av2", _line("s", {"1": 0}, k=8)[0], "scenario s track 1: 8 modes; Argoverse 2 takes at most 6"),
+        (
+            "av2",
+            '{"format": "densetnt.predictions/1", "scenario_id": "s", "predictions": [{"modes": []}]}',
+            "line 1: predictions[0].track_id: missing track id",
+        ),
+        ("waymo", "{not json", "line 1: invalid JSON"),
+    ],
+)
 def test_bad_predictions_are_one_line_and_no_file(tmp_path, fmt, line, message):
     out = tmp_path / "sub.out"
     res = CliRunner().invoke(main, ["submission", "--format", fmt, str(_file(tmp_path, line)), "-o", str(out)])
@@ -149,7 +200,12 @@ def test_predictions_of_the_shipped_pack_become_a_submission(tmp_path):
     doc = json.loads(preds.read_text())
     (scen,) = sub.scenario_predictions
     assert scen.scenario_id == doc["scenario_id"]
-    assert [str(o.object_id) for o in scen.single_predictions.predictions] == [p["track_id"] for p in doc["predictions"]]
+    assert [str(o.object_id) for o in scen.single_predictions.predictions] == [
+        p["track_id"] for p in doc["predictions"]
+    ]
     first = doc["predictions"][0]["modes"][0]
-    np.testing.assert_allclose(scen.single_predictions.predictions[0].trajectories[0].trajectory.center_x,
-                               np.array(first["trajectory"])[4::5, 0], rtol=1e-6)
+    np.testing.assert_allclose(
+        scen.single_predictions.predictions[0].trajectories[0].trajectory.center_x,
+        np.array(first["trajectory"])[4::5, 0],
+        rtol=1e-6,
+    )

@@ -40,6 +40,7 @@ def test_distance_to_polyline():
     a = np.array([[0.0, 0.0], [10.0, 0.0]])
     assert np.allclose(distance_to_polyline(np.array([[5.0, 2.0], [-3.0, 4.0]]), a), [2.0, 5.0])
 
+
 def test_idm_free_road_and_closing_in():
     one = np.ones(1)
     v0 = 10.0 * one
@@ -65,8 +66,18 @@ def test_braking_envelope_reaches_a_lower_cap_at_the_given_deceleration():
 
 
 def test_signal_plan_cycles_through_green_amber_red():
-    plan = SignalPlan(((20.0, GREEN, 0), (4.0, AMBER_PHASE, 0), (2.0, ALL_RED, 0), (20.0, GREEN, 1),
-                       (4.0, AMBER_PHASE, 1), (2.0, ALL_RED, 1)), offset_s=0.0, arrows=False)
+    plan = SignalPlan(
+        (
+            (20.0, GREEN, 0),
+            (4.0, AMBER_PHASE, 0),
+            (2.0, ALL_RED, 0),
+            (20.0, GREEN, 1),
+            (4.0, AMBER_PHASE, 1),
+            (2.0, ALL_RED, 1),
+        ),
+        offset_s=0.0,
+        arrows=False,
+    )
     phases = plan.phases_at(np.array([1.0, 21.0, 25.0, 30.0]))
     assert phases.tolist() == [0, 1, 2, 3]
     assert plan.state(0, 0, "straight") == GO and plan.state(0, 0, "left") == PERMISSIVE
@@ -93,8 +104,13 @@ def _one_car_run(go: bool) -> tuple[float, float, float]:
     Returns the route position of the stop line, the car's final position (centre) and speed."""
     world = _signal_world()
     ix, net = index_roads(world.net), world.net
-    lane = next(ln for ln in net.lanes if ln.road >= 0 and ln.slot >= 0 and any(
-        net.lanes[c].turn == "straight" and net.lanes[c].signal_group >= 0 for c in ln.successors))
+    lane = next(
+        ln
+        for ln in net.lanes
+        if ln.road >= 0
+        and ln.slot >= 0
+        and any(net.lanes[c].turn == "straight" and net.lanes[c].signal_group >= 0 for c in ln.successors)
+    )
     upstream = lane.length_m
     while upstream < 60.0 and lane.predecessors:
         lane = net.lanes[lane.predecessors[0]]
@@ -106,11 +122,36 @@ def _one_car_run(go: bool) -> tuple[float, float, float]:
     codes = lane_codes(net, times)
     codes[:, :] = GO if go else STOP
     one = np.ones(1)
-    drivers = Drivers(v_factor=one, accel=1.5 * one, decel=2.0 * one, headway=1.5 * one, min_gap=2.0 * one,
-                      lat_accel=2.5 * one, length=4.5 * one, wait_s=one, rolling=np.zeros(1, bool), gap_s=4.0 * one,
-                      noise=0 * one, invisible_to_cars=np.zeros(1, bool), is_car=np.ones(1, bool), brake_start=one)
-    sim = TrafficSim([route], drivers, lane_facts(net, world.conflicts, set()), np.zeros(1), 8.0 * one, codes,
-                     np.zeros((200, 0), bool), np.zeros(0, np.int64), np.zeros(0), np.random.default_rng(2), 0.1, 7.0)
+    drivers = Drivers(
+        v_factor=one,
+        accel=1.5 * one,
+        decel=2.0 * one,
+        headway=1.5 * one,
+        min_gap=2.0 * one,
+        lat_accel=2.5 * one,
+        length=4.5 * one,
+        wait_s=one,
+        rolling=np.zeros(1, bool),
+        gap_s=4.0 * one,
+        noise=0 * one,
+        invisible_to_cars=np.zeros(1, bool),
+        is_car=np.ones(1, bool),
+        brake_start=one,
+    )
+    sim = TrafficSim(
+        [route],
+        drivers,
+        lane_facts(net, world.conflicts, set()),
+        np.zeros(1),
+        8.0 * one,
+        codes,
+        np.zeros((200, 0), bool),
+        np.zeros(0, np.int64),
+        np.zeros(0),
+        np.random.default_rng(2),
+        0.1,
+        7.0,
+    )
     s, v, _ = sim.run(times)
     assert route.gates and route.gates[0][0] > 50.0
     return float(route.gates[0][0]), float(s[-1, 0]), float(v[-1, 0])

@@ -24,15 +24,18 @@ def test_partial_dict_keeps_defaults():
     assert cfg.map == SynthConfig().map
 
 
-@pytest.mark.parametrize("bad, message", [
-    ({"nope": 1}, "synth: unknown keys ['nope']"),
-    ({"map": {"layout_weights": {"spaghetti": 1.0}}}, "synth.map.layout_weights: unknown layouts ['spaghetti']"),
-    ({"map": {"lane_width_m": [1.0, 2.0]}}, "synth.map.lane_width_m must satisfy 2 <= low <= high <= 6"),
-    ({"observe": {"current_index": 200}}, "synth.observe: need 0 <= current_index < num_steps"),
-    ({"targets": {"max_targets": 0}}, "synth.targets.max_targets must be in 1..32"),
-    ({"observe": {"range_m": [1, 2, 3]}}, "synth.observe.range_m: expected a list of 2 numbers"),
-    ({"scenes_per_map": 0}, "synth.scenes_per_map must be >= 1"),
-])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"nope": 1}, "synth: unknown keys ['nope']"),
+        ({"map": {"layout_weights": {"spaghetti": 1.0}}}, "synth.map.layout_weights: unknown layouts ['spaghetti']"),
+        ({"map": {"lane_width_m": [1.0, 2.0]}}, "synth.map.lane_width_m must satisfy 2 <= low <= high <= 6"),
+        ({"observe": {"current_index": 200}}, "synth.observe: need 0 <= current_index < num_steps"),
+        ({"targets": {"max_targets": 0}}, "synth.targets.max_targets must be in 1..32"),
+        ({"observe": {"range_m": [1, 2, 3]}}, "synth.observe.range_m: expected a list of 2 numbers"),
+        ({"scenes_per_map": 0}, "synth.scenes_per_map must be >= 1"),
+    ],
+)
 def test_bad_values_raise_config_error(bad, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
         SynthConfig.from_dict(bad)

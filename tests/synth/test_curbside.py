@@ -54,8 +54,9 @@ def test_leaving_the_lanes_keeps_the_route_up_to_the_turn_and_forgets_the_lanes_
     route = _a_route()
     k = 60
     right = np.array([np.sin(route.heading[k]), -np.cos(route.heading[k])])
-    curve = route.xy[k] + np.linspace(0, 1, 40)[:, None] * (12.0 * np.array([np.cos(route.heading[k]),
-                                                                             np.sin(route.heading[k])]) + 4.0 * right)
+    curve = route.xy[k] + np.linspace(0, 1, 40)[:, None] * (
+        12.0 * np.array([np.cos(route.heading[k]), np.sin(route.heading[k])]) + 4.0 * right
+    )
     out = leave_at(route, k, curve, 4.0)
     np.testing.assert_array_equal(out.xy[: k + 1], route.xy[: k + 1])
     step = np.hypot(*np.diff(out.xy[k:], axis=0).T)
@@ -68,8 +69,11 @@ def test_leaving_the_lanes_keeps_the_route_up_to_the_turn_and_forgets_the_lanes_
 
 def test_joining_the_lanes_moves_the_route_tables_along_by_the_curve():
     route = _a_route()
-    start = route.xy[0] + np.array([np.sin(route.heading[0]), -np.cos(route.heading[0])]) * 3.0 - \
-        10.0 * np.array([np.cos(route.heading[0]), np.sin(route.heading[0])])
+    start = (
+        route.xy[0]
+        + np.array([np.sin(route.heading[0]), -np.cos(route.heading[0])]) * 3.0
+        - 10.0 * np.array([np.cos(route.heading[0]), np.sin(route.heading[0])])
+    )
     curve = np.linspace(start, route.xy[0], 50)
     out = join_from(route, curve, 3.5, float(route.lane_s[0]) - 10.0)
     n = len(out.xy) - len(route.xy)

@@ -10,8 +10,9 @@ from densetnt.synth.traffic.planning import RawRoute, _beyond_the_map
 
 def _raw() -> RawRoute:
     pts = np.array([[0.0, 0.0], [3.0, 4.0], [6.0, 8.0]])  # heading (0.6, 0.8), 5 m per step
-    return RawRoute(pts, np.array([7, 7, 7]), np.array([0.0, 5.0, 10.0]), np.array([-1, 2, -1]),
-                    np.array([0.0, 1.0, 0.0]))
+    return RawRoute(
+        pts, np.array([7, 7, 7]), np.array([0.0, 5.0, 10.0]), np.array([-1, 2, -1]), np.array([0.0, 1.0, 0.0])
+    )
 
 
 def test_route_goes_on_straight_past_a_dead_end_on_its_last_lane():
@@ -39,8 +40,9 @@ def test_fast_cars_are_still_there_8_s_later(monkeypatch):
 
     def spy(rng, cfg, truth, sdc):
         c = cfg.current_index
-        seen.extend(bool(t.alive[c + 80]) for t in truth
-                    if t.type == "vehicle" and t.alive[c] and np.hypot(*t.vel[c]) >= 10.0)
+        seen.extend(
+            bool(t.alive[c + 80]) for t in truth if t.type == "vehicle" and t.alive[c] and np.hypot(*t.vel[c]) >= 10.0
+        )
         return orig(rng, cfg, truth, sdc)
 
     monkeypatch.setattr(gen, "visibility", spy)

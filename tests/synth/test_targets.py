@@ -22,7 +22,9 @@ def test_requested_target_type_is_present(kind):
 
 
 def test_unknown_target_type_is_an_error():
-    with pytest.raises(ValueError, match=re.escape("target_type must be one of ('vehicle', 'pedestrian', 'cyclist'), got 'truck'")):
+    with pytest.raises(
+        ValueError, match=re.escape("target_type must be one of ('vehicle', 'pedestrian', 'cyclist'), got 'truck'")
+    ):
         generate_scene(1, SynthConfig(), target_type="truck")
 
 

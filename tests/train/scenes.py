@@ -10,8 +10,16 @@ from densetnt_rt.scene import Lane, MapData, Scene, Track, save_scene
 from tests.scenes import straight_track
 
 
-def turning_track(track_id: str, start_xy, heading_rad: float, speed_mps: float, yaw_rate: float,
-                  steps: int = 91, dt_s: float = 0.1, agent_type: str = "vehicle") -> Track:
+def turning_track(
+    track_id: str,
+    start_xy,
+    heading_rad: float,
+    speed_mps: float,
+    yaw_rate: float,
+    steps: int = 91,
+    dt_s: float = 0.1,
+    agent_type: str = "vehicle",
+) -> Track:
     """Constant speed and yaw rate from ``start_xy`` (yaw_rate 0: a straight line)."""
     h = heading_rad + yaw_rate * dt_s * np.arange(steps)
     v = speed_mps * np.stack([np.cos(h), np.sin(h)], 1)
@@ -32,8 +40,11 @@ def road_scene(seed: int) -> Scene:
     normal = np.array([-np.sin(heading), np.cos(heading)]) * 3.5
     lanes = (Lane("l0", lane_pts, width_m=3.5), Lane("l1", lane_pts + normal, width_m=3.5))
     target = Track("t", "vehicle", 4.5, 2.0, long.states[40:131].copy())
-    other = straight_track("o", start + normal + 30 * np.array([np.cos(heading), np.sin(heading)]),
-                           speed * 0.5 * np.array([np.cos(heading), np.sin(heading)]))
+    other = straight_track(
+        "o",
+        start + normal + 30 * np.array([np.cos(heading), np.sin(heading)]),
+        speed * 0.5 * np.array([np.cos(heading), np.sin(heading)]),
+    )
     return Scene(f"road{seed}", 0.1, 10, (target, other), ("t",), MapData(lanes=lanes))
 
 

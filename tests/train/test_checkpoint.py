@@ -20,11 +20,23 @@ SINGLE = DistInfo(0, 1, 0, torch.device("cpu"))
 
 
 def _cfg(tmp_path, out: str, epochs: int) -> TrainConfig:
-    return TrainConfig.from_dict({
-        "model": {"hidden_size": 16}, "epochs": epochs, "batch_size": 4, "micro_batch_size": 2,
-        "optim": {"lr_step_epochs": 1}, "out_dir": str(tmp_path / out), "max_val_scenes": 0, "log_every_steps": 1,
-        "data": {"train_dir": str(tmp_path / "train"), "val_dir": str(tmp_path / "val"),
-                 "cache_dir": str(tmp_path / "cache")}})
+    return TrainConfig.from_dict(
+        {
+            "model": {"hidden_size": 16},
+            "epochs": epochs,
+            "batch_size": 4,
+            "micro_batch_size": 2,
+            "optim": {"lr_step_epochs": 1},
+            "out_dir": str(tmp_path / out),
+            "max_val_scenes": 0,
+            "log_every_steps": 1,
+            "data": {
+                "train_dir": str(tmp_path / "train"),
+                "val_dir": str(tmp_path / "val"),
+                "cache_dir": str(tmp_path / "cache"),
+            },
+        }
+    )
 
 
 @pytest.fixture()

@@ -17,9 +17,28 @@ def test_train_then_eval(tmp_path):
     write_scenes(tmp_path / "train", range(4))
     write_scenes(tmp_path / "val", [20, 21])
     out = tmp_path / "run"
-    args = ["--agent-type", "vehicle", "--train-dir", str(tmp_path / "train"), "--val-dir", str(tmp_path / "val"),
-            "-o", str(out), "--epochs", "1", "--batch-size", "2", "--set", "model.hidden_size=16",
-            "--set", "max_val_scenes=1", "--set", "decode.goals_per_stage=3", "--set", "decode.k=3"]
+    args = [
+        "--agent-type",
+        "vehicle",
+        "--train-dir",
+        str(tmp_path / "train"),
+        "--val-dir",
+        str(tmp_path / "val"),
+        "-o",
+        str(out),
+        "--epochs",
+        "1",
+        "--batch-size",
+        "2",
+        "--set",
+        "model.hidden_size=16",
+        "--set",
+        "max_val_scenes=1",
+        "--set",
+        "decode.goals_per_stage=3",
+        "--set",
+        "decode.k=3",
+    ]
     res = CliRunner().invoke(train_command, args, catch_exceptions=False)
     assert res.exit_code == 0, res.output
     record = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()][-1]
@@ -28,8 +47,21 @@ def test_train_then_eval(tmp_path):
     for name in ("checkpoint.pt", "best.pt", "config.yaml", "loss.png"):
         assert (out / name).exists(), name
     report = tmp_path / "metrics.json"
-    res = CliRunner().invoke(eval_command, [str(out / "checkpoint.pt"), "--data", str(tmp_path / "val"), "-o",
-                                            str(report), "--goals-per-stage", "3", "--k", "3"], catch_exceptions=False)
+    res = CliRunner().invoke(
+        eval_command,
+        [
+            str(out / "checkpoint.pt"),
+            "--data",
+            str(tmp_path / "val"),
+            "-o",
+            str(report),
+            "--goals-per-stage",
+            "3",
+            "--k",
+            "3",
+        ],
+        catch_exceptions=False,
+    )
     assert res.exit_code == 0, res.output
     doc = json.loads(report.read_text())
     assert doc["backend"] == "torch" and doc["targets"] == {"vehicle": 2} and doc["decode"]["vehicle"]["k"] == 3
@@ -41,13 +73,27 @@ def test_train_then_eval(tmp_path):
     # the exported bundle gives the same numbers through onnxruntime, up to the export tolerance; `densetnt
     # export` is the densetnt-export package's command, registered through its entry point
     bundle = tmp_path / "bundle"
-    res = CliRunner().invoke(densetnt_cli, ["export", str(out / "checkpoint.pt"), "-o", str(bundle), "--scenes",
-                                            str(tmp_path / "val"), "--k", "3", "--goals-per-stage", "3"],
-                             catch_exceptions=False)
+    res = CliRunner().invoke(
+        densetnt_cli,
+        [
+            "export",
+            str(out / "checkpoint.pt"),
+            "-o",
+            str(bundle),
+            "--scenes",
+            str(tmp_path / "val"),
+            "--k",
+            "3",
+            "--goals-per-stage",
+            "3",
+        ],
+        catch_exceptions=False,
+    )
     assert res.exit_code == 0, res.output
     report_ort = tmp_path / "metrics_ort.json"
-    res = CliRunner().invoke(eval_command, [str(bundle), "--data", str(tmp_path / "val"), "-o", str(report_ort)],
-                             catch_exceptions=False)
+    res = CliRunner().invoke(
+        eval_command, [str(bundle), "--data", str(tmp_path / "val"), "-o", str(report_ort)], catch_exceptions=False
+    )
     assert res.exit_code == 0, res.output
     doc_ort = json.loads(report_ort.read_text())
     assert doc_ort["backend"] == "onnxruntime" and doc_ort["targets"] == {"vehicle": 2}
@@ -58,12 +104,29 @@ def test_train_then_eval(tmp_path):
 def test_eval_refuses_a_type_the_model_lacks(tmp_path):
     write_scenes(tmp_path / "val", [20])
     out = tmp_path / "run"
-    res = CliRunner().invoke(train_command, ["--agent-type", "vehicle", "--train-dir", str(tmp_path / "val"),
-                                             "-o", str(out), "--epochs", "1", "--batch-size", "1",
-                                             "--set", "model.hidden_size=16", "--set", "max_val_scenes=0"])
+    res = CliRunner().invoke(
+        train_command,
+        [
+            "--agent-type",
+            "vehicle",
+            "--train-dir",
+            str(tmp_path / "val"),
+            "-o",
+            str(out),
+            "--epochs",
+            "1",
+            "--batch-size",
+            "1",
+            "--set",
+            "model.hidden_size=16",
+            "--set",
+            "max_val_scenes=0",
+        ],
+    )
     assert res.exit_code == 0, res.output
-    res = CliRunner().invoke(eval_command, [str(out / "checkpoint.pt"), "--data", str(tmp_path / "val"),
-                                            "--agent-type", "cyclist"])
+    res = CliRunner().invoke(
+        eval_command, [str(out / "checkpoint.pt"), "--data", str(tmp_path / "val"), "--agent-type", "cyclist"]
+    )
     assert res.exit_code != 0 and "has no cyclist model" in res.output
 
 

@@ -10,24 +10,47 @@ from densetnt_rt.errors import ConfigError
 
 
 def test_round_trip_through_a_plain_dict():
-    cfg = TrainConfig.from_dict({"model": {"hidden_size": 32, "horizons_s": [2, 4, 6], "future_steps": 60},
-                                 "data": {"agent_type": "cyclist", "goals": {"mode": "sparse"}}, "epochs": 3})
+    cfg = TrainConfig.from_dict(
+        {
+            "model": {"hidden_size": 32, "horizons_s": [2, 4, 6], "future_steps": 60},
+            "data": {"agent_type": "cyclist", "goals": {"mode": "sparse"}},
+            "epochs": 3,
+        }
+    )
     d = cfg.to_dict()
     assert d["model"]["horizons_s"] == [2.0, 4.0, 6.0] and d["data"]["goals"]["free_space_radius_m"] == 5.0
     assert TrainConfig.from_dict(d) == cfg
 
 
 def test_dotted_overrides_are_typed():
-    cfg = load_config(None, ["optim.lr=3e-4", "epochs=5", "data.goals.mode=sparse", "tensorboard=true",
-                             "model.horizons_s=[2, 4, 6]", "model.future_steps=60", "data.cache_dir=null"])
+    cfg = load_config(
+        None,
+        [
+            "optim.lr=3e-4",
+            "epochs=5",
+            "data.goals.mode=sparse",
+            "tensorboard=true",
+            "model.horizons_s=[2, 4, 6]",
+            "model.future_steps=60",
+            "data.cache_dir=null",
+        ],
+    )
     assert cfg.optim.lr == 3e-4 and isinstance(cfg.optim.lr, float)
     assert cfg.epochs == 5 and cfg.data.goals.mode == "sparse" and cfg.tensorboard is True
     assert cfg.model.horizon_steps == (19, 39, 59) and cfg.data.cache_dir is None
 
 
-@pytest.mark.parametrize("override, words", [("optim.lrr=1", "lrr"), ("epochs=abc", "epochs"),
-                                             ("epochs=2.5", "epochs"), ("data.goals.mode=grid", "mode"),
-                                             ("noequals", "KEY=VALUE"), ("data.agent_type=truck", "agent_type")])
+@pytest.mark.parametrize(
+    "override, words",
+    [
+        ("optim.lrr=1", "lrr"),
+        ("epochs=abc", "epochs"),
+        ("epochs=2.5", "epochs"),
+        ("data.goals.mode=grid", "mode"),
+        ("noequals", "KEY=VALUE"),
+        ("data.agent_type=truck", "agent_type"),
+    ],
+)
 def test_bad_overrides_name_the_key(override, words):
     with pytest.raises(ConfigError, match=words):
         load_config(None, [override])

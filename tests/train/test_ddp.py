@@ -18,9 +18,29 @@ TIMEOUT_S = timeout_s(600)  # a hang guard (the run takes ~10 s here)
 
 
 def _train_args(tmp_path, out: str) -> list[str]:
-    return ["train", "--train-dir", str(tmp_path / "scenes"), "-o", str(tmp_path / out), "--epochs", "1",
-            "--batch-size", "4", "--cache-dir", str(tmp_path / "cache"), "--set", "model.hidden_size=16",
-            "--set", "max_val_scenes=0", "--set", "log_every_steps=1", "--set", "optim.name=sgd", "--lr", "0.05"]
+    return [
+        "train",
+        "--train-dir",
+        str(tmp_path / "scenes"),
+        "-o",
+        str(tmp_path / out),
+        "--epochs",
+        "1",
+        "--batch-size",
+        "4",
+        "--cache-dir",
+        str(tmp_path / "cache"),
+        "--set",
+        "model.hidden_size=16",
+        "--set",
+        "max_val_scenes=0",
+        "--set",
+        "log_every_steps=1",
+        "--set",
+        "optim.name=sgd",
+        "--lr",
+        "0.05",
+    ]
 
 
 def _run(cmd: list[str]) -> subprocess.CompletedProcess:
@@ -30,8 +50,18 @@ def _run(cmd: list[str]) -> subprocess.CompletedProcess:
 
 def test_two_process_gloo_ddp_matches_one_process(tmp_path):
     write_scenes(tmp_path / "scenes", range(8))
-    ddp = _run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2", "-m",
-                "densetnt", *_train_args(tmp_path, "ddp")])
+    ddp = _run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc_per_node=2",
+            "-m",
+            "densetnt",
+            *_train_args(tmp_path, "ddp"),
+        ]
+    )
     assert ddp.returncode == 0, ddp.stderr[-3000:]
     assert "2 x cpu" in ddp.stderr
     one = _run([sys.executable, "-m", "densetnt", *_train_args(tmp_path, "one")])

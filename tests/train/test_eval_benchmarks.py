@@ -26,8 +26,9 @@ def test_eval_reports_argoverse_metrics_on_argoverse_scenes(shared_data, tmp_pat
     for s in scenes:
         save_scene(s, tmp_path / "scenes" / f"{s.scenario_id}.json.gz")
     out = tmp_path / "m.json"
-    res = CliRunner().invoke(main, ["eval", "runtime/densetnt_rt/models/default", "--data", str(tmp_path / "scenes"),
-                                    "-o", str(out)])
+    res = CliRunner().invoke(
+        main, ["eval", "runtime/densetnt_rt/models/default", "--data", str(tmp_path / "scenes"), "-o", str(out)]
+    )
     assert res.exit_code == 0, res.output
     assert "Argoverse 2 (focal tracks with a full 6 s future, K = 6): 3 of 3 scenes" in res.output
     assert "minADE@3s" not in res.output  # no Waymo table for an all-Argoverse set

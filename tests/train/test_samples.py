@@ -92,5 +92,5 @@ def test_scene_file_dataset_indexes_every_target(tmp_path):
     mem = SceneFileDataset(files, CFG.data, CFG.model, None)
     assert len(ds) == len(mem) == 3
     np.testing.assert_array_equal(ds[2].goals, mem[2].goals)
-    with pytest.raises(FileNotFoundError, match=re.escape('missing: no such file or directory')):
+    with pytest.raises(FileNotFoundError, match=re.escape("missing: no such file or directory")):
         find_scene_files(tmp_path / "missing")

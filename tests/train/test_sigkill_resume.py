@@ -16,14 +16,43 @@ from densetnt.train.trainer import KILL_AT_STEP_ENV
 from tests.conftest import timeout_s
 from tests.train.scenes import write_scenes
 
-ARGS = ["--epochs", "3", "--batch-size", "2", "--seed", "3", "--set", "model.hidden_size=16",
-        "--set", "micro_batch_size=1", "--set", "max_val_scenes=0", "--set", "log_every_steps=1",
-        "--set", "optim.lr_step_epochs=1", "--set", "data.num_workers=0"]
+ARGS = [
+    "--epochs",
+    "3",
+    "--batch-size",
+    "2",
+    "--seed",
+    "3",
+    "--set",
+    "model.hidden_size=16",
+    "--set",
+    "micro_batch_size=1",
+    "--set",
+    "max_val_scenes=0",
+    "--set",
+    "log_every_steps=1",
+    "--set",
+    "optim.lr_step_epochs=1",
+    "--set",
+    "data.num_workers=0",
+]
 
 
 def _train(tmp_path, out: str, *extra: str, env_extra: dict | None = None) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "densetnt", "train", "--train-dir", str(tmp_path / "train"),
-           "--cache-dir", str(tmp_path / "cache"), "-o", str(tmp_path / out), *ARGS, *extra]
+    cmd = [
+        sys.executable,
+        "-m",
+        "densetnt",
+        "train",
+        "--train-dir",
+        str(tmp_path / "train"),
+        "--cache-dir",
+        str(tmp_path / "cache"),
+        "-o",
+        str(tmp_path / out),
+        *ARGS,
+        *extra,
+    ]
     env = {**os.environ, "OMP_NUM_THREADS": "1", **(env_extra or {})}
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
 

@@ -11,8 +11,15 @@ def _sample(n_goals: int = 2000) -> Sample:
     rng = np.random.default_rng(0)
     goals = rng.uniform(-50, 50, (n_goals, 2)).astype(np.float32)
     true = np.array([[1.3, 20.2], [2.1, 35.7], [-3.3, 48.9]], dtype=np.float32)
-    return Sample(np.zeros((1, 10, 30), np.float32), np.ones((1, 10), bool), goals, np.zeros((80, 2), np.float32),
-                  np.ones(80, bool), true, np.ones(3, bool))
+    return Sample(
+        np.zeros((1, 10, 30), np.float32),
+        np.ones((1, 10), bool),
+        goals,
+        np.zeros((80, 2), np.float32),
+        np.ones(80, bool),
+        true,
+        np.ones(3, bool),
+    )
 
 
 def test_labels_survive_and_size_is_capped():

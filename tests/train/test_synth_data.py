@@ -27,7 +27,8 @@ def test_synth_sample_is_deterministic_and_of_the_agent_type(agent):
 def test_synth_train_and_validation_use_disjoint_seeds():
     import torch
 
-    cfg = TrainConfig.from_dict({"data": {"source": "synth", "synth_train_scenes": 10, "synth_val_scenes": 3,
-                                          "synth_seed": 100}})
+    cfg = TrainConfig.from_dict(
+        {"data": {"source": "synth", "synth_train_scenes": 10, "synth_val_scenes": 3, "synth_seed": 100}}
+    )
     train, val = build_datasets(cfg, DistInfo(0, 1, 0, torch.device("cpu")))
     assert (len(train), len(val)) == (10, 3) and val.seed == 110

@@ -17,8 +17,11 @@ def _forward(model, batch):
 
 
 def _with(batch, true_goals=None, valid=None):
-    return dataclasses.replace(batch, true_goals=batch.true_goals if true_goals is None else true_goals,
-                               true_goal_valid=batch.true_goal_valid if valid is None else valid)
+    return dataclasses.replace(
+        batch,
+        true_goals=batch.true_goals if true_goals is None else true_goals,
+        true_goal_valid=batch.true_goal_valid if valid is None else valid,
+    )
 
 
 def test_true_3s_goal_conditions_the_5s_and_8s_stages_only():

@@ -71,16 +71,24 @@ def choose_control(rng: np.random.Generator, arms: list[Arm]) -> str:
     ranks = sorted((CLASS_RANK[a.road_class] for a in arms), reverse=True)
     pairs = [(i, j) for i in range(len(arms)) for j in range(i + 1, len(arms))]
     # the major road: the pair of arms of highest class, the most nearly opposite among equals
-    i, j = max(pairs, key=lambda p: (CLASS_RANK[arms[p[0]].road_class] + CLASS_RANK[arms[p[1]].road_class],
-                                     abs(wrap(arms[p[0]].angle - arms[p[1]].angle))))
+    i, j = max(
+        pairs,
+        key=lambda p: (
+            CLASS_RANK[arms[p[0]].road_class] + CLASS_RANK[arms[p[1]].road_class],
+            abs(wrap(arms[p[0]].angle - arms[p[1]].angle)),
+        ),
+    )
     for k, arm in enumerate(arms):
         arm.major = k in (i, j)
     top, low = ranks[0], ranks[-1]
     if top == 3:
         p = {"signal": 0.85 if low >= 2 else 0.55, "minor_stop": 0.4, "all_stop": 0.05}
     elif top == 2:
-        p = {"signal": 0.4, "all_stop": 0.12, "minor_stop": 0.48} if low == 2 else \
-            {"signal": 0.15, "all_stop": 0.1, "minor_stop": 0.75}
+        p = (
+            {"signal": 0.4, "all_stop": 0.12, "minor_stop": 0.48}
+            if low == 2
+            else {"signal": 0.15, "all_stop": 0.1, "minor_stop": 0.75}
+        )
     else:
         p = {"all_stop": 0.3, "minor_stop": 0.35, "none": 0.35}
     names = list(p)
@@ -96,8 +104,10 @@ def signal_groups(arms: list[Arm]) -> int:
             arm.group = i % 2
         return 2
     if n == 3:
-        best = min(((i, j) for i in range(3) for j in range(i + 1, 3)),
-                   key=lambda ij: abs(abs(wrap(arms[ij[0]].angle - arms[ij[1]].angle)) - np.pi))
+        best = min(
+            ((i, j) for i in range(3) for j in range(i + 1, 3)),
+            key=lambda ij: abs(abs(wrap(arms[ij[0]].angle - arms[ij[1]].angle)) - np.pi),
+        )
         for i, arm in enumerate(arms):
             arm.group = 0 if i in best else 1
         return 2
@@ -130,8 +140,7 @@ def lane_pairs(end_in: RoadEnd, end_out: RoadEnd, turn: str) -> list[tuple[int, 
     return [(regular[-1], out[-1])]
 
 
-def connector_points(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, uturn: bool,
-                     spacing_m: float) -> np.ndarray:
+def connector_points(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, uturn: bool, spacing_m: float) -> np.ndarray:
     """(P, 2) centreline through the junction from an incoming lane's end to an outgoing lane's start."""
     chord = float(np.hypot(*(p1 - p0)))
     if not uturn:
@@ -143,8 +152,16 @@ def connector_points(p0: np.ndarray, h0: float, p1: np.ndarray, h1: float, uturn
     return resample(np.concatenate([first, second[1:]]), spacing_m)
 
 
-def build_junction(net: RoadNetwork, rng: np.random.Generator, cfg: MapConfig, node: int, arms: list[Arm],
-                   ends: list[RoadEnd], control: str, p_uturn: float) -> None:
+def build_junction(
+    net: RoadNetwork,
+    rng: np.random.Generator,
+    cfg: MapConfig,
+    node: int,
+    arms: list[Arm],
+    ends: list[RoadEnd],
+    control: str,
+    p_uturn: float,
+) -> None:
     """Connectors, curbs, crosswalks, walkways, stop signs and the signal plan of one junction."""
     groups = signal_groups(arms) if control == "signal" else 0
     for i, (arm_i, end_i) in enumerate(zip(arms, ends)):
@@ -165,14 +182,14 @@ def build_junction(net: RoadNetwork, rng: np.random.Generator, cfg: MapConfig, n
                 ids = tuple(net.lanes[k].id for k in end.incoming)
                 net.stop_signs.append(StopSign(net.new_id(), pos, ids))
     if groups:
-        protected = [any(e.has_pocket for a, e in zip(arms, ends) if a.group == g) and rng.random() < 0.55
-                     for g in range(groups)]
+        protected = [
+            any(e.has_pocket for a, e in zip(arms, ends) if a.group == g) and rng.random() < 0.55 for g in range(groups)
+        ]
         major = [any(a.major for a in arms if a.group == g) for g in range(groups)]
         net.signal_plans[node] = make_plan(rng, groups, protected, major)
 
 
-def _connector(net: RoadNetwork, cfg: MapConfig, node: int, a: int, b: int, turn: str, arm: Arm,
-               control: str) -> None:
+def _connector(net: RoadNetwork, cfg: MapConfig, node: int, a: int, b: int, turn: str, arm: Arm, control: str) -> None:
     la, lb = net.lanes[a], net.lanes[b]
     pa, pb = la.centerline, lb.centerline
     h0 = float(np.arctan2(*(pa[-1] - pa[-2])[::-1]))
@@ -180,9 +197,18 @@ def _connector(net: RoadNetwork, cfg: MapConfig, node: int, a: int, b: int, turn
     pts = connector_points(pa[-1], h0, pb[0], h1, turn == "uturn", cfg.point_spacing_m)
     pts[0], pts[-1] = pa[-1], pb[0]
     kind, prio = _control(control, arm, turn)
-    lane = net.add_lane(pts, (la.width_m + lb.width_m) / 2, min(la.speed_limit_mps, lb.speed_limit_mps),
-                        type=la.type, is_intersection=True, turn=turn, node=node, control=kind, priority=prio,
-                        signal_group=arm.group if control == "signal" else -1)
+    lane = net.add_lane(
+        pts,
+        (la.width_m + lb.width_m) / 2,
+        min(la.speed_limit_mps, lb.speed_limit_mps),
+        type=la.type,
+        is_intersection=True,
+        turn=turn,
+        node=node,
+        control=kind,
+        priority=prio,
+        signal_group=arm.group if control == "signal" else -1,
+    )
     net.link(a, lane.index)
     net.link(lane.index, b)
 

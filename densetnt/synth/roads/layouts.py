@@ -63,14 +63,21 @@ def make_layout(rng: np.random.Generator, cfg: MapConfig) -> Layout:
     names = [n for n in LAYOUTS if cfg.layout_weights.get(n, 0.0) > 0]
     w = np.array([cfg.layout_weights[n] for n in names])
     name = names[int(rng.choice(len(names), p=w / w.sum()))]
-    build = {"cross": _cross, "tee": _tee, "corridor": _corridor, "grid": _grid, "roundabout": _roundabout,
-             "bend": _bend}[name]
+    build = {
+        "cross": _cross,
+        "tee": _tee,
+        "corridor": _corridor,
+        "grid": _grid,
+        "roundabout": _roundabout,
+        "bend": _bend,
+    }[name]
     nodes, roads = build(rng, cfg)
     return Layout(name, nodes, roads)
 
 
-def sample_road(rng: np.random.Generator, cfg: MapConfig, path: np.ndarray, a: int, b: int, road_class: str,
-                one_way_ok: bool = True) -> RoadSpec:
+def sample_road(
+    rng: np.random.Generator, cfg: MapConfig, path: np.ndarray, a: int, b: int, road_class: str, one_way_ok: bool = True
+) -> RoadSpec:
     """A road of ``road_class`` along ``path`` with a random cross-section."""
     lane_w, limits = CLASSES[road_class]
     n = int(rng.choice(3, p=lane_w)) + 1
@@ -86,13 +93,25 @@ def sample_road(rng: np.random.Generator, cfg: MapConfig, path: np.ndarray, a: i
     if road_class == "local":
         width = float(min(width + rng.uniform(0.0, 0.6), cfg.lane_width_m[1]))
     two_way = n_fwd > 0 and n_bwd > 0
-    median = float(rng.uniform(*cfg.median_width_m)) if two_way and road_class != "local" and rng.random() < cfg.p_median else 0.0
+    median = (
+        float(rng.uniform(*cfg.median_width_m))
+        if two_way and road_class != "local" and rng.random() < cfg.p_median
+        else 0.0
+    )
     parking = cfg.p_parking * {"local": 1.5, "expressway": 0.0}.get(road_class, 0.7)
     return RoadSpec(
-        path=path, node_a=a, node_b=b, road_class=road_class, n_fwd=n_fwd, n_bwd=n_bwd, lane_width_m=width,
-        median_m=median, speed_limit_mps=float(rng.choice(limits)) * MPH,
+        path=path,
+        node_a=a,
+        node_b=b,
+        road_class=road_class,
+        n_fwd=n_fwd,
+        n_bwd=n_bwd,
+        lane_width_m=width,
+        median_m=median,
+        speed_limit_mps=float(rng.choice(limits)) * MPH,
         bike=road_class not in ("local", "expressway") and rng.random() < cfg.p_bike_lane,
-        parking_right=rng.random() < parking, parking_left=rng.random() < parking,
+        parking_right=rng.random() < parking,
+        parking_left=rng.random() < parking,
         sidewalk_m=float(rng.uniform(*cfg.sidewalk_width_m)),
         bike_width_m=float(rng.uniform(*cfg.bike_lane_width_m)),
         parking_width_m=float(rng.uniform(*cfg.parking_width_m)),
@@ -133,13 +152,20 @@ def _jitter(rng: np.random.Generator, deg: float) -> float:
 
 
 def _classes(rng: np.random.Generator) -> tuple[str, str]:
-    pairs = [("arterial", "arterial"), ("arterial", "collector"), ("arterial", "local"), ("collector", "collector"),
-             ("collector", "local"), ("local", "local")]
+    pairs = [
+        ("arterial", "arterial"),
+        ("arterial", "collector"),
+        ("arterial", "local"),
+        ("collector", "collector"),
+        ("collector", "local"),
+        ("local", "local"),
+    ]
     return pairs[int(rng.choice(len(pairs), p=[0.22, 0.22, 0.14, 0.16, 0.14, 0.12]))]
 
 
-def _star(rng: np.random.Generator, cfg: MapConfig, center: np.ndarray, node: int, angles: list[float],
-          classes: list[str]) -> list[RoadSpec]:
+def _star(
+    rng: np.random.Generator, cfg: MapConfig, center: np.ndarray, node: int, angles: list[float], classes: list[str]
+) -> list[RoadSpec]:
     return [sample_road(rng, cfg, arm_path(rng, cfg, center, a), node, -1, c) for a, c in zip(angles, classes)]
 
 
@@ -164,11 +190,18 @@ def _corridor(rng, cfg):
     xs = np.cumsum([0.0] + [float(rng.uniform(*cfg.block_length_m)) for _ in range(count - 1)])
     centers = [np.array([x - xs[-1] / 2, rng.normal(0.0, 4.0)]) for x in xs]
     nodes = [NodeSpec(c, "junction") for c in centers]
-    roads = [sample_road(rng, cfg, arm_path(rng, cfg, centers[0], np.pi + _jitter(rng, 4)), 0, -1, main),
-             sample_road(rng, cfg, arm_path(rng, cfg, centers[-1], _jitter(rng, 4)), count - 1, -1, main)]
+    roads = [
+        sample_road(rng, cfg, arm_path(rng, cfg, centers[0], np.pi + _jitter(rng, 4)), 0, -1, main),
+        sample_road(rng, cfg, arm_path(rng, cfg, centers[-1], _jitter(rng, 4)), count - 1, -1, main),
+    ]
     template = roads[0]
     east = roads[1]
-    east.n_fwd, east.n_bwd, east.lane_width_m, east.median_m = template.n_bwd, template.n_fwd, template.lane_width_m, template.median_m
+    east.n_fwd, east.n_bwd, east.lane_width_m, east.median_m = (
+        template.n_bwd,
+        template.n_fwd,
+        template.lane_width_m,
+        template.median_m,
+    )
     for i in range(count - 1):
         link = sample_road(rng, cfg, _link(rng, centers[i], centers[i + 1]), i, i + 1, main, one_way_ok=False)
         link.n_fwd, link.n_bwd = template.n_bwd, template.n_fwd
@@ -205,8 +238,15 @@ def _roundabout(rng, cfg):
     angles = [base + 2 * np.pi * k / count + _jitter(rng, 8.0) for k in range(count)]
     roads = []
     for a in angles:
-        road = sample_road(rng, cfg, arm_path(rng, cfg, np.zeros(2), a), 0, -1,
-                           str(rng.choice(["collector", "local"])), one_way_ok=False)
+        road = sample_road(
+            rng,
+            cfg,
+            arm_path(rng, cfg, np.zeros(2), a),
+            0,
+            -1,
+            str(rng.choice(["collector", "local"])),
+            one_way_ok=False,
+        )
         road.n_fwd = road.n_bwd = 1
         road.median_m = 0.0
         roads.append(road)

@@ -98,8 +98,16 @@ def breakpoints(rng: np.random.Generator, k_last: int, pocket_k: int, seg_m: tup
     return cuts
 
 
-def build_road(net: RoadNetwork, rng: np.random.Generator, cfg: MapConfig, spec: RoadSpec, road: int,
-               ref: np.ndarray, pocket_b: float, pocket_a: float) -> tuple[RoadEnd, RoadEnd]:
+def build_road(
+    net: RoadNetwork,
+    rng: np.random.Generator,
+    cfg: MapConfig,
+    spec: RoadSpec,
+    road: int,
+    ref: np.ndarray,
+    pocket_b: float,
+    pocket_a: float,
+) -> tuple[RoadEnd, RoadEnd]:
     """Add the road's lanes and features; pocket_b / pocket_a: left-turn pocket length (m, 0 = none) of the
     forward direction at end b and of the backward direction at end a. ``ref``: (K, 2), 1 m spacing."""
     xs = cross_section(spec)
@@ -138,17 +146,24 @@ def _direction_lanes(net, spec, road, direction, d_ref, d_norm, xs, cuts, kp, bi
         for slot, r in r_slots.items():
             pts = d_ref[k0 : k1 + 1] - r * d_norm[k0 : k1 + 1]
             is_bike = slot == BIKE
-            lane = net.add_lane(pts, spec.bike_width_m if is_bike else w,
-                                BIKE_SPEED_MPS if is_bike else spec.speed_limit_mps,
-                                type="bike" if is_bike else "vehicle", road=road, direction=direction, slot=slot,
-                                k0=k0)
+            lane = net.add_lane(
+                pts,
+                spec.bike_width_m if is_bike else w,
+                BIKE_SPEED_MPS if is_bike else spec.speed_limit_mps,
+                type="bike" if is_bike else "vehicle",
+                road=road,
+                direction=direction,
+                slot=slot,
+                k0=k0,
+            )
             seg[slot] = lane.index
         if kp > 0 and k0 == kp:
             t = np.clip(np.arange(k1 - k0 + 1) / max(1.0, min(15.0, (k1 - k0) / 2)), 0.0, 1.0)
             r = r_slots[0] * (1.0 - (3 * t**2 - 2 * t**3))
             pts = d_ref[k0 : k1 + 1] - r[:, None] * d_norm[k0 : k1 + 1]
-            pocket = net.add_lane(pts, max(spec.median_m, 2.8), spec.speed_limit_mps, road=road,
-                                  direction=direction, slot=POCKET, k0=k0)
+            pocket = net.add_lane(
+                pts, max(spec.median_m, 2.8), spec.speed_limit_mps, road=road, direction=direction, slot=POCKET, k0=k0
+            )
             seg[POCKET] = pocket.index
         for slot, idx in seg.items():
             net.by_slot[(road, direction, slot, k0)] = idx
@@ -184,16 +199,30 @@ def _neighbours(net: RoadNetwork, seg: dict[int, int], n: int) -> None:
 def _end(spec: RoadSpec, road: int, at_b: bool, ref: np.ndarray, xs: CrossSection) -> RoadEnd:
     """The road end seen from its node: the outward axis points from the node into the road."""
     h = float(headings(ref[-2:] if at_b else ref[:2])[0])
-    end = RoadEnd(road, at_b, ref[-1] if at_b else ref[0], float(wrap(h + np.pi)) if at_b else h,
-                  road_class=spec.road_class, speed_limit_mps=spec.speed_limit_mps)
+    end = RoadEnd(
+        road,
+        at_b,
+        ref[-1] if at_b else ref[0],
+        float(wrap(h + np.pi)) if at_b else h,
+        road_class=spec.road_class,
+        speed_limit_mps=spec.speed_limit_mps,
+    )
     left, right = (-xs.edge_r, -xs.edge_l) if at_b else (xs.edge_l, xs.edge_r)
     end.left_edge_m, end.right_edge_m = left, right
     end.left_walk_m, end.right_walk_m = left + spec.sidewalk_m / 2, right - spec.sidewalk_m / 2
     return end
 
 
-def _line(net: RoadNetwork, kind: str, ref: np.ndarray, normals: np.ndarray, y: float, kind_type: str,
-          k0: int = 0, k1: int | None = None) -> None:
+def _line(
+    net: RoadNetwork,
+    kind: str,
+    ref: np.ndarray,
+    normals: np.ndarray,
+    y: float,
+    kind_type: str,
+    k0: int = 0,
+    k1: int | None = None,
+) -> None:
     k1 = len(ref) - 1 if k1 is None else k1
     if k1 - k0 >= 1:
         net.add_polyline(kind, ref[k0 : k1 + 1] + y * normals[k0 : k1 + 1], kind_type)
@@ -225,8 +254,16 @@ def _markings(net, rng, spec, ref, normals, xs, pocket_b, pocket_a):
     _line(net, "edge", ref, normals, xs.edge_l, "road_edge_boundary")
 
 
-def _roadside(net: RoadNetwork, rng: np.random.Generator, cfg: MapConfig, spec: RoadSpec, road: int, ref: np.ndarray,
-              normals: np.ndarray, xs: CrossSection) -> None:
+def _roadside(
+    net: RoadNetwork,
+    rng: np.random.Generator,
+    cfg: MapConfig,
+    spec: RoadSpec,
+    road: int,
+    ref: np.ndarray,
+    normals: np.ndarray,
+    xs: CrossSection,
+) -> None:
     sw, k_last = spec.sidewalk_m, len(ref) - 1
     h = headings(ref)
     sides = []
@@ -293,8 +330,7 @@ def _parking_lot(net, rng, ref, normals, h, k, y_front, side) -> None:
         for kk in range(k0 + 2, k1 - 1, 3):
             if rng.random() < 0.55:
                 p = ref[kk] + y * normals[kk]
-                net.parking.append(ParkingSpot(p, float(h[kk] + side * np.pi / 2 + (np.pi if row % 2 else 0.0)),
-                                               True))
+                net.parking.append(ParkingSpot(p, float(h[kk] + side * np.pi / 2 + (np.pi if row % 2 else 0.0)), True))
 
 
 def _parking_lane(net, rng, ref, normals, h, y, heading_off, taken, k_last) -> None:

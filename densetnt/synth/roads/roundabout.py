@@ -23,8 +23,16 @@ def size_roundabout(rng: np.random.Generator, cfg: MapConfig, arms: list[Arm], r
         arm.r_stop = arm.r_cw + arm.crosswalk_width_m / 2 + 1.0
 
 
-def build_roundabout(net: RoadNetwork, cfg: MapConfig, node: int, center: np.ndarray, arms: list[Arm],
-                     ends: list[RoadEnd], radius_m: float, lane_width_m: float) -> None:
+def build_roundabout(
+    net: RoadNetwork,
+    cfg: MapConfig,
+    node: int,
+    center: np.ndarray,
+    arms: list[Arm],
+    ends: list[RoadEnd],
+    radius_m: float,
+    lane_width_m: float,
+) -> None:
     """Ring lanes, entry and exit connectors, the central island, outer curbs and walkways."""
     delta = [float(np.clip((lane_width_m + 3.0) / radius_m, 0.15, 0.5)) for _ in arms]
     points = []  # (angle, kind, arm)
@@ -48,23 +56,42 @@ def build_roundabout(net: RoadNetwork, cfg: MapConfig, node: int, center: np.nda
         h_ring = angle + np.pi / 2
         if kind == "entry" and end.incoming:
             src = net.lanes[end.incoming[-1]]
-            pts = resample(hermite(src.centerline[-1], end.heading_out + np.pi, p_ring, h_ring, 20), cfg.point_spacing_m)
-            c = net.add_lane(pts, src.width_m, min(src.speed_limit_mps, 9.0), is_intersection=True, node=node,
-                             turn="entry", control=CONTROL_YIELD, priority=ENTRY_PRIORITY)
+            pts = resample(
+                hermite(src.centerline[-1], end.heading_out + np.pi, p_ring, h_ring, 20), cfg.point_spacing_m
+            )
+            c = net.add_lane(
+                pts,
+                src.width_m,
+                min(src.speed_limit_mps, 9.0),
+                is_intersection=True,
+                node=node,
+                turn="entry",
+                control=CONTROL_YIELD,
+                priority=ENTRY_PRIORITY,
+            )
             net.link(src.index, c.index)
             net.link(c.index, ring[i])
         if kind == "exit" and end.outgoing:
             dst = net.lanes[end.outgoing[-1]]
             pts = resample(hermite(p_ring, h_ring, dst.centerline[0], end.heading_out, 20), cfg.point_spacing_m)
-            c = net.add_lane(pts, dst.width_m, min(dst.speed_limit_mps, 9.0), is_intersection=True, node=node,
-                             turn="exit", control=CONTROL_NONE, priority=RING_PRIORITY)
+            c = net.add_lane(
+                pts,
+                dst.width_m,
+                min(dst.speed_limit_mps, 9.0),
+                is_intersection=True,
+                node=node,
+                turn="exit",
+                control=CONTROL_NONE,
+                priority=RING_PRIORITY,
+            )
             net.link(ring[(i - 1) % len(ring)], c.index)
             net.link(c.index, dst.index)
     _edges_and_walks(net, center, arms, ends, radius_m, lane_width_m)
 
 
-def _edges_and_walks(net: RoadNetwork, center: np.ndarray, arms: list[Arm], ends: list[RoadEnd], radius_m: float,
-                     lane_width_m: float) -> None:
+def _edges_and_walks(
+    net: RoadNetwork, center: np.ndarray, arms: list[Arm], ends: list[RoadEnd], radius_m: float, lane_width_m: float
+) -> None:
     island = arc(center, radius_m - lane_width_m / 2 - 0.5, 0.0, 2 * np.pi, 1.0)
     net.add_polyline("edge", island, "road_edge_median")
     outer = radius_m + lane_width_m / 2 + 1.0

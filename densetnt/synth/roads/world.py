@@ -85,8 +85,16 @@ def _trim(path: np.ndarray, start_m: float, end_m: float, spacing_m: float) -> n
     return resample(np.column_stack([np.interp(t, s, path[:, 0]), np.interp(t, s, path[:, 1])]), spacing_m)
 
 
-def _pocket(rng: np.random.Generator, cfg: MapConfig, spec: RoadSpec, arms: dict[int, list[Arm]], road: int,
-            at_b: bool, controls: dict[int, str], ref: np.ndarray) -> float:
+def _pocket(
+    rng: np.random.Generator,
+    cfg: MapConfig,
+    spec: RoadSpec,
+    arms: dict[int, list[Arm]],
+    road: int,
+    at_b: bool,
+    controls: dict[int, str],
+    ref: np.ndarray,
+) -> float:
     """Length of the left-turn pocket of the lanes arriving at end b (at_b) or end a, 0 for none."""
     node = spec.node_b if at_b else spec.node_a
     arriving = spec.n_fwd if at_b else spec.n_bwd

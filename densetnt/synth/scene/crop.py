@@ -49,10 +49,15 @@ class MapCropper:
         ids = {ln.id for ln in picked["lanes"]}
         lanes = [_relink(ln, ids) for ln in picked["lanes"]]
         stops = [replace(s, lanes=tuple(i for i in s.lanes if i in ids)) for s in picked["stop_signs"]]
-        return MapData(lanes=tuple(lanes), road_lines=tuple(picked["road_lines"]),
-                       road_edges=tuple(picked["road_edges"]), crosswalks=tuple(picked["crosswalks"]),
-                       drivable_areas=tuple(picked["drivable_areas"]), driveways=tuple(picked["driveways"]),
-                       stop_signs=tuple(s for s in stops if s.lanes))
+        return MapData(
+            lanes=tuple(lanes),
+            road_lines=tuple(picked["road_lines"]),
+            road_edges=tuple(picked["road_edges"]),
+            crosswalks=tuple(picked["crosswalks"]),
+            drivable_areas=tuple(picked["drivable_areas"]),
+            driveways=tuple(picked["driveways"]),
+            stop_signs=tuple(s for s in stops if s.lanes),
+        )
 
 
 def _relink(lane, ids: set[str]):

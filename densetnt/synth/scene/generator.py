@@ -59,8 +59,9 @@ def generate_scene(seed: int, cfg: SynthConfig | None = None, target_type: str |
     raise RuntimeError(f"seed {seed}: no scene with a valid {target_type or 'any'} target in {MAX_ATTEMPTS} attempts")
 
 
-def iter_scenes(seed: int, n: int | None, cfg: SynthConfig | None = None,
-                target_type: str | None = None) -> Iterator[Scene]:
+def iter_scenes(
+    seed: int, n: int | None, cfg: SynthConfig | None = None, target_type: str | None = None
+) -> Iterator[Scene]:
     """Scenes of seeds seed, seed + 1, ... (``n`` of them, or forever when ``n`` is None)."""
     k = 0
     while n is None or k < n:
@@ -68,8 +69,9 @@ def iter_scenes(seed: int, n: int | None, cfg: SynthConfig | None = None,
         k += 1
 
 
-def write_scenes(out_dir: str | Path, n: int, seed: int, cfg: SynthConfig | None = None,
-                 target_type: str | None = None) -> list[Path]:
+def write_scenes(
+    out_dir: str | Path, n: int, seed: int, cfg: SynthConfig | None = None, target_type: str | None = None
+) -> list[Path]:
     """Write ``n`` scenes as ``synth-<seed>.json.gz`` files (atomic writes); returns their paths."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -96,8 +98,9 @@ def _site(seed: int, cfg: SynthConfig) -> Site:
     return _SITES[key]
 
 
-def _attempt(site: Site, seed: int, attempt: int, rng: np.random.Generator, cfg: SynthConfig,
-             target_type: str | None) -> Scene | None:
+def _attempt(
+    site: Site, seed: int, attempt: int, rng: np.random.Generator, cfg: SynthConfig, target_type: str | None
+) -> Scene | None:
     world, o, t = site.world, cfg.observe, cfg.traffic
     clock = Clock.make(t.warmup_s, t.sim_dt_s, o.dt_s, o.num_steps)
     focus = _focus(world, rng)
@@ -118,10 +121,17 @@ def _attempt(site: Site, seed: int, attempt: int, rng: np.random.Generator, cfg:
     map_data = site.cropper(path, float(rng.uniform(*cfg.map.crop_radius_m)))
     now = lane_codes(world.net, clock.rec[o.current_index : o.current_index + 1])[0]
     signals = crop_signals(_signals(world, site.motion, now, rng), map_data)
-    return Scene(scenario_id=f"synth-{seed:08d}" + (f"-{attempt}" if attempt else ""), dt_s=o.dt_s,
-                 current_index=o.current_index, tracks=tuple(site.motion.track(tr) for tr in tracks),
-                 targets=targets, map=map_data, sdc=truth[sdc].id, signals=signals,
-                 source=f"synth:{world.layout.name}")
+    return Scene(
+        scenario_id=f"synth-{seed:08d}" + (f"-{attempt}" if attempt else ""),
+        dt_s=o.dt_s,
+        current_index=o.current_index,
+        tracks=tuple(site.motion.track(tr) for tr in tracks),
+        targets=targets,
+        map=map_data,
+        sdc=truth[sdc].id,
+        signals=signals,
+        source=f"synth:{world.layout.name}",
+    )
 
 
 def _focus(world: World, rng: np.random.Generator) -> np.ndarray:
@@ -150,8 +160,11 @@ def _mid_block_points(world: World) -> np.ndarray:
 
 def _choose_sdc(rng: np.random.Generator, truth: list[Truth], focus: np.ndarray, current: int) -> int | None:
     """A vehicle present all scene long near the focus, usually a moving one."""
-    cands = [i for i, t in enumerate(truth) if t.type == "vehicle" and not t.parked and t.alive.all()
-             and np.hypot(*(t.xy[current] - focus)) < 60.0]
+    cands = [
+        i
+        for i, t in enumerate(truth)
+        if t.type == "vehicle" and not t.parked and t.alive.all() and np.hypot(*(t.xy[current] - focus)) < 60.0
+    ]
     if not cands:
         return None
     moving = [i for i in cands if np.hypot(*(truth[i].xy[-1] - truth[i].xy[0])) > 5.0]

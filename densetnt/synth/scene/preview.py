@@ -10,8 +10,14 @@ import numpy as np
 from densetnt_rt.scene import Scene
 
 COLORS = {"vehicle": "tab:blue", "pedestrian": "tab:red", "cyclist": "tab:green", "other": "tab:gray"}
-SIGNAL_COLORS = {"stop": "red", "arrow_stop": "red", "caution": "orange", "arrow_caution": "orange",
-                 "go": "green", "arrow_go": "green"}
+SIGNAL_COLORS = {
+    "stop": "red",
+    "arrow_stop": "red",
+    "caution": "orange",
+    "arrow_caution": "orange",
+    "go": "green",
+    "arrow_go": "green",
+}
 
 
 def draw_scene(ax, scene: Scene, radius_m: float | None = 70.0) -> None:
@@ -69,10 +75,22 @@ def _draw_track(ax, track, c: int, is_target: bool, is_sdc: bool) -> None:
 def _box(ax, x, y, h, length, width, color, is_target) -> None:
     u = np.array([np.cos(h), np.sin(h)])
     n = np.array([-u[1], u[0]])
-    corners = np.array([u * length / 2 + n * width / 2, -u * length / 2 + n * width / 2,
-                        -u * length / 2 - n * width / 2, u * length / 2 - n * width / 2]) + [x, y]
-    ax.fill(*corners.T, color=color, alpha=0.9 if is_target else 0.55, zorder=6,
-            ec="magenta" if is_target else None, lw=1.2 if is_target else 0)
+    corners = np.array(
+        [
+            u * length / 2 + n * width / 2,
+            -u * length / 2 + n * width / 2,
+            -u * length / 2 - n * width / 2,
+            u * length / 2 - n * width / 2,
+        ]
+    ) + [x, y]
+    ax.fill(
+        *corners.T,
+        color=color,
+        alpha=0.9 if is_target else 0.55,
+        zorder=6,
+        ec="magenta" if is_target else None,
+        lw=1.2 if is_target else 0,
+    )
 
 
 def _center(scene: Scene) -> np.ndarray:
@@ -94,7 +112,7 @@ def save_grid(scenes: Sequence[Scene], path: str | Path, cols: int = 3, radius_m
     fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 5 * rows), squeeze=False)
     for ax, scene in zip(axes.ravel(), scenes):
         draw_scene(ax, scene, radius_m)
-    for ax in axes.ravel()[len(scenes):]:
+    for ax in axes.ravel()[len(scenes) :]:
         ax.axis("off")
     fig.tight_layout()
     path = Path(path)

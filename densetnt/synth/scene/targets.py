@@ -8,8 +8,9 @@ from densetnt.synth.config import TARGET_TYPES, TargetConfig
 from densetnt_rt.scene import Track
 
 
-def target_scores(tracks: list[Track], current: int, sdc: str | None, cfg: TargetConfig,
-                  static: set[str] = frozenset()) -> np.ndarray:
+def target_scores(
+    tracks: list[Track], current: int, sdc: str | None, cfg: TargetConfig, static: set[str] = frozenset()
+) -> np.ndarray:
     """(N,) selection weight per track; 0 for tracks that cannot be targets (and for ``static`` ones)."""
     sdc_xy = next((t.states[current, :2] for t in tracks if t.id == sdc), None)
     out = np.zeros(len(tracks))
@@ -32,8 +33,15 @@ def target_scores(tracks: list[Track], current: int, sdc: str | None, cfg: Targe
     return out
 
 
-def choose_targets(rng: np.random.Generator, tracks: list[Track], current: int, sdc: str | None,
-                   cfg: TargetConfig, must_type: str | None = None, static: set[str] = frozenset()) -> tuple[str, ...]:
+def choose_targets(
+    rng: np.random.Generator,
+    tracks: list[Track],
+    current: int,
+    sdc: str | None,
+    cfg: TargetConfig,
+    must_type: str | None = None,
+    static: set[str] = frozenset(),
+) -> tuple[str, ...]:
     """Up to ``cfg.max_targets`` ids, sampled by weight without replacement; with ``must_type`` the first is
     the best candidate of that type. Empty when no track qualifies (or none of ``must_type``)."""
     w = target_scores(tracks, current, sdc, cfg, static)

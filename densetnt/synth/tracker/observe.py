@@ -78,9 +78,15 @@ def observed_tracks(rng: np.random.Generator, cfg: ObserveConfig, truth: list[Tr
     ped = np.array([t.type == "pedestrian" for t in truth])
     parked = np.array([t.parked for t in truth])
     pos_sigma = rng.uniform(*cfg.position_noise_m, n) * np.where(parked, 0.5, 1.0)
-    head_sigma = np.where(ped, rng.uniform(*cfg.pedestrian_heading_noise_rad, n), rng.uniform(*cfg.heading_noise_rad, n))
+    head_sigma = np.where(
+        ped, rng.uniform(*cfg.pedestrian_heading_noise_rad, n), rng.uniform(*cfg.heading_noise_rad, n)
+    )
     vel_sigma = rng.uniform(*cfg.velocity_noise_mps, n) * ~parked
-    pos, head, vel = ar1(rng, steps, pos_sigma, rho, 2), ar1(rng, steps, head_sigma, rho, 1), ar1(rng, steps, vel_sigma, rho, 2)
+    pos, head, vel = (
+        ar1(rng, steps, pos_sigma, rho, 2),
+        ar1(rng, steps, head_sigma, rho, 1),
+        ar1(rng, steps, vel_sigma, rho, 2),
+    )
     out = []
     for i, t in enumerate(truth):
         if not seen[i].any():

@@ -14,8 +14,12 @@ from densetnt.synth.traffic.planning import RouteIndex
 from densetnt.synth.traffic.simulation import Drivers
 
 # (probability, length range m, width range m)
-VEHICLE_SIZES = ((0.62, (4.1, 4.95), (1.72, 1.95)), (0.27, (4.8, 5.9), (1.88, 2.12)),
-                 (0.07, (5.9, 8.5), (2.0, 2.45)), (0.04, (10.0, 13.0), (2.45, 2.6)))
+VEHICLE_SIZES = (
+    (0.62, (4.1, 4.95), (1.72, 1.95)),
+    (0.27, (4.8, 5.9), (1.88, 2.12)),
+    (0.07, (5.9, 8.5), (2.0, 2.45)),
+    (0.04, (10.0, 13.0), (2.45, 2.6)),
+)
 PED_SIZE = ((0.45, 0.95), (0.45, 0.95))
 BIKE_SIZE = ((1.55, 2.0), (0.55, 0.85))
 
@@ -41,8 +45,9 @@ def vehicle_sizes(rng: np.random.Generator, n: int) -> np.ndarray:
     return lo + (hi - lo) * rng.random((n, 2))
 
 
-def spawn_vehicles(ix: RouteIndex, rng: np.random.Generator, cfg: TrafficConfig, focus: np.ndarray,
-                   radius_m: float, keep_m: float) -> list[LaneSpawn]:
+def spawn_vehicles(
+    ix: RouteIndex, rng: np.random.Generator, cfg: TrafficConfig, focus: np.ndarray, radius_m: float, keep_m: float
+) -> list[LaneSpawn]:
     """Vehicles on the road lanes near ``focus``, Poisson per lane, at least ~4 m apart bumper to bumper (none
     inside junctions: they enter them during the warm-up, under the junction's rules).
 
@@ -80,8 +85,9 @@ def spawn_vehicles(ix: RouteIndex, rng: np.random.Generator, cfg: TrafficConfig,
     return out
 
 
-def spawn_cyclists(ix: RouteIndex, rng: np.random.Generator, cfg: CyclistConfig, focus: np.ndarray,
-                   radius_m: float, count: int) -> list[LaneSpawn]:
+def spawn_cyclists(
+    ix: RouteIndex, rng: np.random.Generator, cfg: CyclistConfig, focus: np.ndarray, radius_m: float, count: int
+) -> list[LaneSpawn]:
     """Cyclists in bike lanes, or at the right edge of the outer lane (of slower roads when there are any)."""
     near = ix.lanes.near(focus, radius_m)
     lanes = [ln for ln in ix.net.lanes if near[ln.index]]
@@ -100,8 +106,13 @@ def spawn_cyclists(ix: RouteIndex, rng: np.random.Generator, cfg: CyclistConfig,
     return out
 
 
-def sample_drivers(rng: np.random.Generator, cfg: DriverConfig, spawns: list[LaneSpawn], net: RoadNetwork,
-                   cyclist_speed_mps: tuple[float, float]) -> Drivers:
+def sample_drivers(
+    rng: np.random.Generator,
+    cfg: DriverConfig,
+    spawns: list[LaneSpawn],
+    net: RoadNetwork,
+    cyclist_speed_mps: tuple[float, float],
+) -> Drivers:
     """Per-agent parameters: cars from ``cfg``, cyclists from fixed gentler ranges (their desired speed drawn
     from ``cyclist_speed_mps``)."""
     n = len(spawns)
@@ -110,8 +121,11 @@ def sample_drivers(rng: np.random.Generator, cfg: DriverConfig, spawns: list[Lan
     def u(r: tuple[float, float]) -> np.ndarray:
         return rng.uniform(r[0], r[1], n)
 
-    v_factor = np.where(cyc, rng.uniform(*cyclist_speed_mps, n) / np.array(
-        [max(net.lanes[sp.lane].speed_limit_mps, 3.0) for sp in spawns]), u(cfg.speed_factor))
+    v_factor = np.where(
+        cyc,
+        rng.uniform(*cyclist_speed_mps, n) / np.array([max(net.lanes[sp.lane].speed_limit_mps, 3.0) for sp in spawns]),
+        u(cfg.speed_factor),
+    )
     edge = np.array([sp.right_offset_m > 0 and net.lanes[sp.lane].width_m >= 3.3 for sp in spawns], dtype=bool)
     return Drivers(
         v_factor=v_factor,
@@ -142,8 +156,9 @@ class ParkedCar:
     width_m: float
 
 
-def parked_vehicles(net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConfig, focus: np.ndarray,
-                    radius_m: float) -> list[ParkedCar]:
+def parked_vehicles(
+    net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConfig, focus: np.ndarray, radius_m: float
+) -> list[ParkedCar]:
     """The parked vehicles within ``radius_m`` of ``focus`` (a random share of the spots, cars that fit)."""
     occupancy = float(rng.uniform(*cfg.parking_occupancy))
     out = []
@@ -160,9 +175,17 @@ def parked_vehicles(net: RoadNetwork, rng: np.random.Generator, cfg: TrafficConf
     return out
 
 
-def spawn_walkers(ix: RouteIndex, rng: np.random.Generator, cfg: PedestrianConfig, focus: np.ndarray,
-                  radius_m: float, count: int, duration_s: float, kind: str = "pedestrian",
-                  speed_mps: tuple[float, float] | None = None) -> list[WalkPlan]:
+def spawn_walkers(
+    ix: RouteIndex,
+    rng: np.random.Generator,
+    cfg: PedestrianConfig,
+    focus: np.ndarray,
+    radius_m: float,
+    count: int,
+    duration_s: float,
+    kind: str = "pedestrian",
+    speed_mps: tuple[float, float] | None = None,
+) -> list[WalkPlan]:
     """Walkers on sidewalks near ``focus``; groups share a path side by side."""
     net = ix.net
     close = ix.walkways.near(focus, radius_m)
@@ -176,8 +199,16 @@ def spawn_walkers(ix: RouteIndex, rng: np.random.Generator, cfg: PedestrianConfi
         w = near[int(rng.choice(len(near), p=weights / weights.sum()))]
         speed = _walk_speed(rng, cfg) if speed_mps is None else float(rng.uniform(*speed_mps))
         standing = kind == "pedestrian" and rng.random() < cfg.p_standing
-        path, waits = plan_walk(net, adj, rng, w, float(rng.random()), bool(rng.random() < 0.5),
-                                0.5 if standing else speed * duration_s + 5.0, cfg)
+        path, waits = plan_walk(
+            net,
+            adj,
+            rng,
+            w,
+            float(rng.random()),
+            bool(rng.random() < 0.5),
+            0.5 if standing else speed * duration_s + 5.0,
+            cfg,
+        )
         jay = None
         if standing:
             path = path[:2]
@@ -191,8 +222,20 @@ def spawn_walkers(ix: RouteIndex, rng: np.random.Generator, cfg: PedestrianConfi
         sides = [0.0, 0.65, -0.65][:members]
         base_lat = float(rng.uniform(-0.4, 0.4))
         for lat in sides:
-            out.append(WalkPlan(xy, head, curv, np.array(waits).reshape(-1, 3), speed * rng.uniform(0.97, 1.03),
-                                pause, base_lat + lat, kind, standing, jay))
+            out.append(
+                WalkPlan(
+                    xy,
+                    head,
+                    curv,
+                    np.array(waits).reshape(-1, 3),
+                    speed * rng.uniform(0.97, 1.03),
+                    pause,
+                    base_lat + lat,
+                    kind,
+                    standing,
+                    jay,
+                )
+            )
     return out[:count]
 
 

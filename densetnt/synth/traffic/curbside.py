@@ -49,8 +49,10 @@ def _drivable(curve: np.ndarray) -> bool:
 def _on_ground(curve: np.ndarray, lane, driveways) -> bool:
     """Whether every point of a (P, 2) curve off ``lane`` (beyond its width plus a parking strip, 2.6 m) lies in
     a driveway polygon: a car leaving a driveway spot cuts no corner over the curb."""
-    d = np.min(np.hypot(curve[:, None, 0] - lane.centerline[None, :, 0], curve[:, None, 1] - lane.centerline[None, :, 1]),
-               axis=1)
+    d = np.min(
+        np.hypot(curve[:, None, 0] - lane.centerline[None, :, 0], curve[:, None, 1] - lane.centerline[None, :, 1]),
+        axis=1,
+    )
     off = curve[d - lane.width_m > 2.4]
     inside = np.zeros(len(off), dtype=bool)
     for poly in driveways:
@@ -67,8 +69,9 @@ def _facing(spot: ParkingSpot, direction: np.ndarray) -> float:
     return spot.heading if np.dot(unit(spot.heading), direction) >= 0 else spot.heading + np.pi
 
 
-def pull_in(route: Route, spots: list[ParkingSpot], free: np.ndarray, reach_m: float,
-            rng: np.random.Generator) -> tuple[Route, int, float] | None:
+def pull_in(
+    route: Route, spots: list[ParkingSpot], free: np.ndarray, reach_m: float, rng: np.random.Generator
+) -> tuple[Route, int, float] | None:
     """``route`` turned off into a free spot on its right within its first ``reach_m``: (route, spot index,
     route arc length of the spot), or None when no spot fits. free: (S,) bool."""
     idx = np.flatnonzero(free)
@@ -108,8 +111,9 @@ def pull_in(route: Route, spots: list[ParkingSpot], free: np.ndarray, reach_m: f
     return None
 
 
-def pull_out(ix: RouteIndex, car: ParkedCar, spot: ParkingSpot, duration_s: float, cfg: TrafficConfig,
-             rng: np.random.Generator) -> tuple[LaneSpawn, Route] | None:
+def pull_out(
+    ix: RouteIndex, car: ParkedCar, spot: ParkingSpot, duration_s: float, cfg: TrafficConfig, rng: np.random.Generator
+) -> tuple[LaneSpawn, Route] | None:
     """A route for parked ``car`` from its spot onto the nearest lane that has the spot on its right, then on
     along the lanes for as far as it could drive in ``duration_s``; None when no lane fits."""
     net = ix.net

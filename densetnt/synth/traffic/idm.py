@@ -14,8 +14,9 @@ DELTA = 2.0  # the paper's 4 keeps full acceleration almost up to v0; recorded W
 COOLNESS = 0.99
 
 
-def desired_gap(v: np.ndarray, dv: np.ndarray, a: np.ndarray, b: np.ndarray, headway_s: np.ndarray,
-                min_gap_m: np.ndarray) -> np.ndarray:
+def desired_gap(
+    v: np.ndarray, dv: np.ndarray, a: np.ndarray, b: np.ndarray, headway_s: np.ndarray, min_gap_m: np.ndarray
+) -> np.ndarray:
     """(N,) s* in metres."""
     return min_gap_m + np.maximum(0.0, v * headway_s + v * dv / (2.0 * np.sqrt(a * b)))
 
@@ -37,9 +38,18 @@ def cah(v: np.ndarray, v_lead: np.ndarray, a_lead: np.ndarray, gap_m: np.ndarray
     return np.where(first, np.nan_to_num(a1, nan=0.0, posinf=0.0, neginf=-10.0), a2)
 
 
-def accel(v: np.ndarray, v0: np.ndarray, gap_m: np.ndarray, v_lead: np.ndarray, a_lead: np.ndarray,
-          a: np.ndarray, b: np.ndarray, headway_s: np.ndarray, min_gap_m: np.ndarray,
-          max_decel_mps2: float) -> np.ndarray:
+def accel(
+    v: np.ndarray,
+    v0: np.ndarray,
+    gap_m: np.ndarray,
+    v_lead: np.ndarray,
+    a_lead: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    headway_s: np.ndarray,
+    min_gap_m: np.ndarray,
+    max_decel_mps2: float,
+) -> np.ndarray:
     """(N,) ACC-model acceleration behind a leader ``gap_m`` ahead (inf: none), clipped to [-max_decel, a]."""
     s_star = desired_gap(v, v - v_lead, a, b, headway_s, min_gap_m)
     a_idm = free_accel(v, v0, a, b) - a * (s_star / np.maximum(gap_m, 0.05)) ** 2

@@ -40,8 +40,9 @@ class PackedRoutes:
         return (self.m - 1) * ROUTE_DS_M
 
 
-def pack_routes(routes: list[Route], lanes: int, v_factor: np.ndarray, lat_accel: np.ndarray,
-                decel: np.ndarray) -> PackedRoutes:
+def pack_routes(
+    routes: list[Route], lanes: int, v_factor: np.ndarray, lat_accel: np.ndarray, decel: np.ndarray
+) -> PackedRoutes:
     """Pad ``routes`` to arrays; ``lanes`` counts the dummy lane. v_factor, lat_accel, decel: (N,) drivers."""
     n, m = len(routes), max(len(r.lane) for r in routes)
     dummy = lanes - 1
@@ -54,7 +55,9 @@ def pack_routes(routes: list[Route], lanes: int, v_factor: np.ndarray, lat_accel
         k = len(r.lane)
         lane[i, :k], lane_s[i, :k] = np.where(r.lane >= 0, r.lane, dummy), r.lane_s  # off the lanes: the dummy
         lane2[i, :k], lane2_s[i, :k] = np.where(r.lane2 >= 0, r.lane2, dummy), r.lane2_s
-        cap0[i, :k] = np.minimum(v_factor[i] * r.limit_mps, np.sqrt(lat_accel[i] / np.maximum(np.abs(r.curvature), 1e-4)))
+        cap0[i, :k] = np.minimum(
+            v_factor[i] * r.limit_mps, np.sqrt(lat_accel[i] / np.maximum(np.abs(r.curvature), 1e-4))
+        )
         for table, out in ((r.table, own), (r.nearby, near)):
             for ln, values in table.items():
                 out[:, i, ln] = values
@@ -62,8 +65,20 @@ def pack_routes(routes: list[Route], lanes: int, v_factor: np.ndarray, lat_accel
             gate_s[i, j], gate_lane[i, j] = gs, gl
     view = np.where(np.isnan(own), near, own)
     view_t = [np.ascontiguousarray(v.T) for v in view]
-    return PackedRoutes(lane, lane_s, lane2, lane2_s, np.array([len(r.lane) for r in routes]),
-                        braking_envelope(cap0, decel * 0.8), own[0], own[1], own[2], *view_t, gate_s, gate_lane)
+    return PackedRoutes(
+        lane,
+        lane_s,
+        lane2,
+        lane2_s,
+        np.array([len(r.lane) for r in routes]),
+        braking_envelope(cap0, decel * 0.8),
+        own[0],
+        own[1],
+        own[2],
+        *view_t,
+        gate_s,
+        gate_lane,
+    )
 
 
 def braking_envelope(cap: np.ndarray, decel: np.ndarray) -> np.ndarray:

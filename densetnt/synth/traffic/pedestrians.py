@@ -44,8 +44,16 @@ def walk_graph(net: RoadNetwork) -> dict[int, list[tuple[int, bool]]]:
     return adj
 
 
-def plan_walk(net: RoadNetwork, adj, rng: np.random.Generator, walkway: int, frac: float, forward: bool,
-              min_length_m: float, cfg: PedestrianConfig) -> tuple[np.ndarray, list[tuple[float, int, int]]]:
+def plan_walk(
+    net: RoadNetwork,
+    adj,
+    rng: np.random.Generator,
+    walkway: int,
+    frac: float,
+    forward: bool,
+    min_length_m: float,
+    cfg: PedestrianConfig,
+) -> tuple[np.ndarray, list[tuple[float, int, int]]]:
     """Path points from a spot on ``walkway`` for about ``min_length_m``, and its crosswalk wait points."""
     w = net.walkways[walkway]
     pts = w.points if forward else w.points[::-1]
@@ -74,8 +82,9 @@ def plan_walk(net: RoadNetwork, adj, rng: np.random.Generator, walkway: int, fra
     return path, waits
 
 
-def jaywalk_path(net: RoadNetwork, rng: np.random.Generator, pair: tuple[int, int, int],
-                 min_length_m: float) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, int]]:
+def jaywalk_path(
+    net: RoadNetwork, rng: np.random.Generator, pair: tuple[int, int, int], min_length_m: float
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, int]]:
     """Walk a few metres along one sidewalk, cross the road straight (not at a crosswalk), walk on."""
     right, left, road = pair
     a_pts, b_pts = net.walkways[right].points, net.walkways[left].points
@@ -85,7 +94,7 @@ def jaywalk_path(net: RoadNetwork, rng: np.random.Generator, pair: tuple[int, in
     start = a_pts[max(0, k - int(rng.uniform(2, 8))) : k + 1]
     j = int(np.argmin(np.hypot(*(b_pts - a_pts[k]).T)))
     step = 1 if rng.random() < 0.5 else -1
-    end = b_pts[j :: step][: max(2, int(min_length_m))]
+    end = b_pts[j::step][: max(2, int(min_length_m))]
     cross = np.linspace(a_pts[k], b_pts[j], max(3, int(np.hypot(*(b_pts[j] - a_pts[k])) / 0.5)))
     return np.concatenate([start, cross[1:-1], end]), (a_pts[k], b_pts[j], road)
 
@@ -136,8 +145,9 @@ def crossing_allowed(plans: dict[int, SignalPlan], times_s: np.ndarray) -> dict[
     return out
 
 
-def simulate_walkers(plans: list[WalkPlan], times_s: np.ndarray, allowed, rng: np.random.Generator,
-                     wander_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def simulate_walkers(
+    plans: list[WalkPlan], times_s: np.ndarray, allowed, rng: np.random.Generator, wander_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions (T, P, 2), headings (T, P), speeds (T, P) of every walker at every time."""
     n, steps, dt = len(plans), len(times_s), float(times_s[1] - times_s[0])
     if n == 0:
@@ -146,7 +156,7 @@ def simulate_walkers(plans: list[WalkPlan], times_s: np.ndarray, allowed, rng: n
     pts, head, curv = np.zeros((n, m.max(), 2)), np.zeros((n, m.max())), np.zeros((n, m.max()))
     for i, p in enumerate(plans):
         pts[i, : m[i]], head[i, : m[i]], curv[i, : m[i]] = p.xy, p.heading, p.curvature
-        pts[i, m[i]:], head[i, m[i]:] = p.xy[-1], p.heading[-1]
+        pts[i, m[i] :], head[i, m[i] :] = p.xy[-1], p.heading[-1]
     length = (m - 1) * DS_M
     cap = _turn_speed_cap(curv, TURN_ACCEL_MPS2, 0.8)
     standing = np.array([p.standing for p in plans])

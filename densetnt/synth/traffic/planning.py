@@ -72,11 +72,26 @@ def index_roads(net: RoadNetwork) -> RouteIndex:
                 ls[r, k0 : k0 + n] = lane.s_cum
         pocket = by_slot.get(POCKET, [-1])[0]
         pl = net.lanes[pocket] if pocket >= 0 else None
-        roads[key] = RoadDir(slots, pts, tag, ls, pl.k0 if pl else -1, pl.centerline if pl else None,
-                             pl.s_cum if pl else None, pocket, net.lanes[by_slot[slots[-1]][0]].speed_limit_mps)
+        roads[key] = RoadDir(
+            slots,
+            pts,
+            tag,
+            ls,
+            pl.k0 if pl else -1,
+            pl.centerline if pl else None,
+            pl.s_cum if pl else None,
+            pocket,
+            net.lanes[by_slot[slots[-1]][0]].speed_limit_mps,
+        )
     limits = np.array([ln.speed_limit_mps for ln in net.lanes])
-    return RouteIndex(net, roads, limits, np.array([ln.is_intersection for ln in net.lanes], dtype=bool),
-                      PolylineIndex([ln.centerline for ln in net.lanes]), PolylineIndex([w.points for w in net.walkways]))
+    return RouteIndex(
+        net,
+        roads,
+        limits,
+        np.array([ln.is_intersection for ln in net.lanes], dtype=bool),
+        PolylineIndex([ln.centerline for ln in net.lanes]),
+        PolylineIndex([w.points for w in net.walkways]),
+    )
 
 
 @dataclass
@@ -91,8 +106,9 @@ class RawRoute:
     lane2_s: np.ndarray
 
 
-def plan_route(ix: RouteIndex, rng: np.random.Generator, lane: int, s_m: float, min_length_m: float,
-               cfg: TrafficConfig) -> RawRoute:
+def plan_route(
+    ix: RouteIndex, rng: np.random.Generator, lane: int, s_m: float, min_length_m: float, cfg: TrafficConfig
+) -> RawRoute:
     """Drive from arc length ``s_m`` on ``lane`` for at least ``min_length_m`` (straight on past the map's edge)."""
     net = ix.net
     parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
@@ -130,10 +146,13 @@ def _beyond_the_map(raw: RawRoute, extra_m: float) -> RawRoute:
     u = d / max(float(np.hypot(*d)), 1e-9)
     step = np.arange(1, int(np.ceil(extra_m)) + 1, dtype=np.float64)  # (E,) m past the last point, 1 m apart
     n = len(step)
-    return RawRoute(np.concatenate([raw.points, raw.points[-1] + step[:, None] * u]),
-                    np.concatenate([raw.lane, np.full(n, raw.lane[-1])]),
-                    np.concatenate([raw.lane_s, raw.lane_s[-1] + step]),
-                    np.concatenate([raw.lane2, np.full(n, -1)]), np.concatenate([raw.lane2_s, np.zeros(n)]))
+    return RawRoute(
+        np.concatenate([raw.points, raw.points[-1] + step[:, None] * u]),
+        np.concatenate([raw.lane, np.full(n, raw.lane[-1])]),
+        np.concatenate([raw.lane_s, raw.lane_s[-1] + step]),
+        np.concatenate([raw.lane2, np.full(n, -1)]),
+        np.concatenate([raw.lane2_s, np.zeros(n)]),
+    )
 
 
 def _next_junction_lane(net: RoadNetwork, rng: np.random.Generator, cur: int, ring_steps: int) -> tuple[int, int]:
@@ -148,20 +167,26 @@ def _next_junction_lane(net: RoadNetwork, rng: np.random.Generator, cur: int, ri
     return (exits[0] if take_exit else ring[0]), ring_steps + 1
 
 
-def _road_leg(ix: RouteIndex, rng: np.random.Generator, rd: RoadDir, slot: int, k_start: int, cfg: TrafficConfig,
-              on_pocket: bool):
+def _road_leg(
+    ix: RouteIndex, rng: np.random.Generator, rd: RoadDir, slot: int, k_start: int, cfg: TrafficConfig, on_pocket: bool
+):
     """Points from reference index k_start to the end of the road direction, and the connector taken next."""
     net = ix.net
     k_last = rd.points.shape[1] - 1
     if on_pocket:
         k = k_start - rd.pocket_k0
         lane = rd.pocket_lane
-        return (rd.pocket_points[k:], np.full(len(rd.pocket_points) - k, lane), net.lanes[lane].s_cum[k:]), \
-            _choose_from(net, rng, [lane], cfg)
+        return (
+            rd.pocket_points[k:],
+            np.full(len(rd.pocket_points) - k, lane),
+            net.lanes[lane].s_cum[k:],
+        ), _choose_from(net, rng, [lane], cfg)
     if slot == BIKE:
         r = rd.slots.index(BIKE)
         end = int(rd.lane[r, -1])
-        return (rd.points[r, k_start:], rd.lane[r, k_start:], rd.lane_s[r, k_start:]), _choose_from(net, rng, [end], cfg)
+        return (rd.points[r, k_start:], rd.lane[r, k_start:], rd.lane_s[r, k_start:]), _choose_from(
+            net, rng, [end], cfg
+        )
     options = [o for o in _options(net, rd) if not o[2] or k_start < rd.pocket_k0 - 5]
     if not options:
         r = rd.slots.index(slot)
@@ -216,8 +241,9 @@ def _choose_from(net: RoadNetwork, rng: np.random.Generator, lanes: list[int], c
     return succ[int(rng.choice(len(succ), p=w / w.sum()))]
 
 
-def _lateral_plan(rng: np.random.Generator, slot: int, target: int, k_start: int, k_end: int, v_est: float,
-                  cfg: TrafficConfig) -> np.ndarray | None:
+def _lateral_plan(
+    rng: np.random.Generator, slot: int, target: int, k_start: int, k_end: int, v_est: float, cfg: TrafficConfig
+) -> np.ndarray | None:
     """(k_end + 1 - k_start,) continuous slot position per reference sample, or None if it cannot fit."""
     n = k_end - k_start
     sigma = np.full(n + 1, float(slot))

@@ -48,8 +48,15 @@ class Walkers:
     crossings: list[Crossing]
 
 
-def walker_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
-                  clock: Clock, target_type: str | None) -> Walkers:
+def walker_truths(
+    world: World,
+    ix: RouteIndex,
+    rng: np.random.Generator,
+    cfg: SynthConfig,
+    focus: np.ndarray,
+    clock: Clock,
+    target_type: str | None,
+) -> Walkers:
     p, c = cfg.pedestrians, cfg.cyclists
     duration = float(clock.sim[-1] - clock.sim[0])
     count = int(rng.integers(p.count[0], p.count[1] + 1))
@@ -64,10 +71,23 @@ def walker_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: S
     truths = []
     for i, plan in enumerate(plans):
         h = _hold_heading(head_rec[:, i], speed_rec[:, i], rng, plan.standing)
-        size = (rng.uniform(0.45, 0.95), rng.uniform(0.45, 0.95)) if plan.kind == "pedestrian" else \
-            (rng.uniform(1.55, 2.0), rng.uniform(0.55, 0.85))
-        truths.append(Truth("", plan.kind, float(size[0]), float(size[1]), xy_rec[:, i], h, vel[:, i],
-                            np.ones(len(clock.rec), dtype=bool)))
+        size = (
+            (rng.uniform(0.45, 0.95), rng.uniform(0.45, 0.95))
+            if plan.kind == "pedestrian"
+            else (rng.uniform(1.55, 2.0), rng.uniform(0.55, 0.85))
+        )
+        truths.append(
+            Truth(
+                "",
+                plan.kind,
+                float(size[0]),
+                float(size[1]),
+                xy_rec[:, i],
+                h,
+                vel[:, i],
+                np.ones(len(clock.rec), dtype=bool),
+            )
+        )
     return Walkers(xy, truths, list(world.net.crossings) + _jaywalk_crossings(world, plans))
 
 
@@ -107,9 +127,18 @@ def crossing_blocked(walkers: Walkers) -> np.ndarray:
     return (d2 < BLOCK_RADIUS_M**2).any(axis=2)
 
 
-def mover_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, focus: np.ndarray,
-                 clock: Clock, codes: np.ndarray, walkers: Walkers, target_type: str | None,
-                 parked: list[ParkedCar]) -> tuple[list[Truth], list[ParkedCar]]:
+def mover_truths(
+    world: World,
+    ix: RouteIndex,
+    rng: np.random.Generator,
+    cfg: SynthConfig,
+    focus: np.ndarray,
+    clock: Clock,
+    codes: np.ndarray,
+    walkers: Walkers,
+    target_type: str | None,
+    parked: list[ParkedCar],
+) -> tuple[list[Truth], list[ParkedCar]]:
     """Vehicles and lane cyclists: plan routes (some vehicles pull in to a free parking spot, some of the
     ``parked`` cars pull out), simulate over ``clock.sim`` (signal ``codes`` (S, L + 1)), resample to the
     recorded steps. Returns their truths and the cars still parked."""
@@ -133,18 +162,52 @@ def mover_truths(world: World, ix: RouteIndex, rng: np.random.Generator, cfg: Sy
     cs = np.array([c.s_m for c in walkers.crossings])
     v0 = np.array([_start_speed(r, f, sp.length_m / 2) for r, f, sp in zip(routes, drivers.v_factor, spawns)])
     v0 *= rng.uniform(0.85, 1.0, len(routes)) * (depart_s == -np.inf)
-    s0, v0 = _steady_start(net, routes, spawns, drivers, v0, np.isfinite(depart_s) | np.isfinite(park_s),
-                           _gate_kinds(codes[:1], facts)[0], float(clock.sim[0]), rng)
-    sim = TrafficSim(routes, drivers, facts, s0, v0, codes, crossing_blocked(walkers), cl, cs,
-                     rng, clock.sim_dt_s, t.driver.max_decel_mps2, park_s, depart_s)
+    s0, v0 = _steady_start(
+        net,
+        routes,
+        spawns,
+        drivers,
+        v0,
+        np.isfinite(depart_s) | np.isfinite(park_s),
+        _gate_kinds(codes[:1], facts)[0],
+        float(clock.sim[0]),
+        rng,
+    )
+    sim = TrafficSim(
+        routes,
+        drivers,
+        facts,
+        s0,
+        v0,
+        codes,
+        crossing_blocked(walkers),
+        cl,
+        cs,
+        rng,
+        clock.sim_dt_s,
+        t.driver.max_decel_mps2,
+        park_s,
+        depart_s,
+    )
     s, v, alive = sim.run(clock.sim)
     s, v, alive = clock.resample(s), clock.resample(v), clock.resample_mask(alive)
-    return [_route_truth(sp.kind, sp.length_m, sp.width_m, r, s[:, i], v[:, i], alive[:, i])
-            for i, (sp, r) in enumerate(zip(spawns, routes))], parked
+    return [
+        _route_truth(sp.kind, sp.length_m, sp.width_m, r, s[:, i], v[:, i], alive[:, i])
+        for i, (sp, r) in enumerate(zip(spawns, routes))
+    ], parked
 
 
-def _steady_start(net, routes: list[Route], spawns: list, drivers, v0: np.ndarray, special: np.ndarray,
-                  gate_kind: np.ndarray, t0_s: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _steady_start(
+    net,
+    routes: list[Route],
+    spawns: list,
+    drivers,
+    v0: np.ndarray,
+    special: np.ndarray,
+    gate_kind: np.ndarray,
+    t0_s: float,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
     """Start traffic as if it had been running: vehicles that would have reached a red light (during its red so
     far) or a stop sign (in the last few seconds) wait there, packed behind the stop line; those that would have
     queued during the last red of a light now green pull away one after the other; the others approaching
@@ -193,8 +256,15 @@ def _steady_start(net, routes: list[Route], spawns: list, drivers, v0: np.ndarra
     return s0, v0
 
 
-def _curbside(ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, clock: Clock, spawns: list, routes: list,
-              parked: list[ParkedCar]) -> tuple[np.ndarray, np.ndarray, list[ParkedCar]]:
+def _curbside(
+    ix: RouteIndex,
+    rng: np.random.Generator,
+    cfg: SynthConfig,
+    clock: Clock,
+    spawns: list,
+    routes: list,
+    parked: list[ParkedCar],
+) -> tuple[np.ndarray, np.ndarray, list[ParkedCar]]:
     """Turn some vehicles' routes into a free parking spot and some parked cars into movers pulling out
     (``spawns`` and ``routes`` grow in place). Returns park_s (N,) and depart_s (N,) for the traffic
     simulation and the cars still parked."""
@@ -227,8 +297,9 @@ def _curbside(ix: RouteIndex, rng: np.random.Generator, cfg: SynthConfig, clock:
     return park_s, np.array(depart), kept
 
 
-def _route_truth(kind: str, length: float, width: float, r: Route, s: np.ndarray, v: np.ndarray,
-                 alive: np.ndarray) -> Truth:
+def _route_truth(
+    kind: str, length: float, width: float, r: Route, s: np.ndarray, v: np.ndarray, alive: np.ndarray
+) -> Truth:
     """Positions, headings and velocities of an agent at route arc lengths s (T,) moving at speeds v (T,)."""
     k = np.minimum((s / ROUTE_DS_M).astype(np.int64), len(r.xy) - 2)
     frac = s / ROUTE_DS_M - k
@@ -240,8 +311,20 @@ def _route_truth(kind: str, length: float, width: float, r: Route, s: np.ndarray
 
 def parked_truths(parked: list[ParkedCar], steps: int) -> list[Truth]:
     """Standing vehicles at their parking spots over the ``steps`` recorded steps."""
-    return [Truth("", "vehicle", c.length_m, c.width_m, np.tile(c.position, (steps, 1)), np.full(steps, c.heading),
-                  np.zeros((steps, 2)), np.ones(steps, dtype=bool), parked=True) for c in parked]
+    return [
+        Truth(
+            "",
+            "vehicle",
+            c.length_m,
+            c.width_m,
+            np.tile(c.position, (steps, 1)),
+            np.full(steps, c.heading),
+            np.zeros((steps, 2)),
+            np.ones(steps, dtype=bool),
+            parked=True,
+        )
+        for c in parked
+    ]
 
 
 def _start_speed(route: Route, speed_factor: float, half_length_m: float) -> float:

@@ -42,8 +42,14 @@ class Route:
         return (len(self.xy) - 1) * ROUTE_DS_M
 
 
-def lateral_profile(rng: np.random.Generator, s_raw: np.ndarray, junction: np.ndarray, head: np.ndarray,
-                    cfg: LateralConfig, scale: float = 1.0) -> np.ndarray:
+def lateral_profile(
+    rng: np.random.Generator,
+    s_raw: np.ndarray,
+    junction: np.ndarray,
+    head: np.ndarray,
+    cfg: LateralConfig,
+    scale: float = 1.0,
+) -> np.ndarray:
     """(R,) sideways offset (m, left positive) per raw route point: a driver's bias, a slow wander along
     the road (three random sinusoids) and corner cutting towards the inside of turning junction lanes.
 
@@ -80,8 +86,14 @@ def _headings(pts: np.ndarray, s_raw: np.ndarray) -> np.ndarray:
     return np.interp(s_raw, (s_raw[:-1] + s_raw[1:]) * 0.5, seg)
 
 
-def build_route(ix: RouteIndex, raw: RawRoute, rng: np.random.Generator, cfg: LateralConfig, scale: float,
-                right_offset_m: float = 0.0) -> Route:
+def build_route(
+    ix: RouteIndex,
+    raw: RawRoute,
+    rng: np.random.Generator,
+    cfg: LateralConfig,
+    scale: float,
+    right_offset_m: float = 0.0,
+) -> Route:
     """Move a planned route sideways (see :func:`lateral_profile`) and resample it every ROUTE_DS_M."""
     s_raw = _arc(raw.points)
     head = _headings(raw.points, s_raw)
@@ -103,8 +115,19 @@ def build_route(ix: RouteIndex, raw: RawRoute, rng: np.random.Generator, cfg: La
     lane_s = raw.lane_s[idx] + (s - s_raw[idx])
     lane2 = raw.lane2[idx]
     table, gates = _lane_table(ix.net, s, lane, lane_s, lane2)
-    return Route(xy, heading, curvature, ix.limits[lane], lane, lane_s, table, gates, raw.lane2[idx],
-                 raw.lane2_s[idx] + (s - s_raw[idx]), _nearby_lanes(ix.net, table))
+    return Route(
+        xy,
+        heading,
+        curvature,
+        ix.limits[lane],
+        lane,
+        lane_s,
+        table,
+        gates,
+        raw.lane2[idx],
+        raw.lane2_s[idx] + (s - s_raw[idx]),
+        _nearby_lanes(ix.net, table),
+    )
 
 
 def _lane_table(net: RoadNetwork, s: np.ndarray, lane: np.ndarray, lane_s: np.ndarray, lane2: np.ndarray):
@@ -137,7 +160,9 @@ def _lane_table(net: RoadNetwork, s: np.ndarray, lane: np.ndarray, lane_s: np.nd
     return table, gates
 
 
-def _nearby_lanes(net: RoadNetwork, table: dict[int, tuple[float, float, float]]) -> dict[int, tuple[float, float, float]]:
+def _nearby_lanes(
+    net: RoadNetwork, table: dict[int, tuple[float, float, float]]
+) -> dict[int, tuple[float, float, float]]:
     """Lanes off the route whose agents still count as ahead of us: the last stretch of lanes merging into
     the route, and the first DIVERGE_M of lanes branching off it (they overlap where they split)."""
     extra: dict[int, tuple[float, float, float]] = {}
@@ -187,13 +212,19 @@ def leave_at(route: Route, k: int, curve: np.ndarray, limit_mps: float) -> Route
     table = {ln: (off, lo, min(hi, end_s + ROUTE_DS_M)) for ln, (off, lo, hi) in route.table.items() if lo <= end_s}
     nearby = {ln: v for ln, v in route.nearby.items() if v[1] <= end_s}
     curv = np.concatenate([route.curvature[: k + 1], _curvature(heading[k:])[1:]])
-    return Route(np.concatenate([route.xy[: k + 1], xy]), heading, curv,
-                 np.concatenate([route.limit_mps[: k + 1], np.full(n, limit_mps)]),
-                 np.concatenate([route.lane[: k + 1], np.full(n, OFF_LANE)]),
-                 np.concatenate([route.lane_s[: k + 1], np.zeros(n)]), table,
-                 [g for g in route.gates if g[0] <= end_s],
-                 np.concatenate([route.lane2[: k + 1], np.full(n, -1)]),
-                 np.concatenate([route.lane2_s[: k + 1], np.zeros(n)]), nearby)
+    return Route(
+        np.concatenate([route.xy[: k + 1], xy]),
+        heading,
+        curv,
+        np.concatenate([route.limit_mps[: k + 1], np.full(n, limit_mps)]),
+        np.concatenate([route.lane[: k + 1], np.full(n, OFF_LANE)]),
+        np.concatenate([route.lane_s[: k + 1], np.zeros(n)]),
+        table,
+        [g for g in route.gates if g[0] <= end_s],
+        np.concatenate([route.lane2[: k + 1], np.full(n, -1)]),
+        np.concatenate([route.lane2_s[: k + 1], np.zeros(n)]),
+        nearby,
+    )
 
 
 def join_from(route: Route, curve: np.ndarray, limit_mps: float, lane_s_start: float) -> Route:
@@ -213,7 +244,16 @@ def join_from(route: Route, curve: np.ndarray, limit_mps: float, lane_s_start: f
     lane_s = np.linspace(lane_s_start, float(route.lane_s[0]), n, endpoint=False)
     nearby = {ln: (off + shift, lo + shift, hi + shift) for ln, (off, lo, hi) in route.nearby.items()}
     curv = np.concatenate([_curvature(heading[: n + 1])[:-1], route.curvature])
-    return Route(np.concatenate([xy, route.xy]), heading, curv, np.concatenate([np.full(n, limit_mps), route.limit_mps]),
-                 np.concatenate([np.full(n, first), route.lane]), np.concatenate([lane_s, route.lane_s]), moved,
-                 [(gs + shift, gl) for gs, gl in route.gates], np.concatenate([np.full(n, -1), route.lane2]),
-                 np.concatenate([np.zeros(n), route.lane2_s]), nearby)
+    return Route(
+        np.concatenate([xy, route.xy]),
+        heading,
+        curv,
+        np.concatenate([np.full(n, limit_mps), route.limit_mps]),
+        np.concatenate([np.full(n, first), route.lane]),
+        np.concatenate([lane_s, route.lane_s]),
+        moved,
+        [(gs + shift, gl) for gs, gl in route.gates],
+        np.concatenate([np.full(n, -1), route.lane2]),
+        np.concatenate([np.zeros(n), route.lane2_s]),
+        nearby,
+    )

@@ -101,8 +101,9 @@ MAJOR_GREEN_S = (35.0, 75.0)  # green time ranges (s) of the major road's and th
 MINOR_GREEN_S = (12.0, 30.0)
 
 
-def make_plan(rng: np.random.Generator, groups: int, protected: list[bool],
-              major: list[bool] | None = None) -> SignalPlan:
+def make_plan(
+    rng: np.random.Generator, groups: int, protected: list[bool], major: list[bool] | None = None
+) -> SignalPlan:
     """A random fixed-time plan for ``groups`` phase groups; ``protected[g]``: a leading left-turn arrow;
     ``major[g]``: the group serves the major road, whose green lasts longer (most of the cycle, as on real
     arterials)."""

@@ -85,10 +85,23 @@ class TrafficSim:
     car about to pull out; -inf: none). A start speed v0 above the route's speed cap where the agent starts (curve
     and braking envelope) is lowered to it: a driver who had been driving would not be faster there."""
 
-    def __init__(self, routes: list[Route], drivers: Drivers, facts: LaneFacts, s0: np.ndarray, v0: np.ndarray,
-                 signal_codes: np.ndarray, blocked: np.ndarray, crossing_lane: np.ndarray, crossing_s: np.ndarray,
-                 rng: np.random.Generator, dt_s: float, max_decel_mps2: float, park_s: np.ndarray | None = None,
-                 depart_s: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        routes: list[Route],
+        drivers: Drivers,
+        facts: LaneFacts,
+        s0: np.ndarray,
+        v0: np.ndarray,
+        signal_codes: np.ndarray,
+        blocked: np.ndarray,
+        crossing_lane: np.ndarray,
+        crossing_s: np.ndarray,
+        rng: np.random.Generator,
+        dt_s: float,
+        max_decel_mps2: float,
+        park_s: np.ndarray | None = None,
+        depart_s: np.ndarray | None = None,
+    ) -> None:
         n, lanes = len(routes), signal_codes.shape[1]
         self.park_front = (np.full(n, np.inf) if park_s is None else park_s) + drivers.length / 2
         self.depart_s = np.full(n, -np.inf) if depart_s is None else depart_s.astype(np.float64).copy()
@@ -132,15 +145,18 @@ class TrafficSim:
         k = np.minimum((s * (1.0 / ROUTE_DS_M)).astype(np.int64), self.p.m - 1)
         cur = self.p.lane[self.ar, k]
         cur_s = self.p.lane_s[self.ar, k] + (s - k * ROUTE_DS_M)
-        gap_lead, v_lead, a_lead = self._leaders(t, cur, cur_s, self.p.lane2[self.ar, k],
-                                                 self.p.lane2_s[self.ar, k] + (s - k * ROUTE_DS_M))
+        gap_lead, v_lead, a_lead = self._leaders(
+            t, cur, cur_s, self.p.lane2[self.ar, k], self.p.lane2_s[self.ar, k] + (s - k * ROUTE_DS_M)
+        )
         self.gap_lead, self.v_lead = gap_lead, v_lead
         if ti % self.judge_every == 0:  # stop lines, signals, yielding, crosswalks: re-judged at ~5 Hz
-            self.stop_at = np.minimum(s + self.half + np.minimum(self._gates(ti, t), self._crossings(ti)),
-                                      self.park_front)
+            self.stop_at = np.minimum(
+                s + self.half + np.minimum(self._gates(ti, t), self._crossings(ti)), self.park_front
+            )
         gap_obst = self.stop_at - (s + self.half)
-        acc = idm.accel(v, self.p.cap[self.ar, k], gap_lead, v_lead, a_lead, d.accel, d.decel, d.headway, d.min_gap,
-                        self.max_decel)
+        acc = idm.accel(
+            v, self.p.cap[self.ar, k], gap_lead, v_lead, a_lead, d.accel, d.decel, d.headway, d.min_gap, self.max_decel
+        )
         acc = np.minimum(acc + noise * (v > 1.0), _stopping(v, gap_obst, d.brake_start))
         held = t < self.depart_s
         acc = np.where(held, 0.0, acc)
@@ -151,8 +167,9 @@ class TrafficSim:
         self.v = np.where(alive, v_new, v)
         self.alive = alive & (self.s < self.p.length_m - 0.5)
 
-    def _leaders(self, t: float, cur: np.ndarray, cur_s: np.ndarray, cur2: np.ndarray,
-                 cur2_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _leaders(
+        self, t: float, cur: np.ndarray, cur_s: np.ndarray, cur2: np.ndarray, cur2_s: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Bumper gap to the nearest agent ahead on the route, its speed and its last acceleration, (N,) each.
 
         An agent changing lanes (cur2: the lane it is moving from or to) is seen from both lanes. A parked car
@@ -161,8 +178,9 @@ class TrafficSim:
         ahead = self._ahead(cur, cur_s)  # (N_j, N_i)
         moving_over = np.flatnonzero(cur2 != self.dummy)
         if moving_over.size:
-            ahead[moving_over] = np.minimum(ahead[moving_over], self._ahead(cur2[moving_over], cur2_s[moving_over],
-                                                                             moving_over))
+            ahead[moving_over] = np.minimum(
+                ahead[moving_over], self._ahead(cur2[moving_over], cur2_s[moving_over], moving_over)
+            )
         self._hold_for_gap(t, ahead)
         ahead[t < self.depart_s] = np.inf
         j = np.argmin(ahead, axis=0)
@@ -186,7 +204,12 @@ class TrafficSim:
         who = self.ar if who is None else who
         pos = self.p.view_off[lane] + lane_s[:, None]
         ahead = pos - self.s[None, :]
-        ok = (pos >= self.p.view_lo[lane] - 1.0) & (pos <= self.p.view_hi[lane] + 1.0) & (ahead > 0.05) & self.sees_t[who]
+        ok = (
+            (pos >= self.p.view_lo[lane] - 1.0)
+            & (pos <= self.p.view_hi[lane] + 1.0)
+            & (ahead > 0.05)
+            & self.sees_t[who]
+        )
         ok &= self.alive[who, None]
         return np.where(ok, ahead - self.pair_half[who], np.inf)
 
@@ -204,8 +227,9 @@ class TrafficSim:
         need = v * v / (2.0 * np.maximum(room, 0.1))
         closed = (kind == G_RED) | ((kind == G_AMBER) & (need < 1.3 * d.decel))
         # keep the junction clear: do not enter while the queue ahead leaves no room beyond it
-        blocked_exit = (kind != G_OPEN) & (self.v_lead < 2.0) & \
-            (self.gap_lead < dist + self.f.length[gl] + 2.0 * self.half + 1.0)
+        blocked_exit = (
+            (kind != G_OPEN) & (self.v_lead < 2.0) & (self.gap_lead < dist + self.f.length[gl] + 2.0 * self.half + 1.0)
+        )
         closed |= blocked_exit & (need < HARD_STOP_MPS2)
         stop_ctl = (kind == G_STOP) | (kind == G_RED_TURN)
         if stop_ctl.any():
@@ -226,8 +250,9 @@ class TrafficSim:
         closed &= ~((need > HARD_STOP_MPS2) & (room < 2.0 * v))
         return np.where(closed, room, np.inf)
 
-    def _threats(self, q: np.ndarray, gl: np.ndarray, proceeding: np.ndarray, committed: np.ndarray,
-                 dist: np.ndarray) -> np.ndarray:
+    def _threats(
+        self, q: np.ndarray, gl: np.ndarray, proceeding: np.ndarray, committed: np.ndarray, dist: np.ndarray
+    ) -> np.ndarray:
         """(Q,) whether a conflicting agent makes agent q wait at its junction entry.
 
         Agent j is a threat to q when j's route reaches a lane conflicting with q's entry lane and j has not
@@ -247,15 +272,20 @@ class TrafficSim:
         live = (to_conflict > -half - 1.0) & (to_conflict < 70.0) & self.alive[:, None, None]
         p_other, p_me = f.priority[cl][None], f.priority[gl][None, :, None]
         v_other = np.maximum(self.v, 2.0)[:, None, None]
-        t_other = np.minimum(to_conflict / v_other,  # j may speed up a little: it gets there sooner
-                             _arrival_s(to_conflict, self.v[:, None, None], 0.5 * d.accel[:, None, None]))
+        t_other = np.minimum(
+            to_conflict / v_other,  # j may speed up a little: it gets there sooner
+            _arrival_s(to_conflict, self.v[:, None, None], 0.5 * d.accel[:, None, None]),
+        )
         clear_other = (2.0 * half + 2.0) / v_other
         mine = dist[:, None] + f.conf_s_self[gl]  # (Q, K) metres from q's front to each conflict point
         at = np.minimum(((self.s[q] + self.half[q])[:, None] + mine) / ROUTE_DS_M, self.p.m[q][:, None] - 1)
         v_cap = np.maximum(self.p.cap[q[:, None], at.astype(np.int64)], 2.0)  # q's curve speed there
         v_me = self.v[q][:, None]
-        t_me = np.where(v_me > v_cap, mine / ((v_me + v_cap) / 2),  # slowing down for the turn
-                        np.maximum(_arrival_s(mine, v_me, d.accel[q][:, None]), mine / v_cap))
+        t_me = np.where(
+            v_me > v_cap,
+            mine / ((v_me + v_cap) / 2),  # slowing down for the turn
+            np.maximum(_arrival_s(mine, v_me, d.accel[q][:, None]), mine / v_cap),
+        )
         soon = (t_other < t_me[None] + d.gap_s[q][None, :, None]) & (t_other + clear_other + 1.0 > t_me[None])
         higher = ((p_other > p_me) & proceeding[:, None, None] | (p_other >= p_me) & committed[:, None, None]) & soon
         at_line = (self.p.gate_s[self.ar, self.next_gate] - self.s - self.half < d.min_gap + 2.5) & (self.v < 0.5)
@@ -323,5 +353,3 @@ def _stopping(v: np.ndarray, gap_m: np.ndarray, start_mps2: np.ndarray) -> np.nd
     need = v * v / (2.0 * np.maximum(gap_m, 0.05))
     hold = (gap_m < 0.5) & (v < 0.5)
     return np.where(hold, -5.0 * v, np.where(need > start_mps2, -need, np.inf))
-
-

@@ -53,8 +53,10 @@ class GoalConfig:
             ratio = self.envelope_spacing_m / self.spacing_m
             if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
                 raise ConfigError("goals: envelope_spacing_m must be a whole multiple of spacing_m")
-            if min(self.envelope_lat_accel_mps2, self.envelope_min_turn_radius_m) <= 0 or min(
-                    self.envelope_accel_mps2, self.envelope_margin_m, self.envelope_margin_per_m) < 0:
+            if (
+                min(self.envelope_lat_accel_mps2, self.envelope_min_turn_radius_m) <= 0
+                or min(self.envelope_accel_mps2, self.envelope_margin_m, self.envelope_margin_per_m) < 0
+            ):
                 raise ConfigError("goals: envelope accelerations, turn radius and margins must be positive")
 
     @classmethod

@@ -52,8 +52,9 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
     return GoalBatch(points, mask, np.array(fallback))
 
 
-def _target_candidates(prepared: PreparedScene, target_id: str, frame: TargetFrame,
-                       config: GoalConfig) -> tuple[np.ndarray, bool]:
+def _target_candidates(
+    prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig
+) -> tuple[np.ndarray, bool]:
     """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's, the free-space
     disk's and the kinematic envelope's cells deduplicated and clipped in one pass; the fallback's, the disk's
     and the envelope's when the map has none."""

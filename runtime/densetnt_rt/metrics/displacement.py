@@ -74,9 +74,7 @@ def batch_waymo_min_ade_fde(
     return min_ade, min_fde
 
 
-def waymo_min_ade(
-    pred: np.ndarray, gt: np.ndarray, gt_valid: np.ndarray, horizon_step: int, stride: int = 1
-) -> float:
+def waymo_min_ade(pred: np.ndarray, gt: np.ndarray, gt_valid: np.ndarray, horizon_step: int, stride: int = 1) -> float:
     """Waymo minADE of one sample: pred (K, T, 2), gt (T, 2), gt_valid (T,) bool. NaN if nothing valid."""
     ade, _ = batch_waymo_min_ade_fde(
         np.asarray(pred)[None], np.asarray(gt)[None], np.asarray(gt_valid)[None], horizon_step, stride

@@ -36,15 +36,22 @@ def execution_providers(provider: str) -> list[str]:
     available ones when this onnxruntime build does not have it."""
     import onnxruntime as ort
 
-    short = {"cpu": "CPUExecutionProvider", "cuda": "CUDAExecutionProvider", "tensorrt": "TensorrtExecutionProvider",
-             "openvino": "OpenVINOExecutionProvider", "coreml": "CoreMLExecutionProvider",
-             "dml": "DmlExecutionProvider"}
+    short = {
+        "cpu": "CPUExecutionProvider",
+        "cuda": "CUDAExecutionProvider",
+        "tensorrt": "TensorrtExecutionProvider",
+        "openvino": "OpenVINOExecutionProvider",
+        "coreml": "CoreMLExecutionProvider",
+        "dml": "DmlExecutionProvider",
+    }
     name = short.get(provider.lower(), provider)
     available = ort.get_available_providers()
     if name not in available:
         names = ", ".join(k for k, v in short.items() if v in available)
-        raise ModelError(f"execution provider {provider!r} is not available in this onnxruntime build "
-                         f"(available: {names or ', '.join(available)})")
+        raise ModelError(
+            f"execution provider {provider!r} is not available in this onnxruntime build "
+            f"(available: {names or ', '.join(available)})"
+        )
     return [name] if name == "CPUExecutionProvider" else [name, "CPUExecutionProvider"]
 
 
@@ -75,10 +82,19 @@ class OrtBackend:
         feats, ctx = self._run("encoder", vectors, vector_mask, polyline_mask)
         return feats, ctx
 
-    def score_goals(self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask):
+    def score_goals(
+        self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask
+    ):
         (lp,) = self._run(
-            "goal_scorer", stage, goals, goal_mask, np.ascontiguousarray(element_features), polyline_mask,
-            np.ascontiguousarray(target_context), prefixes, prefix_mask,
+            "goal_scorer",
+            stage,
+            goals,
+            goal_mask,
+            np.ascontiguousarray(element_features),
+            polyline_mask,
+            np.ascontiguousarray(target_context),
+            prefixes,
+            prefix_mask,
         )
         return lp
 

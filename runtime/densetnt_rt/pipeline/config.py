@@ -47,7 +47,7 @@ class DecodeConfig:
         if self.goals_per_stage < 1 or self.k < 1:
             raise ConfigError("decode: goals_per_stage and k must be >= 1")
         if self.k > self.goals_per_stage**3:
-            raise ConfigError(f"decode: k={self.k} exceeds goals_per_stage^3={self.goals_per_stage ** 3}")
+            raise ConfigError(f"decode: k={self.k} exceeds goals_per_stage^3={self.goals_per_stage**3}")
         if len(self.nms_radius_m) != 3 or min(self.nms_radius_m) < 0:
             raise ConfigError("decode: nms_radius_m needs 3 non-negative radii")
         if self.refine_radius_m < 0:

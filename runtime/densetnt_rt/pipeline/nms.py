@@ -83,8 +83,9 @@ def keep_relevant(log_probs: np.ndarray, mask: np.ndarray, n: int, min_keep: int
     return np.argpartition(-lp, t - 1, axis=1)[:, :t]
 
 
-def refine_goals(log_probs: np.ndarray, points: np.ndarray, mask: np.ndarray, idx: np.ndarray,
-                 radius_m: float) -> np.ndarray:
+def refine_goals(
+    log_probs: np.ndarray, points: np.ndarray, mask: np.ndarray, idx: np.ndarray, radius_m: float
+) -> np.ndarray:
     """(B, M, n, 2) float64 sub-grid goal positions: the probability-weighted mean of the candidates within
     ``radius_m`` of each selected goal (itself included), so that a peak lying between grid points is not
     rounded to one of them.

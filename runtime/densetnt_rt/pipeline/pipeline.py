@@ -39,8 +39,14 @@ class Decoded:
 def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
     """(1, M, G) log-probabilities of one target's candidates under each of its M prefixes."""
     return backend.score_goals(
-        np.array([stage], dtype=np.int64), goals.points, goals.mask, feats[:, stage], pmask, ctx[:, stage],
-        prefixes.astype(np.float32), pmask_prefix,
+        np.array([stage], dtype=np.int64),
+        goals.points,
+        goals.mask,
+        feats[:, stage],
+        pmask,
+        ctx[:, stage],
+        prefixes.astype(np.float32),
+        pmask_prefix,
     )
 
 
@@ -61,8 +67,20 @@ class _Stage:
         return scatter(values[:, None], self.index, self.goals.mask, num_goals, fill)[:, 0]
 
 
-def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix,
-                     starts: np.ndarray, speed_mps: np.ndarray, dt_s: float, cfg: DecodeConfig) -> _Stage:
+def _score_reachable(
+    backend: Backend,
+    stage: int,
+    goals: GoalBatch,
+    feats,
+    pmask,
+    ctx,
+    prefixes,
+    pmask_prefix,
+    starts: np.ndarray,
+    speed_mps: np.ndarray,
+    dt_s: float,
+    cfg: DecodeConfig,
+) -> _Stage:
     """One stage scored over the candidates in reach of ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M)
     over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them. The rest count as zero probability and never
     enter NMS or ranking (which work on the scored candidates only)."""
@@ -78,8 +96,15 @@ def _score_reachable(backend: Backend, stage: int, goals: GoalBatch, feats, pmas
     return _Stage(_score(backend, stage, sub, *args), sub, index)
 
 
-def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray, cfg: DecodeConfig,
-           timer=NO_TIMER, horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S) -> Decoded:
+def decode(
+    backend: Backend,
+    vectors: VectorBatch,
+    goals: GoalBatch,
+    speed_mps: np.ndarray,
+    cfg: DecodeConfig,
+    timer=NO_TIMER,
+    horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
+) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call, three
     scorer calls and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the
     reach; ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step;
@@ -88,8 +113,10 @@ def decode(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: 
     Targets go through the graphs one at a time, each trimmed to its own polylines and candidates (one padded
     call for all of them is slower on two cores: docs/decisions.md); a call's memory is bounded by one target's.
     """
-    parts = [_decode_target(backend, vectors.row(b), goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
-             for b in range(vectors.size)]
+    parts = [
+        _decode_target(backend, vectors.row(b), goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
+        for b in range(vectors.size)
+    ]
     return _concat(parts, goals.points.shape[1])
 
 
@@ -103,8 +130,15 @@ def _concat(parts: list[Decoded], num_goals: int) -> Decoded:
     return Decoded(cat("trajectories"), cat("probabilities"), cat("goal_sets"), cat("log_scores"), heat, (s3, s5, s8))
 
 
-def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, speed_mps: np.ndarray,
-                   cfg: DecodeConfig, timer, horizons_s: tuple[float, ...]) -> Decoded:
+def _decode_target(
+    backend: Backend,
+    vectors: VectorBatch,
+    goals: GoalBatch,
+    speed_mps: np.ndarray,
+    cfg: DecodeConfig,
+    timer,
+    horizons_s: tuple[float, ...],
+) -> Decoded:
     """:func:`decode` of one target (a batch of size 1, trimmed to its own polylines and candidates)."""
     b, n = vectors.size, cfg.goals_per_stage
     h0, h1, h2 = horizons_s
@@ -116,8 +150,20 @@ def _decode_target(backend: Backend, vectors: VectorBatch, goals: GoalBatch, spe
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
     with timer.stage("scorer 3s"):
-        st0 = _score_reachable(backend, 0, goals, feats, pmask, ctx, prefixes, np.zeros((b, 1, NUM_SLOTS), bool),
-                               np.zeros((b, 1, 2)), v0[:, None], h0, cfg)  # (B, 1, G')
+        st0 = _score_reachable(
+            backend,
+            0,
+            goals,
+            feats,
+            pmask,
+            ctx,
+            prefixes,
+            np.zeros((b, 1, NUM_SLOTS), bool),
+            np.zeros((b, 1, 2)),
+            v0[:, None],
+            h0,
+            cfg,
+        )  # (B, 1, G')
     with timer.stage("nms + ranking"):
         sel0, s0, g0 = _select(st0, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N), (B, 1, N), (B, 1, N, 2)
     sel0, s0, g0 = sel0[:, 0], s0[:, 0], g0[:, 0]  # (B, N), (B, N), (B, N, 2)
@@ -201,8 +247,9 @@ def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.n
             idx[t], score[t] = nms_goals(rows_lp, points, rows_mask, n, radius_rows, cfg.goal_score)
             continue
         rows = np.arange(m)[:, None]
-        i, score[t] = nms_goals(rows_lp[rows, keep], points[0][keep], rows_mask[rows, keep], n, radius_rows,
-                                cfg.goal_score)
+        i, score[t] = nms_goals(
+            rows_lp[rows, keep], points[0][keep], rows_mask[rows, keep], n, radius_rows, cfg.goal_score
+        )
         idx[t] = np.take_along_axis(keep, i, axis=1)
     return idx, score
 

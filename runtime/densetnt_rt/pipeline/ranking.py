@@ -13,7 +13,9 @@ def joint_log_scores(s0: np.ndarray, s1: np.ndarray, s2: np.ndarray) -> np.ndarr
     return s0[:, :, None, None] + s1[:, :, :, None] + s2
 
 
-def top_k_sets(joint: np.ndarray, final_goals: np.ndarray, k: int, radius_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def top_k_sets(
+    joint: np.ndarray, final_goals: np.ndarray, k: int, radius_m: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Best ``k`` goal sets per target, skipping sets whose 8 s goal is within ``radius_m`` of a better kept set.
 
     joint: (B, Z) log-scores of Z flattened sets; final_goals: (B, Z, 2) their 8 s goals; radius_m: (B,) (0 turns

@@ -16,8 +16,9 @@ from densetnt_rt.goals import GoalBatch
 REACH_CHUNK = 1 << 18  # start-candidate pairs per vectorised pass of reachable() (per target)
 
 
-def reach_radius_m(reach_m: float, speed_factor: float, speed_mps: np.ndarray, dt_s: float,
-                   accel_mps2: float = 0.0) -> np.ndarray:
+def reach_radius_m(
+    reach_m: float, speed_factor: float, speed_mps: np.ndarray, dt_s: float, accel_mps2: float = 0.0
+) -> np.ndarray:
     """Radius of the reachable disk around each start point, ``reach_m + speed_factor * v * dt + accel_mps2 / 2 *
     dt^2``: (B, M) speeds -> (B, M) metres."""
     return reach_m + speed_factor * np.asarray(speed_mps, dtype=np.float64) * dt_s + 0.5 * accel_mps2 * dt_s**2
@@ -63,8 +64,9 @@ def compact(goals: GoalBatch, keep: np.ndarray) -> tuple[GoalBatch, np.ndarray]:
     return GoalBatch(points.astype(np.float32), sub_mask, goals.fallback), index
 
 
-def scatter(sub_log_probs: np.ndarray, index: np.ndarray, sub_mask: np.ndarray, num_goals: int,
-            fill: float) -> np.ndarray:
+def scatter(
+    sub_log_probs: np.ndarray, index: np.ndarray, sub_mask: np.ndarray, num_goals: int, fill: float
+) -> np.ndarray:
     """(B, M, G') log-probabilities of the compacted candidates -> (B, M, G) on the full grid, ``fill`` elsewhere."""
     b, m, _ = sub_log_probs.shape
     out = np.full((b, m, num_goals), fill, dtype=sub_log_probs.dtype)

@@ -25,8 +25,9 @@ def _projector(steps: int, goal_steps: tuple[int, ...], degree: int, goal_weight
     return basis @ fit
 
 
-def smooth_trajectories(traj: np.ndarray, goal_sets: np.ndarray, goal_steps: tuple[int, ...], degree: int,
-                        goal_weight: float = 10.0) -> np.ndarray:
+def smooth_trajectories(
+    traj: np.ndarray, goal_sets: np.ndarray, goal_steps: tuple[int, ...], degree: int, goal_weight: float = 10.0
+) -> np.ndarray:
     """traj: (B, K, T, 2) local positions at steps 1..T; goal_sets: (B, K, S, 2) the goals at ``goal_steps``
     (0-based indices into T) -> (B, K, T, 2) float64 smoothed positions."""
     b, k, t, _ = traj.shape

@@ -19,7 +19,7 @@ AV2_PREFIX = "scenario_"  # an Argoverse 2 scenario folder holds scenario_<id>.p
 
 
 def kind(path: Path) -> str | None:
-    """"scene", "waymo", "av2" or None (not an input)."""
+    """ "scene", "waymo", "av2" or None (not an input)."""
     if path.is_dir():
         return "av2" if any(path.glob(f"{AV2_PREFIX}*.parquet")) else None
     if path.name.endswith(SCENE_SUFFIXES):
@@ -56,8 +56,11 @@ def read_input(path: Path) -> list[Scene]:
     if k == "av2":
         av2 = _reader("av2", "pyarrow", "pyarrow", path)
         return list(av2.read_file(path))
-    raise InputError(str(path), "", "not a scene file (*.json, *.json.gz), a Waymo TFRecord (*.tfrecord*) or an "
-                     "Argoverse 2 scenario folder")
+    raise InputError(
+        str(path),
+        "",
+        "not a scene file (*.json, *.json.gz), a Waymo TFRecord (*.tfrecord*) or an Argoverse 2 scenario folder",
+    )
 
 
 def _reader(name: str, module: str, package: str, path: Path):
@@ -65,6 +68,10 @@ def _reader(name: str, module: str, package: str, path: Path):
     import importlib.util
 
     if importlib.util.find_spec(module.split(".")[0]) is None:
-        raise InputError(str(path), "", f"reading {'Waymo TFRecords' if name == 'waymo' else 'Argoverse 2 scenarios'} "
-                         f"needs {package}: pip install 'densetnt-rt[{name}]'")
+        raise InputError(
+            str(path),
+            "",
+            f"reading {'Waymo TFRecords' if name == 'waymo' else 'Argoverse 2 scenarios'} "
+            f"needs {package}: pip install 'densetnt-rt[{name}]'",
+        )
     return importlib.import_module(f"densetnt_rt.readers.{name}")

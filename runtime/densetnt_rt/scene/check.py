@@ -28,8 +28,11 @@ def check_scene_values(scene: Scene, name: str, record: str = "") -> None:
         bad = _bad(t.states[rows], STATE_LIMITS)
         if bad:
             r, c = bad
-            raise InputError(name, f"{where}tracks[{i}] (id {t.id}).states[{rows[r]}][{c}]",
-                             f"implausible value {t.states[rows[r], c]:g}")
+            raise InputError(
+                name,
+                f"{where}tracks[{i}] (id {t.id}).states[{rows[r]}][{c}]",
+                f"implausible value {t.states[rows[r], c]:g}",
+            )
         for field, v in (("length_m", t.length_m), ("width_m", t.width_m)):
             if not (np.isfinite(v) and 0 < v <= SIZE_LIMIT_M):
                 raise InputError(name, f"{where}tracks[{i}] (id {t.id}).{field}", f"implausible box size {v:g}")
@@ -46,5 +49,6 @@ def check_scene_values(scene: Scene, name: str, record: str = "") -> None:
         for i, pts in enumerate(arrays):
             bad = _bad(pts, COORD_LIMIT_M)
             if bad:
-                raise InputError(name, f"{where}map.{group}[{i}][{bad[0]}][{bad[1]}]",
-                                 f"implausible coordinate {pts[bad]:g}")
+                raise InputError(
+                    name, f"{where}map.{group}[{i}][{bad[0]}][{bad[1]}]", f"implausible coordinate {pts[bad]:g}"
+                )

@@ -98,7 +98,9 @@ def _track(f: Fields, current: int) -> Track:
     if track_type not in AGENT_TYPES:
         f.fail("type", f"unknown agent type {track_type!r} (expected one of {', '.join(AGENT_TYPES)})")
     states = f.matrix(
-        "states", columns=6, limits=(COORD_LIMIT_M, COORD_LIMIT_M, HEADING_LIMIT_RAD, SPEED_LIMIT_MPS, SPEED_LIMIT_MPS, float("inf"))
+        "states",
+        columns=6,
+        limits=(COORD_LIMIT_M, COORD_LIMIT_M, HEADING_LIMIT_RAD, SPEED_LIMIT_MPS, SPEED_LIMIT_MPS, float("inf")),
     )
     if states.shape[0] <= current:
         f.fail("states", f"{states.shape[0]} states but current_index is {current}")
@@ -145,7 +147,9 @@ def _lane(f: Fields) -> Lane:
 
 
 def _polyline(f: Fields) -> Polyline:
-    return Polyline(id=f.str("id"), points=f.matrix("points", columns=2, min_rows=2), type=f.str("type", default="unknown"))
+    return Polyline(
+        id=f.str("id"), points=f.matrix("points", columns=2, min_rows=2), type=f.str("type", default="unknown")
+    )
 
 
 def _polygon(f: Fields) -> Polygon:
@@ -161,7 +165,11 @@ def _signal(f: Fields) -> SignalState:
     state = f.str("state")
     if state not in SIGNAL_STATES:
         f.fail("state", f"unknown signal state {state!r} (expected one of {', '.join(SIGNAL_STATES)})")
-    stop = f.matrix("stop_point", columns=2, vector=True) if f.has("stop_point") and f.raw("stop_point") is not None else None
+    stop = (
+        f.matrix("stop_point", columns=2, vector=True)
+        if f.has("stop_point") and f.raw("stop_point") is not None
+        else None
+    )
     return SignalState(lane=f.str("lane"), state=state, stop_point=stop)
 
 

@@ -97,7 +97,12 @@ class Fields:
         return v
 
     def number(
-        self, key: builtins.str, default: Any = _MISSING, *, positive: builtins.bool = False, maximum: float | None = None
+        self,
+        key: builtins.str,
+        default: Any = _MISSING,
+        *,
+        positive: builtins.bool = False,
+        maximum: float | None = None,
     ) -> float:
         v = self.raw(key, default)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -110,7 +115,9 @@ class Fields:
             self.fail(key, f"{v:g} is larger than the plausible maximum {maximum:g}")
         return float(v)
 
-    def optional_number(self, key: builtins.str, *, positive: builtins.bool = False, maximum: float | None = None) -> float | None:
+    def optional_number(
+        self, key: builtins.str, *, positive: builtins.bool = False, maximum: float | None = None
+    ) -> float | None:
         if self.raw(key, None) is None:
             return None
         return self.number(key, positive=positive, maximum=maximum)
@@ -124,7 +131,13 @@ class Fields:
         return v
 
     def matrix(
-        self, key: builtins.str, *, columns: int, min_rows: int = 0, vector: builtins.bool = False, limits: tuple[float, ...] | None = None
+        self,
+        key: builtins.str,
+        *,
+        columns: int,
+        min_rows: int = 0,
+        vector: builtins.bool = False,
+        limits: tuple[float, ...] | None = None,
     ) -> np.ndarray:
         """A list of rows of ``columns`` finite numbers as (R, columns) float64, or one row as (columns,).
 

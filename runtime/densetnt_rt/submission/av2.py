@@ -41,15 +41,19 @@ def write_av2_parquet(scenarios: list[ScenarioPredictions], out: str | Path, nam
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
-        raise InputError(str(out), "", "writing Argoverse 2 parquet needs pyarrow: pip install 'densetnt-rt[av2]'") from None
+        raise InputError(
+            str(out), "", "writing Argoverse 2 parquet needs pyarrow: pip install 'densetnt-rt[av2]'"
+        ) from None
     cols = av2_rows(scenarios, name)
-    table = pa.table({
-        "scenario_id": pa.array(cols["scenario_id"], pa.string()),
-        "track_id": pa.array(cols["track_id"], pa.string()),
-        "probability": pa.array(cols["probability"], pa.float64()),
-        "predicted_trajectory_x": pa.array(cols["predicted_trajectory_x"], pa.list_(pa.float64())),
-        "predicted_trajectory_y": pa.array(cols["predicted_trajectory_y"], pa.list_(pa.float64())),
-    })
+    table = pa.table(
+        {
+            "scenario_id": pa.array(cols["scenario_id"], pa.string()),
+            "track_id": pa.array(cols["track_id"], pa.string()),
+            "probability": pa.array(cols["probability"], pa.float64()),
+            "predicted_trajectory_x": pa.array(cols["predicted_trajectory_x"], pa.list_(pa.float64())),
+            "predicted_trajectory_y": pa.array(cols["predicted_trajectory_y"], pa.list_(pa.float64())),
+        }
+    )
     with atomic_open(out, "wb") as f:
         pq.write_table(table, f)
     return table.num_rows

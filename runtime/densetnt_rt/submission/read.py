@@ -65,8 +65,11 @@ def _scenario(line: str, name: str, n: int) -> ScenarioPredictions:
             prob = np.array([float(m["probability"]) for m in modes])
             traj = np.array([m["trajectory"] for m in modes], dtype=np.float64)
         except (KeyError, TypeError, ValueError):
-            raise InputError(name, f"{where}.modes", "each mode needs a probability and a trajectory of [x, y] "
-                             "points, the same number for every mode") from None
+            raise InputError(
+                name,
+                f"{where}.modes",
+                "each mode needs a probability and a trajectory of [x, y] points, the same number for every mode",
+            ) from None
         if traj.ndim != 3 or traj.shape[2] != 2 or not np.isfinite(traj).all() or not np.isfinite(prob).all():
             raise InputError(name, f"{where}.modes", "trajectories must be finite [x, y] points")
         ids.append(tid)

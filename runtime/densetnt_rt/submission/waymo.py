@@ -48,8 +48,14 @@ def waymo_submission(scenarios: list[ScenarioPredictions], meta: WaymoMetadata, 
     for s in scenarios:
         out += pw.bytes_field(1, _scenario(s, name))
     out += pw.int_field(2, MOTION_PREDICTION)
-    header = ((3, meta.account_name), (4, meta.method_name), (6, meta.affiliation), (7, meta.description),
-              (8, meta.method_link), (12, meta.num_model_parameters))
+    header = (
+        (3, meta.account_name),
+        (4, meta.method_name),
+        (6, meta.affiliation),
+        (7, meta.description),
+        (8, meta.method_link),
+        (12, meta.num_model_parameters),
+    )
     for number, text in header:
         if text:
             out += pw.string_field(number, text)
@@ -90,5 +96,3 @@ def parameter_count_text(count: int) -> str:
         if count >= scale:
             return f"{round(count / scale)}{suffix}"
     return str(count)
-
-

@@ -59,8 +59,10 @@ def _segment_box_pairs(a: np.ndarray, b: np.ndarray, seg_len_m: np.ndarray, boxe
     exactly."""
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     overlap = (
-        (lo[:, None, 0] <= boxes[None, :, 2]) & (hi[:, None, 0] >= boxes[None, :, 0])
-        & (lo[:, None, 1] <= boxes[None, :, 3]) & (hi[:, None, 1] >= boxes[None, :, 1])
+        (lo[:, None, 0] <= boxes[None, :, 2])
+        & (hi[:, None, 0] >= boxes[None, :, 0])
+        & (lo[:, None, 1] <= boxes[None, :, 3])
+        & (hi[:, None, 1] >= boxes[None, :, 1])
     )
     long = seg_len_m > LONG_SEGMENT_M
     short = np.flatnonzero(~long & overlap.any(1))  # taken whole: one range per segment
@@ -138,8 +140,10 @@ def _near_boxes(pts: np.ndarray, counts: np.ndarray, boxes: np.ndarray) -> np.nd
     lo_x, hi_x = np.minimum.reduceat(x, first), np.maximum.reduceat(x, first)
     lo_y, hi_y = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
     overlap = (
-        (lo_x[:, None] <= boxes[None, :, 2]) & (hi_x[:, None] >= boxes[None, :, 0])
-        & (lo_y[:, None] <= boxes[None, :, 3]) & (hi_y[:, None] >= boxes[None, :, 1])
+        (lo_x[:, None] <= boxes[None, :, 2])
+        & (hi_x[:, None] >= boxes[None, :, 0])
+        & (lo_y[:, None] <= boxes[None, :, 3])
+        & (hi_y[:, None] >= boxes[None, :, 1])
     )
     return np.asarray(overlap.any(1))
 

@@ -109,7 +109,9 @@ def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
     local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
     # a segment with a point in the submap and at least one real vector (a single real point is padding for
     # every graph: not worth a row)
-    keep = (in_submap(local, cfg, frame.submap_extra_m) & prepared.seg_mask).any(axis=1) & prepared.seg_mask[:, 1:].any(axis=1)
+    keep = (in_submap(local, cfg, frame.submap_extra_m) & prepared.seg_mask).any(axis=1) & prepared.seg_mask[:, 1:].any(
+        axis=1
+    )
     local, pmask, attr = local[keep], prepared.seg_mask[keep], prepared.seg_attr[keep]
     q = local.shape[1]
     v_dim = cfg.max_vectors

@@ -35,24 +35,45 @@ _SCALARS: Final = {
 # Enum name -> ((value name, number), ...), in the order of Waymo's proto files.
 ENUMS: Final[dict[str, tuple[tuple[str, int], ...]]] = {
     "Track.ObjectType": (
-        ("TYPE_UNSET", 0), ("TYPE_VEHICLE", 1), ("TYPE_PEDESTRIAN", 2), ("TYPE_CYCLIST", 3), ("TYPE_OTHER", 4),
+        ("TYPE_UNSET", 0),
+        ("TYPE_VEHICLE", 1),
+        ("TYPE_PEDESTRIAN", 2),
+        ("TYPE_CYCLIST", 3),
+        ("TYPE_OTHER", 4),
     ),
     "RequiredPrediction.DifficultyLevel": (("NONE", 0), ("LEVEL_1", 1), ("LEVEL_2", 2)),
     "LaneCenter.LaneType": (
-        ("TYPE_UNDEFINED", 0), ("TYPE_FREEWAY", 1), ("TYPE_SURFACE_STREET", 2), ("TYPE_BIKE_LANE", 3),
+        ("TYPE_UNDEFINED", 0),
+        ("TYPE_FREEWAY", 1),
+        ("TYPE_SURFACE_STREET", 2),
+        ("TYPE_BIKE_LANE", 3),
     ),
     "RoadLine.RoadLineType": (
-        ("TYPE_UNKNOWN", 0), ("TYPE_BROKEN_SINGLE_WHITE", 1), ("TYPE_SOLID_SINGLE_WHITE", 2),
-        ("TYPE_SOLID_DOUBLE_WHITE", 3), ("TYPE_BROKEN_SINGLE_YELLOW", 4), ("TYPE_BROKEN_DOUBLE_YELLOW", 5),
-        ("TYPE_SOLID_SINGLE_YELLOW", 6), ("TYPE_SOLID_DOUBLE_YELLOW", 7), ("TYPE_PASSING_DOUBLE_YELLOW", 8),
+        ("TYPE_UNKNOWN", 0),
+        ("TYPE_BROKEN_SINGLE_WHITE", 1),
+        ("TYPE_SOLID_SINGLE_WHITE", 2),
+        ("TYPE_SOLID_DOUBLE_WHITE", 3),
+        ("TYPE_BROKEN_SINGLE_YELLOW", 4),
+        ("TYPE_BROKEN_DOUBLE_YELLOW", 5),
+        ("TYPE_SOLID_SINGLE_YELLOW", 6),
+        ("TYPE_SOLID_DOUBLE_YELLOW", 7),
+        ("TYPE_PASSING_DOUBLE_YELLOW", 8),
     ),
     "RoadEdge.RoadEdgeType": (
-        ("TYPE_UNKNOWN", 0), ("TYPE_ROAD_EDGE_BOUNDARY", 1), ("TYPE_ROAD_EDGE_MEDIAN", 2),
+        ("TYPE_UNKNOWN", 0),
+        ("TYPE_ROAD_EDGE_BOUNDARY", 1),
+        ("TYPE_ROAD_EDGE_MEDIAN", 2),
     ),
     "TrafficSignalLaneState.State": (
-        ("LANE_STATE_UNKNOWN", 0), ("LANE_STATE_ARROW_STOP", 1), ("LANE_STATE_ARROW_CAUTION", 2),
-        ("LANE_STATE_ARROW_GO", 3), ("LANE_STATE_STOP", 4), ("LANE_STATE_CAUTION", 5), ("LANE_STATE_GO", 6),
-        ("LANE_STATE_FLASHING_STOP", 7), ("LANE_STATE_FLASHING_CAUTION", 8),
+        ("LANE_STATE_UNKNOWN", 0),
+        ("LANE_STATE_ARROW_STOP", 1),
+        ("LANE_STATE_ARROW_CAUTION", 2),
+        ("LANE_STATE_ARROW_GO", 3),
+        ("LANE_STATE_STOP", 4),
+        ("LANE_STATE_CAUTION", 5),
+        ("LANE_STATE_GO", 6),
+        ("LANE_STATE_FLASHING_STOP", 7),
+        ("LANE_STATE_FLASHING_CAUTION", 8),
     ),
 }
 
@@ -144,10 +165,17 @@ MESSAGES: Final[dict[str, tuple[tuple, ...]]] = {
 
 
 # (message, field) pairs that the raw variant declares as ``repeated bytes``.
-RAW_FIELDS: Final = frozenset({
-    ("LaneCenter", "polyline"), ("RoadLine", "polyline"), ("RoadEdge", "polyline"), ("Crosswalk", "polygon"),
-    ("SpeedBump", "polygon"), ("Driveway", "polygon"), ("Track", "states"),
-})
+RAW_FIELDS: Final = frozenset(
+    {
+        ("LaneCenter", "polyline"),
+        ("RoadLine", "polyline"),
+        ("RoadEdge", "polyline"),
+        ("Crosswalk", "polygon"),
+        ("SpeedBump", "polygon"),
+        ("Driveway", "polygon"),
+        ("Track", "states"),
+    }
+)
 
 
 def _add_field(msg: descriptor_pb2.DescriptorProto, spec: tuple, oneofs: list[str], package: str, raw: bool) -> None:

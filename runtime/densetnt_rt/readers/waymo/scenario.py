@@ -86,8 +86,9 @@ def _tracks(scenario: Any, num_steps: int, current: int, w: Where, dropped: Drop
         if len(tr.states) != num_steps:
             w.fail(f"tracks[{k}].states", f"{len(tr.states)} states but {num_steps} timestamps")
     try:
-        flat = decode_records(list(chain.from_iterable(tr.states for tr in scenario.tracks)),
-                              CLASSES["ObjectState"], STATE_FIELDS)
+        flat = decode_records(
+            list(chain.from_iterable(tr.states for tr in scenario.tracks)), CLASSES["ObjectState"], STATE_FIELDS
+        )
     except BadRecord as e:
         k, t = divmod(e.index, num_steps)
         w.fail(f"tracks[{k}].states[{t}]", "corrupt state (not a valid ObjectState)")

@@ -25,6 +25,8 @@ class BadRecord(ValueError):
     def __init__(self, index: int, reason: str) -> None:
         self.index = index
         super().__init__(f"record {index}: {reason}")
+
+
 # Field type -> (wire type, payload bytes, numpy dtype). bool is a varint, one byte for 0 and 1.
 _FIXED: Final = {
     _FD.TYPE_DOUBLE: (1, 8, "<f8"),

@@ -2,7 +2,7 @@
 pipeline with eager PyTorch in place of onnxruntime, in one run.
 
     python benchmarks/latency.py [--bundle DIR | --checkpoint CKPT] [--set KEY=VALUE] [--runs 100] [--runs-multi N]
-                                 [--throughput-scenes 500] [--quantize] [--out DIR] [--smoke]
+                                 [--throughput-scenes 500] [--out DIR] [--smoke]
 
 The model is the shipped pack's vehicle bundle (its torch weights come from the bundle's weights.npz), another
 bundle (--bundle), or a vehicle training checkpoint (--checkpoint); --smoke uses seeded random weights in a tiny
@@ -43,10 +43,8 @@ from latency_cases import Case, make_cases  # noqa: E402
 from latency_report import plot_curve, render  # noqa: E402
 
 from densetnt.realdata import real_data_root  # noqa: E402
-from densetnt.synth.config import VAL_SEED  # noqa: E402
 
 PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
-HOLDOUT_SEED = VAL_SEED  # synthetic validation seeds (never trained on)
 STAGES = (
     "vectorise",
     "goal sampling",
@@ -70,9 +68,9 @@ def pin_two_cores() -> str:
 
 
 def build_backends(
-    work: Path, checkpoint: Path | None, bundle: Path | None, quantize: bool, smoke: bool, decode_sets: list[str] = ()
+    work: Path, checkpoint: Path | None, bundle: Path | None, smoke: bool, decode_sets: list[str] = ()
 ) -> tuple[dict, object, Path]:
-    """{name: Predictor} for onnxruntime fp32 (and int8) and eager torch with the same weights: those of
+    """{name: Predictor} for onnxruntime and eager torch with the same weights: those of
     ``checkpoint`` (a vehicle training checkpoint) or ``bundle`` (a bundle folder with weights.npz; default the
     shipped pack's vehicle bundle), or with ``smoke`` seeded random ones in a tiny architecture; decoded with the
     source's decode section plus ``decode_sets``. Also returns the model and the fp32 bundle path."""
@@ -104,13 +102,6 @@ def build_backends(
         bcfg = BundleConfig.from_manifest(pack, list(decode_sets))
     model.eval()
     bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
-    if quantize:  # the int8 export measures its metric change on held-back synthetic validation scenes
-        from densetnt.synth import generate_scene
-
-        holdout = [generate_scene(HOLDOUT_SEED + k, target_type="vehicle") for k in range(2 if smoke else 8)]
-        bundles["onnxruntime int8"] = export_bundle(
-            model, bcfg, work / "int8", quantize="int8", holdout=holdout, overwrite=True
-        ).path
     predictors = {name: Predictor.load(path, threads=2) for name, path in bundles.items()}
     data = DataConfig(agent_type="vehicle", vectoriser=bcfg.vectoriser, goals=bcfg.goals)
     predictors["torch eager"] = torch_predictor(model, data, bcfg.decode)
@@ -369,7 +360,6 @@ def main() -> None:
         metavar="KEY=VALUE",
         help="decode override, as `densetnt export --set`",
     )
-    ap.add_argument("--quantize", action="store_true", help="also time an int8 bundle")
     ap.add_argument("--smoke", action="store_true", help="seconds: a tiny model, 2 cases, 3 runs (for CI)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "latency")
     args = ap.parse_args()
@@ -382,9 +372,7 @@ def main() -> None:
     pinned = pin_two_cores()
     with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
         work = Path(tmp)
-        predictors, model, bundle = build_backends(
-            work, args.checkpoint, args.bundle, args.quantize, args.smoke, args.sets
-        )
+        predictors, model, bundle = build_backends(work, args.checkpoint, args.bundle, args.smoke, args.sets)
         cases = make_cases(real_data_root(), smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
         rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}

@@ -2,5 +2,5 @@
 
 ``bundle.export_bundle(model, BundleConfig(...), out_dir)`` is the entry point (``densetnt export`` calls it):
 ``signature`` (the graph contract), ``wrappers`` (one module per graph), ``onnx_export`` (dynamo, TorchScript
-fallback), ``parity`` (onnxruntime vs torch), ``quantize`` (dynamic int8), ``manifest`` (model.json).
+fallback), ``parity`` (onnxruntime vs torch), ``manifest`` (model.json).
 """

@@ -24,7 +24,6 @@ from densetnt_export.manifest import build_manifest, graph_entry, identifiers, m
 from densetnt_export.onnx_export import OPSET, ExportedGraph, export_graph
 from densetnt_export.parity import ParityReport, Tolerances, check_onnx, check_parity
 from densetnt_export.probe_scenes import probe_scenes
-from densetnt_export.quantize import QUANTIZE_MODES, quantization_record, quantize_graph
 from densetnt_export.signature import graph_signatures
 from densetnt_export.weights import write_weights
 from densetnt_export.wrappers import graph_modules
@@ -36,13 +35,11 @@ from densetnt_rt.scene import Scene
 
 @dataclass(frozen=True)
 class ExportResult:
-    """path: the bundle folder; manifest: its model.json; parity: the float32 graphs' report (enforced);
-    int8_parity: the int8 graphs' report (recorded only) when quantised."""
+    """path: the bundle folder; manifest: its model.json; parity: the graphs' report (enforced)."""
 
     path: Path
     manifest: dict
     parity: ParityReport
-    int8_parity: ParityReport | None = None
 
 
 def export_bundle(
@@ -51,8 +48,6 @@ def export_bundle(
     out_dir: str | Path,
     *,
     scenes: Sequence[tuple[str, Scene]] = (),
-    quantize: str | None = None,
-    holdout: Sequence[Scene] = (),
     opset: int = OPSET,
     exporter: str = "auto",
     tolerances: Tolerances = Tolerances(),
@@ -63,15 +58,10 @@ def export_bundle(
     """Export ``model`` for ``config.agent_type`` into ``out_dir``.
 
     scenes: (name, scene) pairs checked for parity besides the synthetic batches and the built-in probe scenes;
-    quantize: None or "int8" (then ``holdout`` scenes with ground truth measure the metric change);
     source: what the weights came from (recorded as is). Raises ParityError when onnxruntime and torch differ
     beyond ``tolerances``, FileExistsError when ``out_dir`` exists and not ``overwrite``.
     """
     out = Path(out_dir)
-    if quantize is not None and quantize not in QUANTIZE_MODES:
-        raise ValueError(f"quantize must be one of {QUANTIZE_MODES} or None, got {quantize!r}")
-    if quantize and not holdout:
-        raise ValueError("int8 quantisation needs held-back scenes (holdout) to measure its metric change")
     if out.exists() and not (overwrite and out.is_dir()):
         raise FileExistsError(f"{out}: already exists (pass overwrite=True / --force to replace a bundle)")
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -80,13 +70,13 @@ def export_bundle(
         job = _Job(
             model, config, list(scenes) + [(s.scenario_id, s) for s in probe_scenes()], opset, tolerances, source, log
         )
-        doc, parity, int8_parity = _build(job, tmp, quantize, list(holdout), exporter)
+        doc, parity = _build(job, tmp, exporter)
         _install(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     log(f"wrote {out}")
-    return ExportResult(out, doc, parity, int8_parity)
+    return ExportResult(out, doc, parity)
 
 
 @dataclass
@@ -120,7 +110,7 @@ class _Job:
             )
         return entries
 
-    def parity(self, folder: Path, strict: bool) -> ParityReport:
+    def parity(self, folder: Path) -> ParityReport:
         """ONNX checker on the graphs of ``folder``, then onnxruntime (loaded by the runtime) against torch."""
         check_onnx(sorted(folder.glob("*.onnx")))
         mc = self.model.config
@@ -134,13 +124,12 @@ class _Job:
             mc.future_steps,
             self.scenes,
             self.tolerances,
-            strict=strict,
             horizons_s=mc.horizons_s,
         )
 
 
-def _build(job: _Job, tmp: Path, quantize: str | None, holdout: list[Scene], exporter: str):
-    """Export, write, check; returns (model.json document, fp32 parity, int8 parity or None)."""
+def _build(job: _Job, tmp: Path, exporter: str):
+    """Export, write, check; returns (model.json document, parity report)."""
     timings: dict[str, float] = {}
     start = time.perf_counter()
     job.mid, mods, sigs = model_id(job.model), graph_modules(job.model), graph_signatures(job.model.config)
@@ -149,50 +138,18 @@ def _build(job: _Job, tmp: Path, quantize: str | None, holdout: list[Scene], exp
         job.exported[name] = e = export_graph(mods[name], sigs[name], job.opset, exporter)
         timings[f"export_{name}"] = e.seconds
         job.log(f"exported {name} with the {e.exporter} exporter in {e.seconds:.1f} s")
-    fp32_dir = tmp / "float32" if quantize else tmp
-    fp32_dir.mkdir(exist_ok=True)
-    graphs = job.write_graphs(fp32_dir, {n: e.model for n, e in job.exported.items()}, "float32")
-    write_manifest(fp32_dir, job.manifest(graphs, "float32"))
+    graphs = job.write_graphs(tmp, {n: e.model for n, e in job.exported.items()}, "float32")
+    write_manifest(tmp, job.manifest(graphs, "float32"))
     t = time.perf_counter()
-    parity = job.parity(fp32_dir, strict=True)
+    parity = job.parity(tmp)
     timings["parity"] = time.perf_counter() - t
     job.log(f"parity: max |onnxruntime - torch| {_fmt(parity.max_abs_diff)} over {len(parity.cases)} cases")
-    int8_parity, quant = None, None
-    if quantize:
-        t = time.perf_counter()
-        graphs, int8_parity, quant = _quantize(job, fp32_dir, tmp, graphs, holdout)
-        shutil.rmtree(fp32_dir)
-        quant["float32_parity"] = {"max_abs_diff": parity.max_abs_diff, "decoded": parity.decoded}
-        timings["quantize"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - start
     weights = write_weights(job.model, tmp)
-    doc = job.manifest(
-        graphs,
-        quantize or "float32",
-        parity=(int8_parity or parity).to_dict(),
-        quantization=quant,
-        timings_s=timings,
-        weights=weights,
-    )
+    doc = job.manifest(graphs, "float32", parity=parity.to_dict(), timings_s=timings, weights=weights)
     write_manifest(tmp, doc)
     OrtBackend(read_manifest(tmp / MANIFEST))  # the runtime's own checks, on the final files
-    return doc, parity, int8_parity
-
-
-def _quantize(job: _Job, fp32_dir: Path, tmp: Path, graphs: dict[str, dict], holdout: list[Scene]):
-    """int8 graphs into ``tmp``; their parity (recorded, not enforced) and the held-back metric change."""
-    info = {n: quantize_graph(fp32_dir / graphs[n]["file"], tmp / graphs[n]["file"]) for n in GRAPHS}
-    protos = {n: onnx.load(str(tmp / graphs[n]["file"])) for n in GRAPHS}
-    graphs = job.write_graphs(tmp, protos, "int8")
-    write_manifest(tmp, job.manifest(graphs, "int8"))
-    int8_parity = job.parity(tmp, strict=False)
-    job.log(f"int8: max |onnxruntime - torch| {_fmt(int8_parity.max_abs_diff)}")
-    mc = job.model.config
-    quant = quantization_record(fp32_dir, tmp, holdout, job.config.agent_type, mc.future_steps, mc.dt_s, info)
-    for key, row in quant["metrics"].items():
-        if key in ("minADE", "minFDE", "MR", "mAP"):
-            job.log(f"int8 {key}: {row['float32']:.4f} -> {row['int8']:.4f} ({row['delta']:+.4f})")
-    return graphs, int8_parity, quant
+    return doc, parity
 
 
 def _install(tmp: Path, out: Path) -> None:

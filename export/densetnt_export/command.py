@@ -1,4 +1,5 @@
-"""``densetnt export CHECKPOINT -o BUNDLE_DIR [--quantize int8]``: a training checkpoint -> a checked bundle.
+"""``densetnt export CHECKPOINT -o BUNDLE_DIR``: a training checkpoint -> a checked float32 bundle (int8 does not
+pay on the CPUs measured: benchmarks/int8_static.py, docs/decisions.md).
 
 The ``densetnt`` CLI finds this command through the ``densetnt.commands`` entry point of this package, so the
 training package never imports the export package (dependencies point one way: runtime <- densetnt <- export)."""
@@ -40,25 +41,9 @@ def _recorded_scenes() -> list:
     return out
 
 
-def _holdout(paths: tuple[str, ...], val_dir: str | None, limit: int) -> list:
-    if not paths and not (val_dir and Path(val_dir).is_dir()):
-        raise click.UsageError(
-            "--quantize int8 measures the metric change on held-back scenes: pass --holdout "
-            "PATH (the checkpoint's data.val_dir is not set or missing)"
-        )
-    return [s for _, s in _load_scenes(paths or (val_dir,), limit)]
-
-
 @click.command("export")
 @click.argument("checkpoint", type=click.Path(exists=True, dir_okay=False))
 @click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Bundle folder to write.")
-@click.option("--quantize", type=click.Choice(["int8"]), help="Also quantise the graphs (dynamic int8).")
-@click.option(
-    "--holdout",
-    multiple=True,
-    type=click.Path(exists=True),
-    help="Held-back scene files/folders for the int8 metric change [the checkpoint's data.val_dir].",
-)
 @click.option(
     "--scenes",
     "parity_scenes",
@@ -71,7 +56,7 @@ def _holdout(paths: tuple[str, ...], val_dir: str | None, limit: int) -> list:
     default=16,
     show_default=True,
     type=click.IntRange(1),
-    help="At most this many scene files from --scenes and from --holdout.",
+    help="At most this many scene files from --scenes.",
 )
 @click.option("--k", type=click.IntRange(1), help="Modes per target written to the bundle [the checkpoint's, 6].")
 @click.option("--goals-per-stage", type=click.IntRange(1), help="Goals kept by NMS at each stage [6].")
@@ -91,8 +76,6 @@ def _holdout(paths: tuple[str, ...], val_dir: str | None, limit: int) -> list:
 def command(
     checkpoint,
     out_dir,
-    quantize,
-    holdout,
     parity_scenes,
     max_scenes,
     k,
@@ -123,7 +106,6 @@ def command(
         extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
         bundle_cfg = BundleConfig.from_train_config(cfg, extra + list(sets))
         scenes = _recorded_scenes() + _load_scenes(parity_scenes, max_scenes)
-        held = _holdout(holdout, cfg.data.val_dir, max_scenes) if quantize else []
         source = {
             "checkpoint": str(checkpoint),
             "sha256": sha256_file(Path(checkpoint)),
@@ -136,8 +118,6 @@ def command(
             bundle_cfg,
             out_dir,
             scenes=scenes,
-            quantize=quantize,
-            holdout=held,
             opset=opset,
             exporter=exporter,
             overwrite=force,

@@ -89,7 +89,6 @@ def build_manifest(
     graphs: dict[str, dict[str, Any]],
     precision: str = "float32",
     parity: dict | None = None,
-    quantization: dict | None = None,
     source: dict | None = None,
     timings_s: dict[str, float] | None = None,
     weights: dict | None = None,
@@ -98,7 +97,7 @@ def build_manifest(
 
     Besides what the runtime reads (schema, agent_type, dt_s, horizons_s, future_steps, vectoriser, goals, decode,
     graphs) it records the model config, the model id, the producing versions, the measured onnxruntime-vs-torch
-    differences (``parity``), the int8 metric change (``quantization``), where the weights came from and the
+    differences (``parity``), where the weights came from and the
     file holding them for torch (``weights``). N per
     stage, K and the NMS radii live in ``decode`` only, so that they cannot disagree.
     """
@@ -120,7 +119,6 @@ def build_manifest(
     }
     for key, value in (
         ("parity", parity),
-        ("quantization", quantization),
         ("source", source),
         ("timings_s", timings_s),
         ("weights", weights),

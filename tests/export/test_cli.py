@@ -1,5 +1,5 @@
-"""``densetnt export CHECKPOINT -o BUNDLE --quantize int8``: a saved checkpoint to an int8 bundle whose metric
-change on held-back scenes is recorded in model.json."""
+"""``densetnt export CHECKPOINT -o BUNDLE``: a saved checkpoint to a checked float32 bundle, through the
+``densetnt`` command line."""
 
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ def checkpoint(tmp_path_factory):
 def test_bad_inputs_are_one_line_errors(checkpoint, tmp_path):
     runner = CliRunner()
     res = runner.invoke(main, ["export", str(checkpoint[0]), "-o", str(tmp_path / "b"), "--quantize", "int8"])
-    assert res.exit_code == 2 and "--holdout" in res.output
+    assert res.exit_code == 2 and "No such option '--quantize'" in res.output  # int8 does not pay: no such export
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"not a checkpoint")
     res = runner.invoke(main, ["export", str(bad), "-o", str(tmp_path / "b")])
@@ -45,7 +45,7 @@ def test_bad_inputs_are_one_line_errors(checkpoint, tmp_path):
     assert not (tmp_path / "b").exists()
 
 
-def test_int8_export_from_a_checkpoint_records_the_holdout_metric_change(checkpoint, bundle, tmp_path, monkeypatch):
+def test_export_from_a_checkpoint_writes_a_checked_bundle(checkpoint, bundle, tmp_path, monkeypatch):
     """The whole command; the graphs the session fixture exported from identical weights stand in for the
     (slow, separately tested) dynamo export."""
     import densetnt_export.bundle as b
@@ -66,25 +66,19 @@ def test_int8_export_from_a_checkpoint_records_the_holdout_metric_change(checkpo
     out = tmp_path / "vehicle"
     res = CliRunner().invoke(
         main,
-        ["export", str(path), "-o", str(out), "--quantize", "int8", "--holdout", str(held), "--goals-per-stage", "4"],
+        ["export", str(path), "-o", str(out), "--scenes", str(held), "--goals-per-stage", "4"],
     )
     assert res.exit_code == 0, res.output
-    assert "exported encoder with the dynamo exporter" in res.output and "int8 minFDE" in res.output
+    assert "exported encoder with the dynamo exporter" in res.output and "(float32)" in res.output
     doc = json.loads((out / "model.json").read_text())
-    assert doc["precision"] == "int8" and doc["model_id"] == model_id(model)
+    assert doc["precision"] == "float32" and doc["model_id"] == model_id(model) and "quantization" not in doc
     assert (doc["decode"]["k"], doc["decode"]["goals_per_stage"]) == (4, 4)  # checkpoint's decode + the CLI's
     assert doc["source"]["epoch"] == 2 and len(doc["source"]["sha256"]) == 64
-    q = doc["quantization"]
-    assert q["holdout"] == {"scenes": 1, "targets": 2, "agent_type": "vehicle"}
-    assert set(q["metrics"]) >= {"minADE@8s", "minFDE@8s", "MR@8s", "minFDE"}
-    for row in q["metrics"].values():
-        if row["float32"] is not None and row["int8"] is not None:
-            assert row["delta"] == pytest.approx(row["int8"] - row["float32"])
-    assert q["graphs"]["encoder"]["quantized_nodes"]  # some weights really are int8
-    assert q["float32_parity"]["max_abs_diff"]["log_probs"] <= 1e-4
-    assert doc["parity"]["max_abs_diff"]["trajectories"] > 1e-6  # the shipped int8 graphs differ from torch: recorded
+    assert doc["parity"]["max_abs_diff"]["log_probs"] <= 1e-4 and doc["parity"]["max_abs_diff"]["trajectories"] <= 1e-3
+    held_name = next(held.iterdir()).name
+    assert any(held_name in str(d) for d in doc["parity"]["decoded"]), doc["parity"]["decoded"]  # --scenes checked
     props = {p.key: p.value for p in onnx.load(str(out / "encoder.onnx")).metadata_props}
-    assert props["densetnt.precision"] == "int8"
+    assert props["densetnt.precision"] == "float32"
     assert sorted(p.name for p in out.iterdir()) == [
         "completer.onnx",
         "encoder.onnx",

@@ -14,7 +14,7 @@ trap 'rm -rf "$work"' EXIT
 
 # prepared with the full environment: a tiny exported bundle and the converted real scenes
 .venv/bin/python scripts/tiny_bundle.py "$work/bundle"
-shared="${DENSETNT_REAL_DATA:-$root/../shared/data}"  # as densetnt.realdata finds it
+shared=$(.venv/bin/python -c "from densetnt.realdata import real_data_location; print(real_data_location())")
 if [ -d "$shared" ]; then
   .venv/bin/densetnt convert --from waymo "$shared/waymo" -o "$work/real"
   .venv/bin/densetnt convert --from av2 "$shared/av2" "$shared/av2_sensor" -o "$work/real" --workers 2

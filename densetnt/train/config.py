@@ -24,7 +24,7 @@ from densetnt_rt.scene.model import PREDICTED_TYPES
 from densetnt_rt.vectorise import VectoriserConfig
 
 AGENT_TYPES = PREDICTED_TYPES  # one model per type
-CACHE_VERSION = 2  # 2: polylines without a real vector are no longer rows of the vectorised arrays
+CACHE_VERSION = 2  # the layout of cached samples; part of the cache key, so another version is a new cache
 
 
 @dataclass(frozen=True)

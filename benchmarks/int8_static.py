@@ -148,10 +148,11 @@ def main(argv: list[str] | None = None) -> int:
                     f"{graph} {name}: {ms:.2f} ms against {base_ms:.2f} (x{base_ms / ms:.2f}), max |diff| {diff:.3g}",
                     flush=True,
                 )
+    model_id = json.loads((args.bundle / "model.json").read_text())["model_id"]
     text = [
         "# int8 on this CPU",
         "",
-        f"`python benchmarks/int8_static.py` on {args.bundle.name} "
+        f"`python benchmarks/int8_static.py` on {args.bundle.name} bundle {model_id} "
         f"({args.scenes} synthetic validation scenes; median ms of one graph call, 2 threads)",
         "",
         "| graph | precision | ms | speed-up | max abs diff vs float32 | calls |",
@@ -165,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "int8.md").write_text("\n".join(text) + "\n")
     (args.out / "int8.json").write_text(
-        json.dumps({"bundle": str(args.bundle), "scenes": args.scenes, "rows": rows}, indent=1)
+        json.dumps({"bundle": args.bundle.name, "model_id": model_id, "scenes": args.scenes, "rows": rows}, indent=1)
     )
     print("\n".join(text))
     return 0

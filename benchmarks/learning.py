@@ -25,7 +25,7 @@ from pathlib import Path
 
 from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, synth_test_scenes, table
 
-from densetnt.realdata import read_real_set
+from densetnt.realdata import read_real_set, real_data_location
 from densetnt.synth.config import TRAIN_SEED, VAL_SEED
 from densetnt.train.evaluation import torch_predictor
 from densetnt.train.recipes import recipe_args
@@ -170,7 +170,7 @@ def render(result: dict, args) -> str:
     if "waymo" in result:
         out += [
             "",
-            f"Real Waymo scenes in ../shared/data, every {args.agent_type} target:",
+            f"Real Waymo scenes in {real_data_location()}, every {args.agent_type} target:",
             "",
             *table(result["waymo"], keys),
         ]

@@ -19,6 +19,7 @@ from densetnt_rt.model.ort_backend import OrtBackend
 from densetnt_rt.pipeline import DecodeConfig, decode
 from densetnt_rt.scene.model import VX
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
+from tests.conftest import SHARED_DATA
 from tests.export.conftest import real_scene, tiny_model
 
 LOG_PROB_TOL, TRAJ_TOL_M = 1e-4, 1e-3
@@ -32,7 +33,7 @@ def ort(bundle) -> OrtBackend:
 def _scene_parity(kind_or_scene, model, ort):
     scene = real_scene(kind_or_scene) if isinstance(kind_or_scene, str) else kind_or_scene
     if scene is None:
-        pytest.skip(f"recorded {kind_or_scene} scene not found under ../shared/data")
+        pytest.skip(f"recorded {kind_or_scene} scene not found under {SHARED_DATA}")
     sigs = graph_signatures(model.config)
     # every candidate scored (no reach pruning): the large G these tests want, and the untrained model's flat
     # scores then hold no near-ties that torch and onnxruntime could break differently within tolerance

@@ -33,9 +33,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, real_sets, synth_test_scenes, table
+from common import ROOT, WAYMO_KEYS, WAYMO_STEPS, real_sets, synth_test_scenes, table
 
 from densetnt.realdata import REAL_SETS
+from densetnt.synth.config import TEST_SEED
 from densetnt.train.config import AGENT_TYPES
 from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.evaluation import AV2_STEPS, evaluate_predictor
@@ -283,7 +284,7 @@ def render(result: dict, args) -> str:
         out += render_set(name, r)
     if result["synthetic"]:
         out += [
-            f"## Synthetic test split ({args.synth_scenes} scenes per agent type, seeds from {SYNTH_TEST_SEED})",
+            f"## Synthetic test split ({args.synth_scenes} scenes per agent type, seeds from {TEST_SEED})",
             "",
         ]
         for agent, by_pred in result["synthetic"].items():

@@ -12,7 +12,6 @@ from densetnt_rt.scene import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 WAYMO_STEPS = 80
-SYNTH_TEST_SEED = TEST_SEED  # training and validation scenes use lower seeds
 WAYMO_KEYS = (
     "minADE@3s",
     "minFDE@3s",
@@ -39,11 +38,11 @@ def real_sets(names: Iterable[str] = REAL_SETS, max_scenes: int | None = None) -
 
 
 def synth_test_scenes(agent: str, n: int) -> Iterator[Scene]:
-    """The seeded synthetic test split, generated lazily: scenes SYNTH_TEST_SEED .. + n - 1 centred on
+    """The seeded synthetic test split, generated lazily: scenes TEST_SEED .. + n - 1 centred on
     ``agent`` targets."""
     from densetnt.synth import generate_scene
 
-    return (generate_scene(SYNTH_TEST_SEED + i, target_type=agent) for i in range(n))
+    return (generate_scene(TEST_SEED + i, target_type=agent) for i in range(n))
 
 
 def fmt(v) -> str:

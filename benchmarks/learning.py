@@ -23,10 +23,10 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from common import ROOT, SYNTH_TEST_SEED, WAYMO_KEYS, WAYMO_STEPS, synth_test_scenes, table
+from common import ROOT, WAYMO_KEYS, WAYMO_STEPS, synth_test_scenes, table
 
 from densetnt.realdata import read_real_set, real_data_location
-from densetnt.synth.config import TRAIN_SEED, VAL_SEED
+from densetnt.synth.config import TEST_SEED, TRAIN_SEED, VAL_SEED
 from densetnt.train.evaluation import torch_predictor
 from densetnt.train.recipes import recipe_args
 from densetnt.train.samples import training_targets
@@ -161,7 +161,7 @@ def main() -> None:
 def render(result: dict, args) -> str:
     keys = (*WAYMO_KEYS, "targets")
     out = [
-        f"Synthetic test split: {args.test_scenes} scenes (seeds from {SYNTH_TEST_SEED}), {args.agent_type}, "
+        f"Synthetic test split: {args.test_scenes} scenes (seeds from {TEST_SEED}), {args.agent_type}, "
         f"first {args.targets_per_scene} target(s) per scene; models trained {args.epochs} epochs on "
         f"{args.train_scenes} scenes:",
         "",

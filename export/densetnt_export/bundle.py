@@ -32,6 +32,8 @@ from densetnt_rt.model.manifest import GRAPHS, MANIFEST, read_manifest, sha256_f
 from densetnt_rt.model.ort_backend import OrtBackend
 from densetnt_rt.scene import Scene
 
+PRECISION = "float32"  # what bundles hold (int8 does not pay: benchmarks/int8_static.py)
+
 
 @dataclass(frozen=True)
 class ExportResult:
@@ -93,17 +95,17 @@ class _Job:
     mid: str = ""
     exported: dict[str, ExportedGraph] | None = None
 
-    def manifest(self, graphs: dict[str, dict], precision: str, **extra) -> dict:
+    def manifest(self, graphs: dict[str, dict], **extra) -> dict:
         return build_manifest(
-            self.model.config, self.config, self.mid, graphs, precision=precision, source=self.source, **extra
+            self.model.config, self.config, self.mid, graphs, precision=PRECISION, source=self.source, **extra
         )
 
-    def write_graphs(self, folder: Path, protos: dict[str, onnx.ModelProto], precision: str) -> dict[str, dict]:
+    def write_graphs(self, folder: Path, protos: dict[str, onnx.ModelProto]) -> dict[str, dict]:
         """Stamp and write each graph as ``<name>.onnx``; returns the model.json ``graphs`` section."""
         sigs, entries = graph_signatures(self.model.config), {}
         for name, proto in protos.items():
             file, e = f"{name}.onnx", self.exported[name]
-            stamped = stamp(proto, identifiers(name, self.config, self.mid, precision))
+            stamped = stamp(proto, identifiers(name, self.config, self.mid, PRECISION))
             atomic_write_bytes(folder / file, stamped.SerializeToString())
             entries[name] = graph_entry(
                 sigs[name], file, sha256_file(folder / file), self.opset, e.exporter, e.fallback_reason
@@ -138,15 +140,15 @@ def _build(job: _Job, tmp: Path, exporter: str):
         job.exported[name] = e = export_graph(mods[name], sigs[name], job.opset, exporter)
         timings[f"export_{name}"] = e.seconds
         job.log(f"exported {name} with the {e.exporter} exporter in {e.seconds:.1f} s")
-    graphs = job.write_graphs(tmp, {n: e.model for n, e in job.exported.items()}, "float32")
-    write_manifest(tmp, job.manifest(graphs, "float32"))
+    graphs = job.write_graphs(tmp, {n: e.model for n, e in job.exported.items()})
+    write_manifest(tmp, job.manifest(graphs))
     t = time.perf_counter()
     parity = job.parity(tmp)
     timings["parity"] = time.perf_counter() - t
     job.log(f"parity: max |onnxruntime - torch| {_fmt(parity.max_abs_diff)} over {len(parity.cases)} cases")
     timings["total"] = time.perf_counter() - start
     weights = write_weights(job.model, tmp)
-    doc = job.manifest(graphs, "float32", parity=parity.to_dict(), timings_s=timings, weights=weights)
+    doc = job.manifest(graphs, parity=parity.to_dict(), timings_s=timings, weights=weights)
     write_manifest(tmp, doc)
     OrtBackend(read_manifest(tmp / MANIFEST))  # the runtime's own checks, on the final files
     return doc, parity

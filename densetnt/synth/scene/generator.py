@@ -167,11 +167,12 @@ def _choose_sdc(rng: np.random.Generator, truth: list[Truth], focus: np.ndarray,
     ]
     if not cands:
         return None
-    moving = [i for i in cands if np.hypot(*(truth[i].xy[-1] - truth[i].xy[0])) > 5.0]
+    drive_m = {i: float(np.hypot(*(truth[i].xy[-1] - truth[i].xy[0]))) for i in cands}  # start to end of scene
+    moving = [i for i in cands if drive_m[i] > 5.0]
     pool = moving if moving and rng.random() < 0.9 else cands
     if len(pool) > 1 and rng.random() < P_SDC_IN_FLOW:
-        drive_m = np.array([np.hypot(*(truth[i].xy[-1] - truth[i].xy[0])) for i in pool])
-        pool = [pool[j] for j in np.flatnonzero(drive_m >= np.median(drive_m))]
+        median_m = np.median([drive_m[i] for i in pool])
+        pool = [i for i in pool if drive_m[i] >= median_m]
     return pool[int(rng.integers(len(pool)))]
 
 

@@ -30,6 +30,9 @@ def option_overrides(**given) -> list[str]:
         "device": "device",
         "seed": "seed",
         "lr": "optim.lr",
+        "max_steps": "max_steps",
+        "checkpoint_every": "checkpoint_every_steps",
+        "precision": "precision",
     }
     out = [f"{keys[k]}={v}" for k, v in given.items() if k in keys and v is not None]
     if given.get("synth"):
@@ -53,11 +56,21 @@ def resolve_config(config_path: str | None, resume: bool, out_dir: str | None, o
     return load_config(config_path or default_config_path(agent), overrides)
 
 
+def describe_data(trainer) -> str:
+    if trainer.streaming:
+        return f"{len(trainer.train_set.inputs)} inputs streamed"
+    return f"{len(trainer.train_set)} samples"
+
+
 @click.command("train")
 @click.option("--agent-type", type=click.Choice(AGENT_TYPES), help="Targets to train on (picks the default recipe).")
 @click.option("--config", "config_path", type=click.Path(exists=True, dir_okay=False), help="YAML recipe.")
-@click.option("--train-dir", type=click.Path(exists=True), help="Folder of densetnt.scene/1 files.")
-@click.option("--val-dir", type=click.Path(exists=True), help="Folder of validation scene files.")
+@click.option(
+    "--train-dir",
+    type=click.Path(exists=True),
+    help="Folder of Waymo TFRecords, Argoverse 2 scenario folders (both streamed) or densetnt.scene/1 files.",
+)
+@click.option("--val-dir", type=click.Path(exists=True), help="Folder of validation inputs (the same kinds).")
 @click.option("--synth", is_flag=True, default=None, help="Train on on-the-fly synthetic scenes.")
 @click.option("--cache-dir", type=click.Path(file_okay=False), help="Preprocessed-sample cache [OUT/cache].")
 @click.option("-o", "--out", "out_dir", type=click.Path(file_okay=False), help="Run folder (checkpoints, logs).")
@@ -67,6 +80,9 @@ def resolve_config(config_path: str | None, resume: bool, out_dir: str | None, o
 @click.option("--device", help="cpu, cuda or cuda:N [cpu]; under torchrun each rank takes cuda:LOCAL_RANK.")
 @click.option("--workers", type=click.IntRange(0), help="DataLoader worker processes [0].")
 @click.option("--seed", type=int, help="Seed of the initial weights and the data order [0].")
+@click.option("--precision", type=click.Choice(["fp32", "bf16"]), help="bf16: autocast forward and loss [fp32].")
+@click.option("--checkpoint-every", type=click.IntRange(0), help="Also checkpoint every N optimizer steps [0: off].")
+@click.option("--max-steps", type=click.IntRange(0), help="Stop after N optimizer steps in all [0: no limit].")
 @click.option("--tensorboard", is_flag=True, default=None, help="Also log to TensorBoard (if installed).")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Dotted override, e.g. optim.lr=3e-4.")
 @click.option("--resume", is_flag=True, help="Continue the run in --out exactly where its checkpoint stopped.")
@@ -82,7 +98,7 @@ def command(config_path, resume, sets, **given) -> None:
 
     try:
         cfg = resolve_config(config_path, resume, given.get("out_dir"), option_overrides(**given) + list(sets))
-        info = init_distributed(cfg.device)
+        info = init_distributed(cfg.device, cfg.dist_timeout_s)
     except (DenseTNTError, ValueError, RuntimeError) as e:
         raise click.ClickException(str(e)) from None
     try:
@@ -91,7 +107,7 @@ def command(config_path, resume, sets, **given) -> None:
             n = sum(p.numel() for p in trainer.model.parameters())
             click.echo(
                 f"training the {cfg.data.agent_type} model ({n / 1e6:.2f} M parameters, {cfg.data.goals.mode}"
-                f" goals) on {len(trainer.train_set)} samples, {info.world_size} x {info.device}, "
+                f" goals) on {describe_data(trainer)}, {info.world_size} x {info.device}, "
                 f"{torch.get_num_threads()} threads, from epoch {trainer.epoch} -> {cfg.out_dir}",
                 err=True,
             )

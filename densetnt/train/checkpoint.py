@@ -62,8 +62,10 @@ def save_checkpoint(
     epoch: int,
     step: int,
     metrics: dict[str, float] | None = None,
+    mid_epoch: list[dict[str, Any]] | None = None,
 ) -> None:
-    """``epoch`` is the number of completed epochs; ``model`` may be wrapped in DDP."""
+    """``epoch`` is the number of completed epochs; ``model`` may be wrapped in DDP. ``mid_epoch``: when written
+    inside an epoch, each rank's loader position, RNG state and epoch tallies (rank order)."""
     model = getattr(model, "module", model)
     doc = {
         "format": CHECKPOINT_FORMAT,
@@ -75,6 +77,7 @@ def save_checkpoint(
         "step": step,
         "metrics": dict(metrics or {}),
         "rng": rng_state(),
+        "mid_epoch": mid_epoch,
     }
     buf = io.BytesIO()
     torch.save(doc, buf)

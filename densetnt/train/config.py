@@ -30,7 +30,10 @@ CACHE_VERSION = 2  # the layout of cached samples; part of the cache key, so ano
 @dataclass(frozen=True)
 class DataConfig:
     """Where samples come from. source "files": directories of densetnt.scene/1 files (``train_dir``,
-    ``val_dir``), vectorised once into ``cache_dir``; source "synth": scenes generated on the fly from seeds
+    ``val_dir``), vectorised once into ``cache_dir`` (small sets, fully shuffled); directories holding Waymo
+    TFRecords or Argoverse 2 scenario folders are always streamed. source "stream": every input streamed
+    (:mod:`densetnt.train.streaming`: sharded by file over ranks and workers, shuffled within chunks of
+    ``shuffle_buffer_scenes`` scenes, no preprocessing); source "synth": scenes generated on the fly from seeds
     (``synth`` holds SynthConfig overrides).
     Samples are the targets of ``agent_type``. ``goals`` defaults to GoalConfig.for_agent_type(agent_type);
     goals.mode = "sparse" trains the TNT baseline (lane anchors) with the same model.
@@ -39,7 +42,7 @@ class DataConfig:
     deployment always score every candidate. ``augment``: training-time map augmentation (AugmentConfig)."""
 
     agent_type: str = "vehicle"
-    source: Literal["files", "synth"] = "files"
+    source: Literal["files", "stream", "synth"] = "files"
     train_dir: str | None = None
     val_dir: str | None = None
     cache_dir: str | None = None
@@ -48,6 +51,7 @@ class DataConfig:
     synth_seed: int = 0
     synth: dict[str, Any] = field(default_factory=dict)
     num_workers: int = 0
+    shuffle_buffer_scenes: int = 32
     train_max_goals: int = 0
     vectoriser: VectoriserConfig = field(default_factory=VectoriserConfig)
     goals: GoalConfig = field(default_factory=GoalConfig)
@@ -58,6 +62,8 @@ class DataConfig:
             raise ConfigError(f"data.agent_type: expected one of {list(AGENT_TYPES)}, got {self.agent_type!r}")
         if self.num_workers < 0:
             raise ConfigError("data.num_workers must be >= 0")
+        if self.shuffle_buffer_scenes < 1:
+            raise ConfigError("data.shuffle_buffer_scenes must be >= 1")
         if self.train_max_goals < 0 or 0 < self.train_max_goals < 64:
             raise ConfigError("data.train_max_goals must be 0 (all) or >= 64")
 
@@ -106,7 +112,13 @@ class TrainConfig:
     which bounds memory without changing the recipe. ``max_val_scenes`` validation scenes are also decoded by
     the runtime pipeline each epoch (0: teacher-forced validation only); ``decode`` holds DecodeConfig
     overrides for that. ``init_weights``: a checkpoint (``.pt``) or a bundle's ``weights.npz`` whose weights
-    start the run (fine-tuning; the optimiser starts fresh); ignored on ``--resume``."""
+    start the run (fine-tuning; the optimiser starts fresh); ignored on ``--resume``.
+    ``precision`` "bf16" runs forward and loss under bfloat16 autocast (CPU and CUDA; weights, gradients and the
+    optimiser stay float32). ``checkpoint_every_steps`` > 0 also writes ``checkpoint.pt`` every that many
+    optimizer steps, with the data loaders' positions, so ``--resume`` continues mid-epoch exactly;
+    ``max_steps`` > 0 stops (with such a checkpoint) after that many steps in all. ``dist_timeout_s`` bounds
+    every collective under DDP (no rank waits for preprocessing any more; the longest wait is the main rank's
+    end-of-epoch decoding of ``max_val_scenes`` scenes)."""
 
     model: ModelConfig = field(default_factory=ModelConfig)
     data: DataConfig = field(default_factory=DataConfig)
@@ -123,10 +135,18 @@ class TrainConfig:
     decode: dict[str, Any] = field(default_factory=dict)
     tensorboard: bool = False
     init_weights: str | None = None
+    precision: Literal["fp32", "bf16"] = "fp32"
+    checkpoint_every_steps: int = 0
+    max_steps: int = 0
+    dist_timeout_s: float = 1800.0
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1 or self.log_every_steps < 1:
             raise ConfigError("epochs, batch_size and log_every_steps must be >= 1")
+        if self.checkpoint_every_steps < 0 or self.max_steps < 0:
+            raise ConfigError("checkpoint_every_steps and max_steps must be >= 0 (0: off)")
+        if self.dist_timeout_s <= 0:
+            raise ConfigError("dist_timeout_s must be positive")
         if self.micro_batch_size < 0:
             raise ConfigError("micro_batch_size must be >= 0 (0: the whole per-rank batch at once)")
 

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Dataset, Sampler
+from torch.utils.data import DataLoader, Dataset, IterableDataset, Sampler
 
 from densetnt.model.config import ModelConfig
 from densetnt.train.cache import build_cache, cache_path, load_cached, open_cached
@@ -166,14 +167,26 @@ class ShardSampler(Sampler[int]):
         return len(self.ids)
 
 
-def make_loader(dataset: Dataset, batch_size: int, sampler: Sampler, workers: int, pin: bool = False) -> DataLoader:
-    return DataLoader(
-        dataset,
+def make_loader(
+    dataset: Dataset, batch_size: int, sampler: Sampler | None, workers: int, pin: bool = False, stateful: bool = False
+) -> DataLoader:
+    """Batches of ``dataset`` (``sampler`` None for a StreamingDataset). ``stateful``: torchdata's
+    StatefulDataLoader, whose ``state_dict()`` (the sampler's or every worker's stream position) lets a run resume
+    mid-epoch. Streams re-spawn their workers each epoch (a worker's copy of the dataset must see ``set_epoch``)."""
+    iterable = isinstance(dataset, IterableDataset)
+    kwargs = dict(
         batch_size=batch_size,
         sampler=sampler,
         num_workers=workers,
         collate_fn=collate,
         pin_memory=pin,
-        persistent_workers=workers > 0,
+        persistent_workers=workers > 0 and not iterable,
         drop_last=False,
     )
+    if stateful:
+        from torchdata.stateful_dataloader import StatefulDataLoader
+
+        with warnings.catch_warnings():  # torchdata 0.11 calls torch.set_vital, deprecated in torch 2.13
+            warnings.filterwarnings("ignore", message=".*set_vital.*")
+            return StatefulDataLoader(dataset, **kwargs)
+    return DataLoader(dataset, **kwargs)

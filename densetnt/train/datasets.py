@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from itertools import islice
 from pathlib import Path
 
 from densetnt.train.cache import find_scene_files
 from densetnt.train.config import TrainConfig
 from densetnt.train.data import SceneFileDataset, SynthDataset
 from densetnt.train.distributed import DistInfo, barrier
-from densetnt_rt.scene import Scene, load_scene
+from densetnt.train.streaming import StreamingDataset, find_stream_inputs, input_kind, read_scenes
+from densetnt_rt.scene import Scene
 
 
 def cache_dir(cfg: TrainConfig) -> Path:
@@ -30,8 +32,28 @@ def _file_dataset(path: str, cfg: TrainConfig, info: DistInfo, max_goals: int = 
     return ds
 
 
+def streams(cfg: TrainConfig, path: str) -> bool:
+    """Whether the inputs under ``path`` are streamed: source "stream", or any input that is not a scene file."""
+    return cfg.data.source == "stream" or any(input_kind(p) != "scene" for p in find_stream_inputs(path))
+
+
+def _stream_dataset(path: str, cfg: TrainConfig, info: DistInfo, train: bool) -> StreamingDataset:
+    d = cfg.data
+    return StreamingDataset(
+        find_stream_inputs(path),
+        d,
+        cfg.model,
+        seed=cfg.seed,
+        rank=info.rank,
+        world_size=info.world_size,
+        buffer_scenes=d.shuffle_buffer_scenes,
+        shuffle=train,
+        max_goals=d.train_max_goals if train else 0,
+    )
+
+
 def build_datasets(cfg: TrainConfig, info: DistInfo):
-    """(train, validation or None) for ``cfg.data.source``."""
+    """(train, validation or None) for ``cfg.data.source``: map-style datasets, or StreamingDatasets."""
     d = cfg.data
     if d.source == "synth":
         train = SynthDataset(d, cfg.model, d.synth_train_scenes, d.synth_seed, d.train_max_goals)
@@ -39,10 +61,16 @@ def build_datasets(cfg: TrainConfig, info: DistInfo):
         return train, (val if d.synth_val_scenes > 0 else None)
     if not d.train_dir:
         raise ValueError("data.train_dir is required when data.source is 'files' (or use data.source=synth)")
-    train = _file_dataset(d.train_dir, cfg, info, d.train_max_goals)
-    if len(train) == 0:
-        raise ValueError(f"{d.train_dir}: no {d.agent_type} target with a future in these scenes")
-    val = _file_dataset(d.val_dir, cfg, info) if d.val_dir else None
+    if streams(cfg, d.train_dir):
+        train = _stream_dataset(d.train_dir, cfg, info, train=True)
+    else:
+        train = _file_dataset(d.train_dir, cfg, info, d.train_max_goals)
+        if len(train) == 0:
+            raise ValueError(f"{d.train_dir}: no {d.agent_type} target with a future in these scenes")
+    val = None
+    if d.val_dir:
+        stream = streams(cfg, d.val_dir)
+        val = _stream_dataset(d.val_dir, cfg, info, train=False) if stream else _file_dataset(d.val_dir, cfg, info)
     return train, val
 
 
@@ -58,4 +86,5 @@ def validation_scenes(cfg: TrainConfig) -> list[Scene]:
         return [ds.scene(i) for i in range(len(ds))]
     if not d.val_dir:
         return []
-    return [load_scene(f) for f in find_scene_files(d.val_dir)[:n]]
+    every = (scene for path in find_stream_inputs(d.val_dir) for _, scene in read_scenes(path))
+    return list(islice(every, n))

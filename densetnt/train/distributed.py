@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from datetime import timedelta
+from typing import Any
 
 import torch
 import torch.distributed as dist
@@ -27,8 +29,9 @@ class DistInfo:
         return self.world_size > 1
 
 
-def init_distributed(device: str) -> DistInfo:
-    """Join the process group when launched by torchrun (WORLD_SIZE > 1); pick this rank's device."""
+def init_distributed(device: str, timeout_s: float = 1800.0) -> DistInfo:
+    """Join the process group when launched by torchrun (WORLD_SIZE > 1), every collective bounded by
+    ``timeout_s``; pick this rank's device."""
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
     local = int(os.environ.get("LOCAL_RANK", "0"))
@@ -39,7 +42,8 @@ def init_distributed(device: str) -> DistInfo:
         dev = torch.device("cuda", local if world > 1 else (dev.index or 0))
         torch.cuda.set_device(dev)
     if world > 1 and not dist.is_initialized():
-        dist.init_process_group(backend="nccl" if dev.type == "cuda" else "gloo", init_method="env://")
+        backend = "nccl" if dev.type == "cuda" else "gloo"
+        dist.init_process_group(backend=backend, init_method="env://", timeout=timedelta(seconds=timeout_s))
     return DistInfo(rank, world, local, dev)
 
 
@@ -61,6 +65,24 @@ def all_reduce_sum(x: torch.Tensor, info: DistInfo) -> torch.Tensor:
     if info.enabled:
         dist.all_reduce(y, op=dist.ReduceOp.SUM)
     return y
+
+
+def all_true(flag: bool, info: DistInfo) -> bool:
+    """Whether ``flag`` holds on every rank (one tiny all-reduce; no communication in one process)."""
+    if not info.enabled:
+        return flag
+    t = torch.tensor([0 if flag else 1], dtype=torch.int32, device=info.device)
+    dist.all_reduce(t, op=dist.ReduceOp.SUM)
+    return int(t.item()) == 0
+
+
+def gather_objects(obj: Any, info: DistInfo) -> list[Any]:
+    """``obj`` of every rank, in rank order (picklable objects; a list of one in one process)."""
+    if not info.enabled:
+        return [obj]
+    out: list[Any] = [None] * info.world_size
+    dist.all_gather_object(out, obj)
+    return out
 
 
 def cleanup(info: DistInfo) -> None:

@@ -1,6 +1,7 @@
-"""The training loop: single process or DDP (one instance per rank), gradient accumulation, exact resume,
-per-epoch validation, atomic checkpoints, JSON-lines log, a progress bar with loss / lr / samples per second,
-and the loss-curve PNG at the end."""
+"""The training loop: single process or DDP (one instance per rank), gradient accumulation, bf16 autocast,
+per-epoch validation, atomic checkpoints at epoch ends and every N steps with exact mid-epoch resume, a step
+limit, a JSON-lines log with the data loader's share of step time, a progress bar with loss / lr / samples per
+second, and the loss-curve PNG at the end."""
 
 from __future__ import annotations
 
@@ -12,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch.utils.data import DistributedSampler
+from torch.utils.data import DistributedSampler, IterableDataset
 
 from densetnt.model.densetnt import DenseTNT
-from densetnt.train.checkpoint import BEST, LAST, load_checkpoint, save_checkpoint, set_rng_state
+from densetnt.train.checkpoint import BEST, LAST, load_checkpoint, rng_state, save_checkpoint, set_rng_state
 from densetnt.train.config import TrainConfig, save_config
 from densetnt.train.data import Batch, ShardSampler, make_loader
 from densetnt.train.datasets import build_datasets, validation_scenes
-from densetnt.train.distributed import DistInfo, all_reduce_sum, barrier, wrap_model
+from densetnt.train.distributed import DistInfo, all_reduce_sum, all_true, barrier, gather_objects, wrap_model
 from densetnt.train.evaluation import evaluate_scenes
 from densetnt.train.logger import RunLogger, plot_loss_curve
 from densetnt.train.losses import LossOutput, densetnt_loss
@@ -57,22 +58,32 @@ class Trainer:
         self.scheduler = torch.optim.lr_scheduler.StepLR(self.optimizer, cfg.optim.lr_step_epochs, cfg.optim.lr_gamma)
         self.epoch, self.step, self.best = 0, 0, float("inf")
         self.kill_at_step = int(os.environ.get(KILL_AT_STEP_ENV) or 0)
+        self.rank_state: dict | None = None  # this rank's mid-epoch state when resuming inside an epoch
+        self.stopped = False  # max_steps reached
         if resume:
             self._resume()
         elif cfg.init_weights:
             self.model.load_state_dict(initial_state(cfg.init_weights))
         self.net = wrap_model(self.model, info)
         self.train_set, self.val_set = build_datasets(cfg, info)
+        self.streaming = isinstance(self.train_set, IterableDataset)
         self.micro, self.accum = cfg.per_rank_batch(info.world_size)
-        self.sampler = DistributedSampler(
-            self.train_set, num_replicas=info.world_size, rank=info.rank, shuffle=True, seed=cfg.seed
-        )
+        self.sampler = None
+        if not self.streaming:
+            self.sampler = DistributedSampler(
+                self.train_set, num_replicas=info.world_size, rank=info.rank, shuffle=True, seed=cfg.seed
+            )
         pin = info.device.type == "cuda"
-        self.loader = make_loader(self.train_set, self.micro, self.sampler, cfg.data.num_workers, pin)
+        workers = cfg.data.num_workers
+        self.loader = make_loader(self.train_set, self.micro, self.sampler, workers, pin, stateful=True)
         self.val_loader = None
         if self.val_set is not None:
-            shard = ShardSampler(len(self.val_set), info.rank, info.world_size)
-            self.val_loader = make_loader(self.val_set, self.micro, shard, cfg.data.num_workers, pin)
+            shard = (
+                None
+                if isinstance(self.val_set, IterableDataset)
+                else ShardSampler(len(self.val_set), info.rank, info.world_size)
+            )
+            self.val_loader = make_loader(self.val_set, self.micro, shard, workers, pin)
         self.logger = RunLogger(self.out, cfg.tensorboard, fresh=not resume) if info.is_main else None
 
     def _resume(self) -> None:
@@ -83,24 +94,44 @@ class Trainer:
         self.epoch, self.step = int(doc["epoch"]), int(doc["step"])
         self.best = float(doc["metrics"].get("best_val_loss", float("inf")))
         set_rng_state(doc["rng"])
+        ranks = doc.get("mid_epoch")
+        if ranks:
+            if len(ranks) != self.info.world_size:
+                raise ValueError(
+                    f"{self.out / LAST}: saved mid-epoch by {len(ranks)} ranks; resume it with as many "
+                    f"(--nproc_per_node), not {self.info.world_size}"
+                )
+            self.rank_state = ranks[self.info.rank]
+            set_rng_state(self.rank_state["rng"])
 
     def fit(self) -> dict[str, float]:
-        """Train from ``self.epoch`` to ``cfg.epochs``; returns the last epoch's record."""
+        """Train from ``self.epoch`` to ``cfg.epochs`` (or ``cfg.max_steps``); returns the last epoch's record."""
         if self.info.is_main:
             save_config(self.cfg, self.out / "config.yaml")
         record: dict[str, float] = {}
-        while self.epoch < self.cfg.epochs:
-            record = self.run_epoch()
+        while self.epoch < self.cfg.epochs and not self.stopped:
+            record = self.run_epoch() or record
+            self.stopped = self.stopped or 0 < self.cfg.max_steps <= self.step
         if self.logger is not None:
             self.logger.close()
             plot_loss_curve(self.logger.path, self.out / "loss.png")
         return record
 
-    def run_epoch(self) -> dict[str, float]:
+    def _set_epoch(self, epoch: int) -> None:
+        if self.sampler is not None:
+            self.sampler.set_epoch(epoch)
+        else:
+            self.train_set.set_epoch(epoch)
+
+    def run_epoch(self) -> dict[str, float] | None:
+        """One epoch (or the rest of one); None when ``max_steps`` stopped it midway."""
         cfg = self.cfg
-        self.sampler.set_epoch(self.epoch)
+        self._set_epoch(self.epoch)
         lr = self.optimizer.param_groups[0]["lr"]
-        train_loss, seconds, samples = self._train_epoch()
+        done = self._train_epoch()
+        if done is None:
+            return None
+        train_loss, seconds, samples = done
         self.scheduler.step()
         self.epoch += 1
         record = {
@@ -111,6 +142,8 @@ class Trainer:
             "samples_per_s": samples / max(seconds, 1e-9),
         }
         if self.val_loader is not None:
+            if isinstance(self.val_set, IterableDataset):
+                self.val_set.set_epoch(0)
             record.update(validate(self.model, self.val_loader, cfg.loss, cfg.model.horizons_s, self.info))
         if self.info.is_main:
             record.update(self._pipeline_metrics())
@@ -138,11 +171,14 @@ class Trainer:
         return {"val_targets_decoded": n, **{f"val_{k}": v for k, v in row.items()}}
 
     def micro_step(self, batch: Batch, sync: bool) -> LossOutput:
-        """Forward + backward of one micro-batch (loss scaled by 1/accum); DDP syncs gradients only on ``sync``."""
+        """Forward + backward of one micro-batch (loss scaled by 1/accum); DDP syncs gradients only on ``sync``.
+        With ``precision`` bf16 the forward pass and the loss run under bfloat16 autocast."""
         ctx = self.net.no_sync() if (self.info.enabled and not sync) else contextlib.nullcontext()
+        bf16 = self.cfg.precision == "bf16"
         with ctx:
-            lp, traj = self.net(*batch.model_inputs())
-            out = densetnt_loss(lp, traj, batch, self.cfg.loss)
+            with torch.autocast(self.info.device.type, dtype=torch.bfloat16, enabled=bf16):
+                lp, traj = self.net(*batch.model_inputs())
+                out = densetnt_loss(lp.float(), traj.float(), batch, self.cfg.loss)
             (out.total / self.accum).backward()
         return out
 
@@ -155,27 +191,56 @@ class Trainer:
         if self.step == self.kill_at_step:
             os.kill(os.getpid(), signal.SIGKILL)
 
-    def _train_epoch(self) -> tuple[float, float, int]:
-        """One pass over this rank's shard; returns (mean loss over all ranks, seconds, samples of all ranks)."""
+    def _wants_state(self, micro_index: int) -> bool:
+        """Whether the optimizer step that micro-batch ``micro_index`` may complete writes a mid-epoch checkpoint."""
+        if (micro_index + 1) % self.accum:
+            return False
+        nxt, every = self.step + 1, self.cfg.checkpoint_every_steps
+        return (every > 0 and nxt % every == 0) or nxt == self.cfg.max_steps
+
+    def _batches(self, first: int):
+        """(micro index, batch, is last of the epoch, loader state after it or None) of this epoch; every rank
+        agrees on the last one (a stream's shards differ in length: the epoch ends when the first runs out)."""
+        it = iter(self.loader)
+        nxt = next(it, None)
+        i = first
+        if not all_true(nxt is not None, self.info):
+            return
+        while True:
+            cur = nxt
+            state = self.loader.state_dict() if self._wants_state(i) else None
+            nxt = next(it, None)
+            last = not all_true(nxt is not None, self.info)
+            yield i, cur, last, state
+            if last:
+                return
+            i += 1
+
+    def _train_epoch(self) -> tuple[float, float, int] | None:
+        """One pass over this rank's shard; (mean loss over all ranks, seconds, samples of all ranks), or None when
+        ``max_steps`` stopped it midway (after writing a mid-epoch checkpoint)."""
         self.model.train()
         self.optimizer.zero_grad(set_to_none=True)
-        info, cfg, n_micro = self.info, self.cfg, len(self.loader)
-        bar = Progress(
-            [],
-            f"epoch {self.epoch + 1}/{cfg.epochs}",
-            total=len(self.sampler) * info.world_size,
-            unit="samples",
-            silent=not info.is_main,
-        )
+        info, cfg = self.info, self.cfg
+        tally = {"loss_sum": 0.0, "samples": 0, "seconds": 0.0, "micro": 0}
+        if self.rank_state is not None:
+            self.loader.load_state_dict(self.rank_state["loader"])
+            tally.update({k: self.rank_state[k] for k in tally})
+            self.rank_state = None
+        total = None if self.streaming else len(self.sampler) * info.world_size
+        bar = Progress([], f"epoch {self.epoch + 1}/{cfg.epochs}", total=total, unit="samples", silent=not info.is_main)
         start = window_start = time.perf_counter()
         window: list[LossOutput] = []
-        loss_sum, local_n, window_n = 0.0, 0, 0
-        for i, batch in enumerate(self.loader):
-            sync = (i + 1) % self.accum == 0 or i + 1 == n_micro
+        window_n, wait_s = 0, 0.0
+        fetched = time.perf_counter()
+        for i, batch, last, state in self._batches(tally["micro"]):
+            wait_s += time.perf_counter() - fetched
+            sync = (i + 1) % self.accum == 0 or last
             out = self.micro_step(batch.to(info.device), sync)
-            loss_sum += float(out.total.detach()) * batch.size
-            local_n += batch.size
-            window_n += batch.size * info.world_size  # DistributedSampler gives every rank as many samples
+            tally["loss_sum"] += float(out.total.detach()) * batch.size
+            tally["samples"] += batch.size
+            tally["micro"] = i + 1
+            window_n += batch.size * info.world_size  # approximately: ranks' batches are as large but the last
             window.append(out)
             bar.note = f"loss {float(out.total.detach()):.3f} lr {self.optimizer.param_groups[0]['lr']:.2e}"
             bar.advance(batch.size * info.world_size)
@@ -183,14 +248,33 @@ class Trainer:
                 self.optimizer_step()
                 if self.step % cfg.log_every_steps == 0:
                     now = time.perf_counter()
-                    self._log_window(window, window_n / max(now - window_start, 1e-9))
-                    window, window_n, window_start = [], 0, now
+                    self._log_window(window, window_n / max(now - window_start, 1e-9), wait_s / (now - window_start))
+                    window, window_n, window_start, wait_s = [], 0, now, 0.0
+                if state is not None and not last:
+                    tally["seconds"] += time.perf_counter() - start
+                    start = time.perf_counter()
+                    self._save_mid_epoch(state, tally)
+                    if self.step == cfg.max_steps:
+                        bar.close()
+                        return None
+            fetched = time.perf_counter()
         bar.close()
-        seconds = time.perf_counter() - start
-        total = all_reduce_sum(torch.tensor([loss_sum, float(local_n)], dtype=torch.float64, device=info.device), info)
-        return float(total[0] / total[1].clamp(min=1)), seconds, int(total[1])
+        seconds = tally["seconds"] + time.perf_counter() - start
+        sums = torch.tensor([tally["loss_sum"], float(tally["samples"])], dtype=torch.float64, device=info.device)
+        total_t = all_reduce_sum(sums, info)
+        return float(total_t[0] / total_t[1].clamp(min=1)), seconds, int(total_t[1])
 
-    def _log_window(self, window: list[LossOutput], samples_per_s: float) -> None:
+    def _save_mid_epoch(self, loader_state: dict, tally: dict) -> None:
+        """``checkpoint.pt`` inside an epoch: the weights and optimiser now, and every rank's loader position,
+        RNG state and epoch tallies (gathered to the main rank, which writes)."""
+        ranks = gather_objects({"loader": loader_state, "rng": rng_state(), **tally}, self.info)
+        if self.info.is_main:
+            metrics = {"best_val_loss": self.best}
+            args = (self.cfg, self.model, self.optimizer, self.scheduler, self.epoch, self.step, metrics)
+            save_checkpoint(self.out / LAST, *args, mid_epoch=ranks)
+            self.logger.log("checkpoint", self.step, epoch=self.epoch, micro_batches=tally["micro"])
+
+    def _log_window(self, window: list[LossOutput], samples_per_s: float, loader_share: float) -> None:
         if self.logger is None or not window:
             return
         goal = torch.stack([o.goal for o in window]).mean(0).tolist()
@@ -200,6 +284,7 @@ class Trainer:
             "completion_loss": sum(float(o.completion) for o in window) / len(window),
             "lr": self.optimizer.param_groups[0]["lr"],
             "samples_per_s": samples_per_s,
+            "loader_wait_share": loader_share,
         }
         record.update({f"goal_loss@{h:g}s": g for h, g in zip(self.cfg.model.horizons_s, goal)})
         self.logger.log("train", self.step, **record)

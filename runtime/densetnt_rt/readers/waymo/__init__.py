@@ -16,11 +16,11 @@ from densetnt_rt.readers.inputs import TFRECORD_MARK
 from densetnt_rt.readers.waymo.dropped import Dropped
 from densetnt_rt.readers.waymo.proto import parse_scenario
 from densetnt_rt.readers.waymo.scenario import scenario_to_scene
-from densetnt_rt.readers.waymo.tfrecord import iter_records
+from densetnt_rt.readers.waymo.tfrecord import count_records, iter_records
 from densetnt_rt.scene.check import check_scene_values
 from densetnt_rt.scene.model import Scene
 
-__all__ = ["Dropped", "find_inputs", "read_file", "scenario_to_scene"]
+__all__ = ["Dropped", "count_records", "find_inputs", "read_file", "scenario_to_scene"]
 
 
 def find_inputs(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
@@ -42,14 +42,16 @@ def find_inputs(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
     return out
 
 
-def read_file(path: str | os.PathLike[str], dropped: Dropped | None = None) -> Iterator[Scene]:
-    """Yield one scene per record of the TFRecord file at ``path``.
+def read_file(
+    path: str | os.PathLike[str], dropped: Dropped | None = None, start: int = 0, stop: int | None = None
+) -> Iterator[Scene]:
+    """Yield one scene per record of the TFRecord file at ``path`` (only records ``start <= index < stop``).
 
     A bad record raises InputError after the scenes of the records before it were yielded. When ``dropped``
     is given, the counts of what conversion left out are added to it (print ``dropped.describe()``).
     """
     name = str(path)
-    for index, data in enumerate(iter_records(path)):
+    for index, data in enumerate(iter_records(path, start, stop), start):
         scene, left_out = scenario_to_scene(parse_scenario(data, name, index), name, index)
         check_scene_values(scene, name, f"record {index}")
         if dropped is not None:

@@ -35,25 +35,45 @@ def write_records(path: str | os.PathLike[str], records: Iterable[bytes]) -> Non
             f.write(encode_record(data))
 
 
-def iter_records(path: str | os.PathLike[str]) -> Iterator[bytes]:
-    """Yield the data of each record of the TFRecord file at ``path``, in order.
+def iter_records(path: str | os.PathLike[str], start: int = 0, stop: int | None = None) -> Iterator[bytes]:
+    """Yield the data of each record of the TFRecord file at ``path``, in order; with ``start`` / ``stop`` only
+    records ``start <= index < stop`` (the ones before ``start`` are skipped by their length headers, unread).
 
     Raises :class:`InputError` at the first bad record, after yielding every good record before it.
     """
     name = str(path)
-    try:
-        f = open(path, "rb")
-    except OSError as e:
-        raise InputError(name, "", f"cannot read file ({e.strerror or e})") from None
-    with f:
+    with _open(name) as f:
         size = os.fstat(f.fileno()).st_size
         index = 0
-        while f.tell() < size:
-            yield _read_record(f, name, index, size)
+        while f.tell() < size and (stop is None or index < stop):
+            if index < start:
+                _skip_record(f, name, index, size)
+            else:
+                yield _read_record(f, name, index, size)
             index += 1
 
 
-def _read_record(f: BinaryIO, name: str, index: int, size: int) -> bytes:
+def count_records(path: str | os.PathLike[str]) -> int:
+    """Number of records of a TFRecord file, from the length headers alone (data and data CRCs are not read)."""
+    name = str(path)
+    with _open(name) as f:
+        size = os.fstat(f.fileno()).st_size
+        n = 0
+        while f.tell() < size:
+            _skip_record(f, name, n, size)
+            n += 1
+        return n
+
+
+def _open(name: str) -> BinaryIO:
+    try:
+        return open(name, "rb")
+    except OSError as e:
+        raise InputError(name, "", f"cannot read file ({e.strerror or e})") from None
+
+
+def _length(f: BinaryIO, name: str, index: int, size: int) -> int:
+    """Read and check one record's header; the data length (the file has room for the data and its CRC)."""
     field = f"record {index}"
     start = f.tell()
     header = _read_exact(f, HEADER_BYTES, name, field, "header bytes")
@@ -67,6 +87,17 @@ def _read_record(f: BinaryIO, name: str, index: int, size: int) -> bytes:
         at = start + HEADER_BYTES
         reason = f"truncated: expected {length} data bytes and a 4-byte CRC at offset {at}, got {left} bytes"
         raise InputError(name, field, reason)
+    return length
+
+
+def _skip_record(f: BinaryIO, name: str, index: int, size: int) -> None:
+    f.seek(_length(f, name, index, size) + FOOTER_BYTES, os.SEEK_CUR)
+
+
+def _read_record(f: BinaryIO, name: str, index: int, size: int) -> bytes:
+    field = f"record {index}"
+    start = f.tell()
+    length = _length(f, name, index, size)
     data = _read_exact(f, length, name, field, "data bytes")
     (data_crc,) = struct.unpack("<I", _read_exact(f, FOOTER_BYTES, name, field, "CRC bytes"))
     if masked_crc32c(data) != data_crc:

@@ -55,3 +55,15 @@ def table(rows: dict[str, dict], keys, first: str = "predictor", missing: str = 
     for name, r in rows.items():
         out.append(f"| {name} | " + " | ".join(fmt(r[k]) if k in r else missing for k in keys) + " |")
     return out
+
+
+def cpu_name() -> str:
+    """The CPU's model name from /proc/cpuinfo ("unknown" elsewhere)."""
+    try:
+        return next(
+            line.split(":", 1)[1].strip()
+            for line in Path("/proc/cpuinfo").read_text().splitlines()
+            if line.startswith("model name")
+        )
+    except (OSError, StopIteration):
+        return "unknown"

@@ -38,7 +38,7 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from common import ROOT  # noqa: E402
+from common import ROOT, cpu_name  # noqa: E402
 from latency_cases import Case, make_cases  # noqa: E402
 from latency_report import plot_curve, render  # noqa: E402
 
@@ -406,15 +406,7 @@ def main() -> None:
 
 
 def machine(pinned: str) -> dict[str, str]:
-    cpu = "unknown"
-    try:
-        cpu = next(
-            line.split(":", 1)[1].strip()
-            for line in Path("/proc/cpuinfo").read_text().splitlines()
-            if line.startswith("model name")
-        )
-    except (OSError, StopIteration):
-        pass
+    cpu = cpu_name()
     import onnxruntime
     import torch
 

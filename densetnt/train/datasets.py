@@ -9,7 +9,8 @@ from densetnt.train.cache import find_scene_files
 from densetnt.train.config import TrainConfig
 from densetnt.train.data import SceneFileDataset, SynthDataset
 from densetnt.train.distributed import DistInfo, barrier
-from densetnt.train.streaming import StreamingDataset, find_stream_inputs, input_kind, read_scenes
+from densetnt.train.streaming import StreamingDataset
+from densetnt_rt.readers.inputs import find_inputs_under, iter_input, kind
 from densetnt_rt.scene import Scene
 
 
@@ -34,13 +35,13 @@ def _file_dataset(path: str, cfg: TrainConfig, info: DistInfo, max_goals: int = 
 
 def streams(cfg: TrainConfig, path: str) -> bool:
     """Whether the inputs under ``path`` are streamed: source "stream", or any input that is not a scene file."""
-    return cfg.data.source == "stream" or any(input_kind(p) != "scene" for p in find_stream_inputs(path))
+    return cfg.data.source == "stream" or any(kind(p) != "scene" for p in find_inputs_under(path))
 
 
 def _stream_dataset(path: str, cfg: TrainConfig, info: DistInfo, train: bool) -> StreamingDataset:
     d = cfg.data
     return StreamingDataset(
-        find_stream_inputs(path),
+        find_inputs_under(path),
         d,
         cfg.model,
         seed=cfg.seed,
@@ -86,5 +87,5 @@ def validation_scenes(cfg: TrainConfig) -> list[Scene]:
         return [ds.scene(i) for i in range(len(ds))]
     if not d.val_dir:
         return []
-    every = (scene for path in find_stream_inputs(d.val_dir) for _, scene in read_scenes(path))
+    every = (scene for path in find_inputs_under(d.val_dir) for _, scene in iter_input(path))
     return list(islice(every, n))

@@ -20,7 +20,6 @@ sample.
 
 from __future__ import annotations
 
-import os
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -32,51 +31,8 @@ from torch.utils.data import IterableDataset, get_worker_info
 from densetnt.model.config import ModelConfig
 from densetnt.train.config import DataConfig
 from densetnt.train.samples import Sample, num_samples, sample_at, scene_samples, subsample_goals
-from densetnt_rt.readers.inputs import AV2_PREFIX, SCENE_SUFFIXES, TFRECORD_MARK
+from densetnt_rt.readers.inputs import iter_input
 from densetnt_rt.scene import Scene
-
-STREAM_KINDS = ("waymo", "av2", "scene")
-
-
-def input_kind(path: Path) -> str:
-    """ "waymo" (a TFRecord), "av2" (an Argoverse 2 scenario folder) or "scene" (a scene file)."""
-    if path.is_dir():
-        return "av2"
-    return "waymo" if TFRECORD_MARK in path.name else "scene"
-
-
-def find_stream_inputs(path: str | Path) -> list[Path]:
-    """The dataset inputs under ``path`` (or ``path`` itself), sorted: files whose name contains ``.tfrecord``,
-    scene files (``*.json``, ``*.json.gz``) and folders holding an Argoverse 2 ``scenario_*.parquet``."""
-    p = Path(path)
-    if p.is_file():
-        return [p]
-    if not p.is_dir():
-        raise FileNotFoundError(f"{p}: no such file or directory")
-    found: list[Path] = []
-    for root, _, names in os.walk(p):
-        if any(n.startswith(AV2_PREFIX) and n.endswith(".parquet") for n in names):
-            found.append(Path(root))
-            continue
-        found += [Path(root) / n for n in names if TFRECORD_MARK in n or n.endswith(SCENE_SUFFIXES)]
-    if not found:
-        raise FileNotFoundError(f"{p}: no Waymo TFRecords (*.tfrecord*), Argoverse 2 scenarios or scene files")
-    return sorted(found)
-
-
-def read_scenes(path: Path, start: int = 0, stop: int | None = None) -> Iterator[tuple[int, Scene]]:
-    """(record index, scene) of one input from record ``start`` to ``stop`` (a scene file or an Argoverse 2
-    folder is one record); a bad input raises InputError naming it."""
-    kind = input_kind(path)
-    if kind == "waymo":
-        from densetnt_rt.readers import waymo
-
-        yield from enumerate(waymo.read_file(path, start=start, stop=stop), start)
-    elif start == 0 and (stop is None or stop > 0):
-        from densetnt_rt.readers.inputs import read_input
-
-        (scene,) = read_input(path)
-        yield 0, scene
 
 
 @dataclass
@@ -167,7 +123,7 @@ class StreamingDataset(IterableDataset):
         while i < len(files) and scenes < self.buffer_scenes:
             stop = r + self.buffer_scenes - scenes
             n = 0
-            for index, scene in read_scenes(files[i], start=r, stop=stop):
+            for index, scene in iter_input(files[i], start=r, stop=stop):
                 samples += self._samples(scene)
                 n, r = n + 1, index + 1
             scenes += n

@@ -49,6 +49,17 @@ def initial_state(path: str | Path) -> dict[str, torch.Tensor]:
     return load_checkpoint(path)["model"]
 
 
+def check_shards(inputs: int, world_size: int, workers: int, where: str | None) -> None:
+    """A stream needs an input file for every shard (rank x DataLoader worker): an epoch ends for all ranks when
+    the first shard runs dry, so an empty shard would end every epoch at once."""
+    shards = world_size * max(1, workers)
+    if inputs < shards:
+        raise ValueError(
+            f"{where}: {inputs} input files for {world_size} ranks x {max(1, workers)} workers = {shards} shards; "
+            "every shard needs at least one file (fewer --workers, or more, smaller files)"
+        )
+
+
 class Trainer:
     def __init__(self, cfg: TrainConfig, info: DistInfo, resume: bool = False) -> None:
         self.cfg, self.info, self.out = cfg, info, Path(cfg.out_dir)
@@ -67,6 +78,8 @@ class Trainer:
         self.net = wrap_model(self.model, info)
         self.train_set, self.val_set = build_datasets(cfg, info)
         self.streaming = isinstance(self.train_set, IterableDataset)
+        if self.streaming:
+            check_shards(len(self.train_set.inputs), info.world_size, cfg.data.num_workers, cfg.data.train_dir)
         self.micro, self.accum = cfg.per_rank_batch(info.world_size)
         self.sampler = None
         if not self.streaming:

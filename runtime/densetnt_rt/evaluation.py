@@ -86,6 +86,17 @@ def add_scene(
     return len(tids)
 
 
+def score_scene(
+    acc: MetricAccumulator, predictor, scene: Scene, agent_types: Iterable[str], steps: int | None = None
+) -> dict[str, int]:
+    """Add the metrics of every target of ``agent_types`` in ``scene``; the number added per type."""
+    counts = {}
+    for agent in agent_types:
+        n = steps if steps is not None else predictor.route(agent).future_steps
+        counts[agent] = add_scene(acc, predictor, scene, agent, n, scene.dt_s)
+    return counts
+
+
 def evaluate_predictor(
     predictor, scenes: Iterable[Scene], agent_types: Iterable[str], steps: int | None = None, overall: str = "types"
 ) -> tuple[dict[str, dict[str, float]], dict[str, int]]:
@@ -97,28 +108,36 @@ def evaluate_predictor(
     acc = MetricAccumulator()
     counts = dict.fromkeys(types, 0)
     for scene in scenes:
-        for agent in types:
-            n = steps if steps is not None else predictor.route(agent).future_steps
-            counts[agent] += add_scene(acc, predictor, scene, agent, n, scene.dt_s)
+        for agent, n in score_scene(acc, predictor, scene, types, steps).items():
+            counts[agent] += n
     return acc.compute(overall=overall), counts
 
 
 AV2_STEPS = 60  # Argoverse 2: 6 s at 10 Hz
 
 
+def av2_row(predictor, scene: Scene) -> tuple[float, float, float, float] | None:
+    """(minADE, minFDE, miss at 2 m, brier-minFDE) of the scene's focal track (``targets[0]``), K = 6; None when
+    its 6 s future is not fully valid."""
+    focal = scene.targets[0]
+    gt, valid, _, _ = ground_truth(scene, focal, AV2_STEPS)
+    if not valid.all():
+        return None
+    (pred,) = predictor.predict(replace(scene, targets=(focal,)))
+    r = argoverse_metrics(pred.trajectories[:, :AV2_STEPS], pred.probabilities, gt, k=6)
+    return (r.min_ade, r.min_fde, r.miss, r.brier_min_fde)
+
+
+def av2_summary(rows: list[tuple[float, float, float, float]]) -> dict[str, float]:
+    """The means of :func:`av2_row` rows ({} for none)."""
+    if not rows:
+        return {}
+    m = np.mean(rows, axis=0)
+    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3]}
+
+
 def evaluate_av2(predictor, scenes: Iterable[Scene]) -> tuple[dict[str, float], int]:
     """The Argoverse 2 single-agent benchmark on Argoverse scenes: the focal track (``targets[0]``) of each scene
     with a full 6 s future, K = 6: mean minADE, minFDE, miss rate at 2 m and brier-minFDE, and the count."""
-    rows = []
-    for scene in scenes:
-        focal = scene.targets[0]
-        gt, valid, _, _ = ground_truth(scene, focal, AV2_STEPS)
-        if not valid.all():
-            continue
-        (pred,) = predictor.predict(replace(scene, targets=(focal,)))
-        r = argoverse_metrics(pred.trajectories[:, :AV2_STEPS], pred.probabilities, gt, k=6)
-        rows.append((r.min_ade, r.min_fde, r.miss, r.brier_min_fde))
-    if not rows:
-        return {}, 0
-    m = np.mean(rows, axis=0)
-    return {"minADE": m[0], "minFDE": m[1], "MR@2m": m[2], "brier-minFDE": m[3]}, len(rows)
+    rows = [r for r in (av2_row(predictor, s) for s in scenes) if r is not None]
+    return av2_summary(rows), len(rows)

@@ -1,5 +1,6 @@
-"""A training process killed with SIGKILL in the middle of an epoch resumes from its last checkpoint and ends
-with exactly the weights of an uninterrupted run with the same seed."""
+"""A training process killed with SIGKILL in the middle of an epoch resumes from its last checkpoint (the epoch's
+start, or with --checkpoint-every the last step checkpoint inside the epoch) and ends with exactly the weights of an
+uninterrupted run with the same seed."""
 
 from __future__ import annotations
 
@@ -81,3 +82,16 @@ def test_sigkill_mid_epoch_then_resume_gives_the_uninterrupted_weights(tmp_path)
     assert a["epoch"] == b["epoch"] == 3 and a["step"] == b["step"]
     for k in a["model"]:
         assert torch.equal(a["model"][k], b["model"][k]), k
+
+    # with step checkpoints the same kill loses at most 2 steps: the run resumes inside the second epoch
+    kill_at = per_epoch + per_epoch // 2 + 1
+    victim = _train(tmp_path, "steps", "--checkpoint-every", "2", env_extra={KILL_AT_STEP_ENV: str(kill_at)})
+    assert victim.wait(timeout=timeout_s(600)) == -signal.SIGKILL, victim.stderr.read()
+    saved = load_checkpoint(tmp_path / "steps" / LAST)
+    assert saved["epoch"] == 1 and saved["step"] == kill_at - kill_at % 2 and saved["mid_epoch"]
+    resumed = _train(tmp_path, "steps", "--resume")
+    assert resumed.wait(timeout=timeout_s(600)) == 0, resumed.stderr.read()
+    c = load_checkpoint(tmp_path / "steps" / LAST)
+    assert (c["epoch"], c["step"], c["metrics"]["train_loss"]) == (3, a["step"], a["metrics"]["train_loss"])
+    for k in a["model"]:
+        assert torch.equal(a["model"][k], c["model"][k]), k

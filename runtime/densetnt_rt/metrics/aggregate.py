@@ -125,6 +125,42 @@ class MetricAccumulator:
         return row
 
 
+class RecordingAccumulator(MetricAccumulator):
+    """Records every sample added instead of summing it; :meth:`replay` adds them to another accumulator.
+
+    Float sums depend on their order, so work split over processes merges exactly by replaying each part's
+    records into one accumulator in the order a single process would have added them.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.records: list[tuple] = []
+
+    def add(self, agent_type: str, values: Mapping[str, float]) -> None:
+        _check_type(agent_type)
+        self.records.append(("add", agent_type, dict(values)))
+
+    def add_map(
+        self,
+        agent_type: str,
+        label: str,
+        probs: np.ndarray,
+        matches: np.ndarray | None,
+        trajectory_type: TrajectoryType | None,
+    ) -> None:
+        _check_type(agent_type)
+        self.records.append(("add_map", agent_type, label, probs, matches, trajectory_type))
+
+    def replay(self, into: MetricAccumulator) -> None:
+        self.replay_records(self.records, into)
+
+    @staticmethod
+    def replay_records(records: list[tuple], into: MetricAccumulator) -> None:
+        """Add ``records`` (a RecordingAccumulator's, e.g. sent back by another process) to ``into``, in order."""
+        for name, *args in records:
+            getattr(into, name)(*args)
+
+
 def _map_values(label: str, acc: MapAccumulator) -> dict[str, float]:
     return {
         f"mAP@{label}": acc.mean_average_precision(soft=False),

@@ -8,6 +8,8 @@ missing one is a one-line InputError naming the input.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
 from densetnt_rt.errors import InputError
@@ -41,6 +43,36 @@ def find_inputs(paths) -> list[Path]:
         else:
             out.append(p)
     return out
+
+
+def find_inputs_under(path: str | os.PathLike[str]) -> list[Path]:
+    """Every input in the tree under ``path`` (or ``path`` itself if it is a file), sorted: scene files, files
+    whose name contains ``.tfrecord`` and Argoverse 2 scenario folders. FileNotFoundError when there is none."""
+    p = Path(path)
+    if p.is_file():
+        return [p]
+    if not p.is_dir():
+        raise FileNotFoundError(f"{p}: no such file or directory")
+    found: list[Path] = []
+    for root, _, names in os.walk(p):
+        if any(n.startswith(AV2_PREFIX) and n.endswith(".parquet") for n in names):
+            found.append(Path(root))
+            continue
+        found += [Path(root) / n for n in names if TFRECORD_MARK in n or n.endswith(SCENE_SUFFIXES)]
+    if not found:
+        raise FileNotFoundError(f"{p}: no Waymo TFRecords (*.tfrecord*), Argoverse 2 scenarios or scene files")
+    return sorted(found)
+
+
+def iter_input(path: Path, start: int = 0, stop: int | None = None) -> Iterator[tuple[int, Scene]]:
+    """(record index, scene) of one input for records ``start <= index < stop``: a TFRecord's records (the earlier
+    ones stepped over by their length headers), else the input's one scene as record 0."""
+    if kind(path) == "waymo":
+        waymo = _reader("waymo", "google.protobuf", "protobuf", path)
+        yield from enumerate(waymo.read_file(path, start=start, stop=stop), start)
+    elif start == 0 and (stop is None or stop > 0):
+        (scene,) = read_input(path)
+        yield 0, scene
 
 
 def read_input(path: Path) -> list[Scene]:

@@ -135,7 +135,8 @@ def train_run(name: str, nproc: int, seed: int, args, train_dir: Path, val_dir: 
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env)
         rss = []
         while proc.poll() is None:
-            rss.append((time.perf_counter() - start, rss_tree_mb(proc.pid)))
+            log = out / "log.jsonl"
+            rss.append((time.perf_counter() - start, rss_tree_mb(proc.pid), log.stat().st_size if log.exists() else 0))
             time.sleep(1.0)
     if proc.returncode != 0:
         raise SystemExit(f"[{name}] training failed (exit {proc.returncode}); see {work / f'{name}.stderr'}")
@@ -143,7 +144,11 @@ def train_run(name: str, nproc: int, seed: int, args, train_dir: Path, val_dir: 
     epochs = [r for r in records if r["event"] == "epoch"]
     trains = [r for r in records if r["event"] == "train"]
     last = epochs[-1]
-    steady = [v for t, v in rss if t > 20.0] or [v for _, v in rss]
+    # the training phase: after the first 20 s, until the log holds the epoch's last train record (validation,
+    # which scores every candidate, comes after it and peaks higher)
+    text = (out / "log.jsonl").read_text()
+    train_bytes = len(text[: text.rfind('"event": "train"')].encode())
+    steady = [v for t, v, size in rss if t > 20.0 and size <= train_bytes] or [v for _, v, _ in rss]
     third = max(1, len(steady) // 3)
     return {
         "name": name,
@@ -154,12 +159,12 @@ def train_run(name: str, nproc: int, seed: int, args, train_dir: Path, val_dir: 
         "samples_per_s": sum(e["samples_per_s"] for e in epochs) / len(epochs),
         "samples_per_s_per_process": sum(e["samples_per_s"] for e in epochs) / len(epochs) / nproc,
         "loader_wait_share": sum(r["loader_wait_share"] for r in trains) / max(1, len(trains)),
-        "rss_mb": {  # medians over the first and the last third of the run (after its first 20 s)
+        "rss_mb": {  # medians over the first and the last third of the training phase; the largest of the whole run
             "first_third": float(sorted(steady[:third])[len(steady[:third]) // 2]),
             "last_third": float(sorted(steady[-third:])[len(steady[-third:]) // 2]),
-            "max": max(v for _, v in rss),
+            "max": max(v for _, v, _ in rss),
         },
-        "rss_series": rss,
+        "rss_series": [(t, v) for t, v, _ in rss],
         "val": {k: last[k] for k in last if k.startswith("val_")},
     }
 

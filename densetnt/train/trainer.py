@@ -253,7 +253,7 @@ class Trainer:
             tally["loss_sum"] += float(out.total.detach()) * batch.size
             tally["samples"] += batch.size
             tally["micro"] = i + 1
-            window_n += batch.size * info.world_size  # approximately: ranks' batches are as large but the last
+            window_n += batch.size * info.world_size  # every rank's batch is as large (but an epoch's last)
             window.append(out)
             bar.note = f"loss {float(out.total.detach()):.3f} lr {self.optimizer.param_groups[0]['lr']:.2e}"
             bar.advance(batch.size * info.world_size)

@@ -58,13 +58,13 @@ KEYS = (
     "--set", "sets", multiple=True, metavar="KEY=VALUE", help="DecodeConfig override, e.g. nms_radius_m=[2,3,5]."
 )
 @click.option("--device", default="cpu", show_default=True, help="cpu or cuda[:N] (checkpoints only).")
-@click.option("--threads", type=click.IntRange(1), default=2, show_default=True, help="CPU threads in all.")
+@click.option("--threads", type=click.IntRange(1), default=2, show_default=True, help="CPU threads of each process.")
 @click.option(
     "--workers",
     type=click.IntRange(1),
     default=1,
     show_default=True,
-    help="Processes the scenes are split over (each with threads / workers threads); metrics merge exactly.",
+    help="Processes the scenes are split over (each with --threads threads); metrics merge exactly.",
 )
 @click.option("-o", "--out", "out_path", type=click.Path(dir_okay=False), help="Write the metrics as JSON here.")
 def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, device, threads, workers, out_path) -> None:
@@ -78,7 +78,10 @@ def command(model, data, agent_types, max_scenes, k, goals_per_stage, sets, devi
 
     extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
     overrides = extra + list(sets)
-    per_worker = max(1, threads // workers)
+    # every process keeps --threads: more threads than cores fill the gaps of the other process's numpy work
+    # (200 scenes, 2 cores: 2 workers x 2 threads about 30 s, x 1 thread 34 s), and equal thread counts give the
+    # single process's numbers exactly
+    per_worker = threads
     try:
         predictor, backend = load_eval_predictor(model, overrides, device, per_worker)
         types = list(agent_types) or list(predictor.models)

@@ -33,15 +33,15 @@ def _file_dataset(path: str, cfg: TrainConfig, info: DistInfo, max_goals: int = 
     return ds
 
 
-def streams(cfg: TrainConfig, path: str) -> bool:
-    """Whether the inputs under ``path`` are streamed: source "stream", or any input that is not a scene file."""
-    return cfg.data.source == "stream" or any(kind(p) != "scene" for p in find_inputs_under(path))
+def streams(cfg: TrainConfig, inputs: list[Path]) -> bool:
+    """Whether ``inputs`` are streamed: source "stream", or any input that is not a scene file."""
+    return cfg.data.source == "stream" or any(kind(p) != "scene" for p in inputs)
 
 
-def _stream_dataset(path: str, cfg: TrainConfig, info: DistInfo, train: bool) -> StreamingDataset:
+def _stream_dataset(inputs: list[Path], cfg: TrainConfig, info: DistInfo, train: bool) -> StreamingDataset:
     d = cfg.data
     return StreamingDataset(
-        find_inputs_under(path),
+        inputs,
         d,
         cfg.model,
         seed=cfg.seed,
@@ -62,16 +62,20 @@ def build_datasets(cfg: TrainConfig, info: DistInfo):
         return train, (val if d.synth_val_scenes > 0 else None)
     if not d.train_dir:
         raise ValueError("data.train_dir is required when data.source is 'files' (or use data.source=synth)")
-    if streams(cfg, d.train_dir):
-        train = _stream_dataset(d.train_dir, cfg, info, train=True)
+    inputs = find_inputs_under(d.train_dir)
+    if streams(cfg, inputs):
+        train = _stream_dataset(inputs, cfg, info, train=True)
     else:
         train = _file_dataset(d.train_dir, cfg, info, d.train_max_goals)
         if len(train) == 0:
             raise ValueError(f"{d.train_dir}: no {d.agent_type} target with a future in these scenes")
     val = None
     if d.val_dir:
-        stream = streams(cfg, d.val_dir)
-        val = _stream_dataset(d.val_dir, cfg, info, train=False) if stream else _file_dataset(d.val_dir, cfg, info)
+        val_inputs = find_inputs_under(d.val_dir)
+        if streams(cfg, val_inputs):
+            val = _stream_dataset(val_inputs, cfg, info, train=False)
+        else:
+            val = _file_dataset(d.val_dir, cfg, info)
     return train, val
 
 

@@ -101,15 +101,13 @@ class StreamingDataset(IterableDataset):
     def __iter__(self) -> Iterator[Sample]:
         cur = self._resume if self._resume is not None and self._resume.epoch == self.epoch else Cursor(self.epoch)
         self._resume = None
-        skip, cur.yielded = cur.yielded, 0
         self._cursor = cur
         files = self.shard_inputs(cur.epoch)
         while cur.input < len(files):
             samples, end = self._chunk(files, cur.input, cur.record)
-            for s in samples[skip:]:
+            while cur.yielded < len(samples):  # a resumed chunk starts past what it had handed out
                 cur.yielded += 1
-                yield s
-            skip = 0
+                yield samples[cur.yielded - 1]
             cur.input, cur.record = end
             cur.chunk += 1
             cur.yielded = 0

@@ -70,6 +70,20 @@ def test_state_resumes_sample_for_sample(tfrecords):
         assert keys(head) + keys(resumed) == straight, cut
 
 
+def test_a_resumed_stream_resumes_again_inside_the_same_chunk(tfrecords):
+    straight = keys(dataset(tfrecords, buffer=5))
+    ds = dataset(tfrecords, buffer=5)
+    it = iter(ds)
+    head = [next(it) for _ in range(2)]
+    twice = dataset(tfrecords, buffer=5)
+    twice.load_state_dict(ds.state_dict())
+    it = iter(twice)
+    middle = [next(it) for _ in range(2)]
+    last = dataset(tfrecords, buffer=5)
+    last.load_state_dict(twice.state_dict())
+    assert keys(head) + keys(middle) + keys(last) == straight
+
+
 def test_validation_streams_in_file_order_without_shuffling(tfrecords):
     ds = dataset(tfrecords, shuffle=False)
     expected = [(s.scenario_id, t) for p in tfrecords for _, s in iter_input(p) for t in training_targets(s, "vehicle")]
@@ -94,5 +108,6 @@ def test_tfrecords_always_stream_scene_files_only_when_asked(tmp_path, tfrecords
     _, scene = next(iter_input(tfrecords[0]))
     save_scene(scene, tmp_path / "scenes" / "a.json.gz")
     files, stream = TrainConfig(), TrainConfig(data=DataConfig(source="stream"))
-    assert streams(files, str(tfrecords[0].parent)) and streams(stream, str(tmp_path / "scenes"))
-    assert not streams(files, str(tmp_path / "scenes"))
+    scenes = find_inputs_under(tmp_path / "scenes")
+    assert streams(files, find_inputs_under(tfrecords[0].parent)) and streams(stream, scenes)
+    assert not streams(files, scenes)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 
 from click.testing import CliRunner
 
@@ -62,3 +64,15 @@ def test_chunks_cover_the_first_scenes_in_order(tmp_path):
     covered = [(c.index, r) for c in chunks for r in range(c.start, c.stop)]
     assert covered == [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2), (2, 0)]
     assert max(c.stop - c.start for c in chunks) == 1  # 7 scenes over 16 x 2 chunks
+
+
+def test_a_pack_worker_loads_without_torch():
+    """What each ``--workers`` process imports for an ONNX pack (the worker function and the loader) keeps torch
+    out: torch would add 1.6 s of start-up to every worker."""
+    code = (
+        "import sys; import densetnt.train.eval_workers; import densetnt.commands.evaluate as ev; "
+        f"ev.load_predictor({PACK!r}, [], 'cpu', 1); "
+        "sys.exit(3 if 'torch' in sys.modules else 0)"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:] or "torch was imported"

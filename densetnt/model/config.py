@@ -19,6 +19,10 @@ class ModelConfig:
     horizons_s: the three auto-regressive goal horizons (s); future_steps: T trajectory steps of dt_s seconds,
     step 0 is one dt after the current step, so horizon h is step round(h / dt_s) - 1.
     coord_scale: metres are multiplied by it before entering a network (keeps LayerNorm inputs O(1)).
+    encoder: "target" (the paper: polylines in the target frame, one encoder pass per target) or "scene"
+    (polylines in their own frames, a relative-pose global graph, so one encoder pass serves every target of a
+    scene; the goal-to-map attention then reads each element's pose in the target frame). global_radius_m and
+    goal_radius_m (scene encoder only): keys farther than this are not attended to (0: every key).
     """
 
     hidden_size: int = 128
@@ -31,6 +35,9 @@ class ModelConfig:
     dt_s: float = 0.1
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
     coord_scale: float = 0.1
+    encoder: str = "target"
+    global_radius_m: float = 0.0
+    goal_radius_m: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -48,6 +55,10 @@ class ModelConfig:
             heads = getattr(self, name)
             if heads < 1 or self.hidden_size % heads:
                 raise ConfigError(f"model: {name}={heads} must divide hidden_size={self.hidden_size}")
+        if self.encoder not in ("target", "scene"):
+            raise ConfigError(f"model: encoder must be 'target' or 'scene', got {self.encoder!r}")
+        if self.global_radius_m < 0 or self.goal_radius_m < 0:
+            raise ConfigError("model: global_radius_m and goal_radius_m must be >= 0")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 
@@ -55,6 +66,11 @@ class ModelConfig:
     def horizon_steps(self) -> tuple[int, ...]:
         """Index into the T future steps of each horizon (29, 49, 79 for 3/5/8 s at 10 Hz)."""
         return tuple(int(round(h / self.dt_s)) - 1 for h in self.horizons_s)
+
+    @property
+    def element_size(self) -> int:
+        """E: columns of an element feature the scorer and completer read (H, plus the pose for "scene")."""
+        return self.hidden_size + (4 if self.encoder == "scene" else 0)
 
     @property
     def num_stages(self) -> int:

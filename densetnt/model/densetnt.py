@@ -11,32 +11,59 @@ from densetnt.model.config import ModelConfig
 from densetnt.model.global_graph import GlobalGraph
 from densetnt.model.goal_encoder import GoalEncoder
 from densetnt.model.goal_scorer import GoalScorer
+from densetnt.model.scene_graph import RelativeGlobalGraph
 from densetnt.model.subgraph import SubGraph
 
 
 class DenseTNT(nn.Module):
     """Shapes: B targets, P polylines, V vectors, F features, S = 3 branches, H hidden, G candidates, M prefixes,
-    C = 2 slots, Z goal sets, T future steps (see :mod:`densetnt_rt.backend`)."""
+    C = 2 slots, Z goal sets, T future steps, E element columns (H, or H + 4 with the scene encoder; see
+    :mod:`densetnt_rt.backend`)."""
 
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
         c, s, h = config, config.num_stages, config.hidden_size
         self.config = config
         self.subgraph = SubGraph(c.num_features, h, c.subgraph_depth, c.subgraph_heads, c.coord_scale)
-        self.global_graph = GlobalGraph(s, h, c.global_heads)
-        self.goal_encoder = GoalEncoder(s, h, c.goal_heads, c.coord_scale)
+        self.scene = c.encoder == "scene"
+        self.global_graph: nn.Module = (
+            RelativeGlobalGraph(s, h, c.global_heads, c.coord_scale, c.global_radius_m)
+            if self.scene
+            else GlobalGraph(s, h, c.global_heads)
+        )
+        self.goal_encoder = GoalEncoder(s, h, c.goal_heads, c.coord_scale, self.scene, c.goal_radius_m)
         self.scorer = GoalScorer(s, c.num_slots, h, c.coord_scale)
         self.completer = Completer(s, h, c.horizon_steps, c.future_steps, c.coord_scale)
         slot_stage = torch.arange(c.num_slots)[None, :] < torch.arange(s)[:, None]  # (S, C) slot c feeds stage s
         self.register_buffer("slot_used", slot_stage, persistent=False)
 
     def encode(
-        self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor
+        self,
+        vectors: torch.Tensor,
+        vector_mask: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        poses: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """-> element_features (B, S, P, H), target_context (B, S, H) (branch s's feature of polyline 0)."""
+        """-> element_features (B, S, P, E), target_context (B, S, H) (branch s's feature of polyline 0).
+
+        poses (B, P, 4): read by the scene encoder only. Its features do not depend on the frame of the poses (only
+        relative poses enter); its element features end with the poses as given (:meth:`lift`), so a caller that
+        encoded in another frame swaps in the target-frame poses."""
         x = self.subgraph(vectors, vector_mask & polyline_mask.unsqueeze(-1))  # (B, P, H)
-        elements = self.global_graph(x, polyline_mask)  # (B, S, P, H)
-        return elements, elements[:, :, 0]
+        if not self.scene:
+            elements = self.global_graph(x, polyline_mask)  # (B, S, P, H)
+            return elements, elements[:, :, 0]
+        if poses is None:
+            raise ValueError("the scene encoder needs the polyline poses")
+        elements = self.global_graph(x, poses, polyline_mask)
+        return self.lift(elements, poses), elements[:, :, 0]
+
+    def lift(self, elements: torch.Tensor, poses: torch.Tensor) -> torch.Tensor:
+        """Element features as the scorer and completer read them: (B, S, P, H) and poses (B, P, 4) in the target
+        frame -> (B, S, P, E) (the scene encoder appends each element's pose; the target encoder's are as is)."""
+        if not self.scene:
+            return elements
+        return torch.cat([elements, poses.unsqueeze(1).expand(-1, elements.shape[1], -1, -1)], dim=-1)
 
     def score_goals(
         self,
@@ -49,7 +76,7 @@ class DenseTNT(nn.Module):
         prefixes: torch.Tensor,
         prefix_mask: torch.Tensor,
     ) -> torch.Tensor:
-        """-> log_probs (B, M, G); element_features (B, P, H) and target_context (B, H) of branch ``stage``."""
+        """-> log_probs (B, M, G); element_features (B, P, E) and target_context (B, H) of branch ``stage``."""
         f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
         return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
 
@@ -73,14 +100,15 @@ class DenseTNT(nn.Module):
         goal_mask: torch.Tensor,
         true_goals: torch.Tensor,
         true_goal_valid: torch.Tensor,
+        poses: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Teacher-forced training pass: stage s is conditioned on the true positions of the earlier horizons,
         the completer on the true positions of all three.
 
-        true_goals: (B, S, 2) true positions at the horizons (gaps already filled); true_goal_valid: (B, S) bool.
-        Returns log_probs (B, S, G) and trajectories (B, T, 2).
+        true_goals: (B, S, 2) true positions at the horizons (gaps already filled); true_goal_valid: (B, S) bool;
+        poses: (B, P, 4) in the target frame. Returns log_probs (B, S, G) and trajectories (B, T, 2).
         """
-        elements, context = self.encode(vectors, vector_mask, polyline_mask)
+        elements, context = self.encode(vectors, vector_mask, polyline_mask, poses)
         slots = self.config.num_slots
         prefixes = true_goals[:, None, :slots]  # (B, 1, C, 2)
         stages = []

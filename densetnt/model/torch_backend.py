@@ -27,9 +27,13 @@ class TorchBackend:
 
     @torch.no_grad()
     def encode(
-        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray
+        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, poses: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        elements, context = self.model.encode(self._t(vectors), self._t(vector_mask), self._t(polyline_mask))
+        """``poses`` may be left out for a target-frame model (it reads none), as its exported graph does."""
+        if poses is None:
+            poses = np.zeros((*polyline_mask.shape, 4), dtype=np.float32)
+        args = (self._t(vectors), self._t(vector_mask), self._t(polyline_mask), self._t(poses))
+        elements, context = self.model.encode(*args)
         return self._np(elements), self._np(context)
 
     @torch.no_grad()

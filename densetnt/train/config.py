@@ -24,7 +24,7 @@ from densetnt_rt.scene.model import PREDICTED_TYPES
 from densetnt_rt.vectorise import VectoriserConfig
 
 AGENT_TYPES = PREDICTED_TYPES  # one model per type
-CACHE_VERSION = 2  # the layout of cached samples; part of the cache key, so another version is a new cache
+CACHE_VERSION = 3  # the layout of cached samples; part of the cache key, so another version is a new cache
 
 
 @dataclass(frozen=True)
@@ -149,6 +149,11 @@ class TrainConfig:
             raise ConfigError("dist_timeout_s must be positive")
         if self.micro_batch_size < 0:
             raise ConfigError("micro_batch_size must be >= 0 (0: the whole per-rank batch at once)")
+        frame = {"target": "target", "scene": "polyline"}[self.model.encoder]
+        if self.data.vectoriser.frame != frame:
+            raise ConfigError(
+                f"model.encoder={self.model.encoder} reads vectors in {frame} frames: set data.vectoriser.frame={frame}"
+            )
 
     def per_rank_batch(self, world_size: int) -> tuple[int, int]:
         """(micro-batch size, micro-batches per optimizer step) of one of ``world_size`` ranks."""

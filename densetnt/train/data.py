@@ -94,12 +94,14 @@ class SynthDataset(Dataset):
 
 @dataclass
 class Batch:
-    """Padded tensors: vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), goals (B, G, 2),
+    """Padded tensors: vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses (B, P, 4),
+    goals (B, G, 2),
     goal_mask (B, G), future (B, T, 2), future_valid (B, T), true_goals (B, S, 2), true_goal_valid (B, S)."""
 
     vectors: torch.Tensor
     vector_mask: torch.Tensor
     polyline_mask: torch.Tensor
+    poses: torch.Tensor
     goals: torch.Tensor
     goal_mask: torch.Tensor
     future: torch.Tensor
@@ -127,6 +129,7 @@ class Batch:
             self.goal_mask,
             self.true_goals,
             self.true_goal_valid,
+            self.poses,
         )
 
 
@@ -145,6 +148,7 @@ def collate(samples: list[Sample]) -> Batch:
         vectors=_pad([s.vectors for s in samples], np.float32),
         vector_mask=vector_mask,
         polyline_mask=vector_mask.any(dim=-1),
+        poses=_pad([s.poses for s in samples], np.float32),
         goals=_pad([s.goals for s in samples], np.float32),
         goal_mask=_pad([np.ones(len(s.goals), bool) for s in samples], bool),
         future=torch.from_numpy(np.stack([s.future for s in samples])),

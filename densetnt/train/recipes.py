@@ -3,7 +3,9 @@
 
 It keeps the paper's optimiser (Adam, lr 1e-3 x 0.3) and shrinks the model (hidden 64, sub-graph depth 2) and
 the candidates scored per training target (1024, a sampled softmax; deployment scores all of them) so that a
-model trains in minutes on 2 cores. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
+model trains in minutes on 2 cores. It trains the scene-shared encoder (``model.encoder=scene``: one encoder pass
+serves every target of a scene); ``--set model.encoder=target --set data.vectoriser.frame=target`` is the paper's
+target-centric one. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
 
 from __future__ import annotations
 
@@ -15,6 +17,10 @@ CPU_RECIPE: tuple[str, ...] = (
     "data.num_workers=0",  # DataLoader workers would take the 2 cores from the training threads
     "max_val_scenes=16",
     "optim.lr_step_epochs=3",
+    # the scene-shared encoder (docs/decisions.md): polylines in their own frames, relative-pose global graph
+    "model.encoder=scene",
+    "data.vectoriser.frame=polyline",
+    "model.global_radius_m=50",
 )
 CPU_BATCH_SIZE = 32
 

@@ -2,7 +2,8 @@
 
 A scene's samples are one flat mapping of arrays, the layout of the cache's ``.npz`` files, with one set of
 members per target b (so reading one sample decompresses only its own arrays): ``vectors_b`` (P_b, V, F)
-float32, ``vector_mask_b`` (P_b, V) bool, ``goals_b`` (G_b, 2) float32, ``future_b`` (T, 2) float32 in the
+float32, ``vector_mask_b`` (P_b, V) bool, ``poses_b`` (P_b, 4) float32 (every polyline's x, y, cos, sin in the
+target frame), ``goals_b`` (G_b, 2) float32, ``future_b`` (T, 2) float32 in the
 target's frame, ``future_valid_b`` (T,) bool; plus ``target_ids`` (B,) str and ``scene_id`` () str.
 """
 
@@ -27,12 +28,13 @@ from densetnt_rt.vectorise.frame import TargetFrame
 
 @dataclass(frozen=True)
 class Sample:
-    """One target. vectors (P, V, F) float32, vector_mask (P, V) bool, goals (G, 2) float32,
+    """One target. vectors (P, V, F) float32, vector_mask (P, V) bool, poses (P, 4) float32, goals (G, 2) float32,
     future (T, 2) float32 and future_valid (T,) bool in the target frame, true_goals (S, 2) float32 (gaps filled
     from the nearest valid step), true_goal_valid (S,) bool (the horizon step itself is valid)."""
 
     vectors: np.ndarray
     vector_mask: np.ndarray
+    poses: np.ndarray
     goals: np.ndarray
     future: np.ndarray
     future_valid: np.ndarray
@@ -90,6 +92,7 @@ def scene_samples(scene: Scene, data: DataConfig, model: ModelConfig) -> dict[st
         out |= {
             f"vectors_{b}": row.vectors[0],
             f"vector_mask_{b}": row.vector_mask[0],
+            f"poses_{b}": row.poses[0],
             f"goals_{b}": gb.row(b),
             f"future_{b}": future,
             f"future_valid_{b}": valid,
@@ -108,6 +111,7 @@ def sample_at(arrays: Mapping[str, np.ndarray], b: int, model: ModelConfig) -> S
     return Sample(
         vectors=arrays[f"vectors_{b}"],
         vector_mask=arrays[f"vector_mask_{b}"],
+        poses=arrays[f"poses_{b}"],
         goals=arrays[f"goals_{b}"],
         future=future,
         future_valid=valid,

@@ -49,6 +49,22 @@ def initial_state(path: str | Path) -> dict[str, torch.Tensor]:
     return load_checkpoint(path)["model"]
 
 
+def load_initial(model: torch.nn.Module, state: dict[str, torch.Tensor], source: str | Path) -> None:
+    """Start ``model`` from ``state``: every tensor when the architectures match; otherwise (a warm start across
+    encoders, e.g. a target-frame pack into a scene model) the tensors whose name and shape match, printing
+    which were new. Fewer than half of the model's tensors matching is an error (a different model)."""
+    own = model.state_dict()
+    if own.keys() == state.keys() and all(own[k].shape == state[k].shape for k in own):
+        model.load_state_dict(state)
+        return
+    same = {k: v for k, v in state.items() if k in own and own[k].shape == v.shape}
+    if 2 * len(same) < len(own):
+        raise ValueError(f"{source}: only {len(same)} of the model's {len(own)} tensors match: a different model")
+    model.load_state_dict(same, strict=False)
+    new = sorted(k for k in own if k not in same)
+    print(f"warm start from {source}: {len(same)} of {len(own)} tensors; new: {', '.join(new)}", flush=True)
+
+
 def check_shards(inputs: int, world_size: int, workers: int, where: str | None) -> None:
     """A stream needs an input file for every shard (rank x DataLoader worker): an epoch ends for all ranks when
     the first shard runs dry, so an empty shard would end every epoch at once."""
@@ -74,7 +90,7 @@ class Trainer:
         if resume:
             self._resume()
         elif cfg.init_weights:
-            self.model.load_state_dict(initial_state(cfg.init_weights))
+            load_initial(self.model, initial_state(cfg.init_weights), cfg.init_weights)
         self.net = wrap_model(self.model, info)
         self.train_set, self.val_set = build_datasets(cfg, info)
         self.streaming = isinstance(self.train_set, IterableDataset)

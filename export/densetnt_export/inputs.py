@@ -69,6 +69,10 @@ def synthetic_inputs(
             out[spec.name] = np.broadcast_to(np.arange(shape[-1]) < stage, shape).copy()
         elif spec.name in ("goals", "prefixes", "goal_sets"):
             out[spec.name] = _coords(rng, shape)
+        elif spec.name == "poses":  # (B, P, 4): x, y in metres, then the cos and sin of a heading
+            angle = rng.uniform(-np.pi, np.pi, size=shape[:-1])
+            xy = _coords(rng, (*shape[:-1], 2))
+            out[spec.name] = np.concatenate([xy, np.stack([np.cos(angle), np.sin(angle)], -1)], -1).astype(np.float32)
         else:  # element_features, target_context
             out[spec.name] = _features(rng, shape)
     return out

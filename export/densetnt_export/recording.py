@@ -34,8 +34,8 @@ class RecordingBackend:
         self.calls.append(GraphCall(graph, tuple(np.array(a) for a in args), tuple(np.array(o) for o in outs)))
         return out
 
-    def encode(self, vectors, vector_mask, polyline_mask):
-        return self._record("encoder", (vectors, vector_mask, polyline_mask))
+    def encode(self, vectors, vector_mask, polyline_mask, poses):
+        return self._record("encoder", (vectors, vector_mask, polyline_mask, poses))
 
     def score_goals(
         self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask

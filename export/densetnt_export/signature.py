@@ -60,7 +60,9 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     """The signature of the encoder, goal scorer and completer (the keys, in the order of
     :data:`densetnt_rt.model.manifest.GRAPHS`) for a model of ``config``."""
     s, c, h, f, t = NUM_STAGES, NUM_SLOTS, config.hidden_size, config.num_features, config.future_steps
+    e = config.element_size
     ts = TensorSpec
+    poses = (ts("poses", "float32", ("B", "P", 4)),) if config.encoder == "scene" else ()  # read by "scene" only
     sigs = {
         "encoder": GraphSignature(
             "encoder",
@@ -68,8 +70,9 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
                 ts("vectors", "float32", ("B", "P", "V", f)),
                 ts("vector_mask", "bool", ("B", "P", "V")),
                 ts("polyline_mask", "bool", ("B", "P")),
+                *poses,
             ),
-            (ts("element_features", "float32", ("B", s, "P", h)), ts("target_context", "float32", ("B", s, h))),
+            (ts("element_features", "float32", ("B", s, "P", e)), ts("target_context", "float32", ("B", s, h))),
         ),
         "goal_scorer": GraphSignature(
             "goal_scorer",
@@ -77,7 +80,7 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
                 ts("stage", "int64", (1,)),
                 ts("goals", "float32", ("B", "G", 2)),
                 ts("goal_mask", "bool", ("B", "G")),
-                ts("element_features", "float32", ("B", "P", h)),
+                ts("element_features", "float32", ("B", "P", e)),
                 ts("polyline_mask", "bool", ("B", "P")),
                 ts("target_context", "float32", ("B", h)),
                 ts("prefixes", "float32", ("B", "M", c, 2)),
@@ -89,7 +92,7 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
             "completer",
             (
                 ts("goal_sets", "float32", ("B", "Z", s, 2)),
-                ts("element_features", "float32", ("B", s, "P", h)),
+                ts("element_features", "float32", ("B", s, "P", e)),
                 ts("polyline_mask", "bool", ("B", "P")),
                 ts("target_context", "float32", ("B", s, h)),
             ),

@@ -15,7 +15,7 @@ from densetnt.model import DenseTNT
 
 class EncoderGraph(nn.Module):
     """vectors (B, P, V, F) float32, vector_mask (B, P, V) bool, polyline_mask (B, P) bool
-    -> element_features (B, S, P, H), target_context (B, S, H)."""
+    -> element_features (B, S, P, E), target_context (B, S, H). The target-frame model reads no poses."""
 
     def __init__(self, model: DenseTNT) -> None:
         super().__init__()
@@ -24,12 +24,28 @@ class EncoderGraph(nn.Module):
     def forward(
         self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        element_features, target_context = self.model.encode(vectors, vector_mask, polyline_mask)
+        poses = torch.zeros(polyline_mask.shape + (4,), dtype=vectors.dtype)
+        element_features, target_context = self.model.encode(vectors, vector_mask, polyline_mask, poses)
+        return element_features, target_context
+
+
+class SceneEncoderGraph(nn.Module):
+    """vectors (B, P, V, F) float32 in polyline frames, vector_mask (B, P, V) bool, polyline_mask (B, P) bool,
+    poses (B, P, 4) float32 -> element_features (B, S, P, H + 4), target_context (B, S, H)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor, poses: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        element_features, target_context = self.model.encode(vectors, vector_mask, polyline_mask, poses)
         return element_features, target_context
 
 
 class GoalScorerGraph(nn.Module):
-    """stage (1,) int64, goals (B, G, 2), goal_mask (B, G), element_features (B, P, H), polyline_mask (B, P),
+    """stage (1,) int64, goals (B, G, 2), goal_mask (B, G), element_features (B, P, E), polyline_mask (B, P),
     target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C) -> log_probs (B, M, G)."""
 
     def __init__(self, model: DenseTNT) -> None:
@@ -53,7 +69,7 @@ class GoalScorerGraph(nn.Module):
 
 
 class CompleterGraph(nn.Module):
-    """goal_sets (B, Z, S, 2), element_features (B, S, P, H), polyline_mask (B, P), target_context (B, S, H)
+    """goal_sets (B, Z, S, 2), element_features (B, S, P, E), polyline_mask (B, P), target_context (B, S, H)
     -> trajectories (B, Z, T, 2)."""
 
     def __init__(self, model: DenseTNT) -> None:
@@ -73,4 +89,5 @@ class CompleterGraph(nn.Module):
 def graph_modules(model: DenseTNT) -> dict[str, nn.Module]:
     """The three wrappers of ``model`` (in eval mode), keyed by graph name."""
     model.eval()
-    return {"encoder": EncoderGraph(model), "goal_scorer": GoalScorerGraph(model), "completer": CompleterGraph(model)}
+    encoder = SceneEncoderGraph(model) if model.config.encoder == "scene" else EncoderGraph(model)
+    return {"encoder": encoder, "goal_scorer": GoalScorerGraph(model), "completer": CompleterGraph(model)}

@@ -5,12 +5,15 @@ Shapes: B targets, P polylines, V vectors, F features, S = 3 stages (3 s, 5 s, 8
 G goal candidates, M prefixes, C = 2 conditioning slots, Z goal sets, T future steps. All float arrays are
 float32, masks bool, ``stage`` is an int64 array of shape (1,) holding 0, 1 or 2.
 
-encode(vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P))
-    -> element_features (B, S, P, H), target_context (B, S, H)
+encode(vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses (B, P, 4))
+    -> element_features (B, S, P, E), target_context (B, S, H)
     Sub-graph shared by the branches, then one global interaction graph per branch. Padding never changes a
-    result. target_context[:, s] is branch s's feature of polyline 0 (the target).
+    result. target_context[:, s] is branch s's feature of polyline 0 (the target). A target-frame model (the
+    paper's; vectors in the target frame) has E = H and ignores the poses; a scene model (vectors in polyline
+    frames, ``model.encoder: scene``) attends with relative poses only, and its E = H + 4 columns are the
+    frame-free feature followed by the element's pose (x, y, cos, sin) as given.
 
-score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, P, H) of that branch,
+score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, P, E) of that branch,
             polyline_mask (B, P), target_context (B, H) of that branch,
             prefixes (B, M, C, 2), prefix_mask (B, M, C))
     -> log_probs (B, M, G): log-softmax over the G real candidates (padded ones get a large negative).
@@ -18,7 +21,7 @@ score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, 
     slots 0 and 1 (3 s and 5 s goals). The goal features and goal-to-map attention are computed once per call
     and shared by all M prefixes.
 
-complete(goal_sets (B, Z, S, 2), element_features (B, S, P, H), polyline_mask (B, P), target_context (B, S, H))
+complete(goal_sets (B, Z, S, 2), element_features (B, S, P, E), polyline_mask (B, P), target_context (B, S, H))
     -> trajectories (B, Z, T, 2) in the target frame, T future steps at the scene's dt starting one step after
     the current one.
 """
@@ -37,7 +40,7 @@ PADDED_LOG_PROB = -1.0e9  # the log-probability score_goals gives padded candida
 
 class Backend(Protocol):
     def encode(
-        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray
+        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, poses: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]: ...
 
     def score_goals(

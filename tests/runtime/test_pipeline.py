@@ -73,7 +73,7 @@ class GaussianBackend:
         self.steps = steps
         self.calls: list[tuple[int, tuple]] = []
 
-    def encode(self, vectors, vector_mask, polyline_mask):
+    def encode(self, vectors, vector_mask, polyline_mask, poses):
         b, p = polyline_mask.shape
         return np.zeros((b, 3, p, 4), np.float32), np.zeros((b, 3, 4), np.float32)
 

@@ -14,6 +14,7 @@ def _sample(n_goals: int = 2000) -> Sample:
     return Sample(
         np.zeros((1, 10, 30), np.float32),
         np.ones((1, 10), bool),
+        np.zeros((1, 4), np.float32),
         goals,
         np.zeros((80, 2), np.float32),
         np.ones(80, bool),

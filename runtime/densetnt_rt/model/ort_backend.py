@@ -76,10 +76,15 @@ class OrtBackend:
         self._names = {n: [i.name for i in s.get_inputs()] for n, s in self.sessions.items()}
 
     def _run(self, graph: str, *arrays: np.ndarray) -> list[np.ndarray]:
+        """The graph on ``arrays`` in the contract's order; arrays past the graph's own inputs are not fed."""
         return self.sessions[graph].run(None, dict(zip(self._names[graph], arrays)))
 
-    def encode(self, vectors, vector_mask, polyline_mask):
-        feats, ctx = self._run("encoder", vectors, vector_mask, polyline_mask)
+    def encode(self, vectors, vector_mask, polyline_mask, poses=None):
+        # a target-frame encoder has no poses input (it reads none); a scene encoder needs them
+        arrays = (vectors, vector_mask, polyline_mask) + (() if poses is None else (poses,))
+        if len(arrays) < len(self._names["encoder"]):
+            raise ModelError(f"{self.manifest.folder}: this scene-encoder bundle needs the polyline poses")
+        feats, ctx = self._run("encoder", *arrays)
         return feats, ctx
 
     def score_goals(

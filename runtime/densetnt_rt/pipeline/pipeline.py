@@ -145,7 +145,7 @@ def _decode_target(
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
     with timer.stage("encoder"):
-        feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask)
+        feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask, vectors.poses)
     pmask = vectors.polyline_mask
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))

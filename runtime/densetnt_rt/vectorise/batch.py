@@ -17,6 +17,8 @@ class VectorBatch:
     vector_mask: (B, P, V) bool, True for real vectors; polyline_mask: (B, P) bool, True for real polylines.
     Polyline 0 of every row is the target's own history; polylines 1..num_agents-1 are other agents, the
     rest are map segments. num_agents: (B,) int64. frames: the B target frames (to go back to the world).
+    poses: (B, P, 4) float32 every polyline's pose (x, y, cos, sin) in the target frame (zero for padding; see
+    :mod:`densetnt_rt.vectorise.poses`).
     """
 
     vectors: np.ndarray
@@ -25,6 +27,7 @@ class VectorBatch:
     num_agents: np.ndarray
     frames: tuple[TargetFrame, ...]
     target_ids: tuple[str, ...]
+    poses: np.ndarray
 
     @property
     def size(self) -> int:
@@ -40,16 +43,22 @@ class VectorBatch:
             num_agents=self.num_agents[b : b + 1],
             frames=(self.frames[b],),
             target_ids=(self.target_ids[b],),
+            poses=self.poses[b : b + 1, :p],
         )
 
 
-def stack_rows(rows: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pad per-target (P_b, V, F) vectors and (P_b, V) masks to one (B, P, V, F) batch plus polyline mask."""
-    p_max = max(1, max(v.shape[0] for v, _ in rows))
+def stack_rows(
+    rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pad per-target (P_b, V, F) vectors, (P_b, V) masks and (P_b, 4) poses to one (B, P, V, F) batch, its
+    (B, P, V) vector mask, (B, P) polyline mask and (B, P, 4) poses."""
+    p_max = max(1, max(v.shape[0] for v, _, _ in rows))
     v_dim, f_dim = rows[0][0].shape[1:]
     vectors = np.zeros((len(rows), p_max, v_dim, f_dim), dtype=np.float32)
     vmask = np.zeros((len(rows), p_max, v_dim), dtype=bool)
-    for b, (v, m) in enumerate(rows):
+    poses = np.zeros((len(rows), p_max, 4), dtype=np.float32)
+    for b, (v, m, q) in enumerate(rows):
         vectors[b, : len(v)] = v
         vmask[b, : len(m)] = m
-    return vectors, vmask, np.asarray(vmask.any(axis=2))
+        poses[b, : len(q)] = q
+    return vectors, vmask, np.asarray(vmask.any(axis=2)), poses

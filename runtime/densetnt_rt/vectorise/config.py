@@ -21,6 +21,10 @@ class VectoriserConfig:
     within ``radius_m`` of the segment from (0, ``center_ahead_m``) to (0, ``center_ahead_m`` + extra)) whose
     front edge lies ``speed * submap_horizon_s * submap_speed_factor + submap_margin_m`` ahead, so that a fast
     car's endpoint is inside (a 30 m/s car covers 240 m in 8 s; the circle reaches 110 m). 0 keeps the circle.
+
+    ``frame``: "target" writes every vector in the target frame (the paper); "polyline" writes each polyline's
+    vectors in its own frame (origin at its anchor, its heading along +y; see :mod:`densetnt_rt.vectorise.poses`),
+    so a polyline's vectors do not depend on the target and the encoder can be shared by every target of a scene.
     """
 
     radius_m: float = 80.0
@@ -34,6 +38,7 @@ class VectoriserConfig:
     submap_horizon_s: float = 0.0
     submap_speed_factor: float = 1.2
     submap_margin_m: float = 20.0
+    frame: str = "target"
 
     def __post_init__(self) -> None:
         if self.radius_m <= 0 or self.point_spacing_m <= 0:
@@ -44,6 +49,8 @@ class VectoriserConfig:
             raise ConfigError("vectoriser: points_per_segment must be >= 2")
         if self.submap_horizon_s < 0 or self.submap_speed_factor < 0 or self.submap_margin_m < 0:
             raise ConfigError("vectoriser: submap_horizon_s, submap_speed_factor and submap_margin_m must be >= 0")
+        if self.frame not in ("target", "polyline"):
+            raise ConfigError(f"vectoriser: frame must be 'target' or 'polyline', got {self.frame!r}")
 
     def submap_extra_m(self, speed_mps: float) -> float:
         """How far (m) the submap's capsule reaches beyond the circle's front for a target at ``speed_mps``."""

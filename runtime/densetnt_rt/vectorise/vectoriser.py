@@ -12,6 +12,7 @@ from densetnt_rt.vectorise import features as F
 from densetnt_rt.vectorise.batch import VectorBatch, stack_rows
 from densetnt_rt.vectorise.config import VectoriserConfig
 from densetnt_rt.vectorise.frame import TargetFrame
+from densetnt_rt.vectorise.poses import pose_features, segment_poses, to_polyline_frames
 from densetnt_rt.vectorise.prepared import PreparedScene, prepare_scene
 
 
@@ -35,17 +36,23 @@ def target_frame(prepared: PreparedScene, target_id: str) -> TargetFrame:
 
 
 def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> VectorBatch:
-    """(B, P, V, F) polylines for each target (see :class:`VectorBatch`)."""
+    """(B, P, V, F) polylines for each target (see :class:`VectorBatch`), in the target frame or, with
+    ``config.frame == "polyline"``, each in its own frame."""
     rows, frames, n_agents = [], [], []
     for tid in target_ids:
         frame = target_frame(prepared, tid)
-        av, am = _agent_vectors(prepared, frame, tid)
-        sv, sm = _map_vectors(prepared, frame)
-        rows.append((np.concatenate([av, sv]), np.concatenate([am, sm])))
+        av, am, ap = _agent_vectors(prepared, frame, tid)
+        sv, sm, sp = _map_vectors(prepared, frame)
+        vectors, mask, poses = np.concatenate([av, sv]), np.concatenate([am, sm]), np.concatenate([ap, sp])
+        if prepared.config.frame == "polyline":
+            vectors = to_polyline_frames(vectors, mask, poses)
+        rows.append((vectors, mask, pose_features(poses)))
         frames.append(frame)
         n_agents.append(len(av))
-    vectors, vmask, pmask = stack_rows(rows)
-    return VectorBatch(vectors, vmask, pmask, np.array(n_agents, dtype=np.int64), tuple(frames), tuple(target_ids))
+    vectors, vmask, pmask, poses = stack_rows(rows)
+    return VectorBatch(
+        vectors, vmask, pmask, np.array(n_agents, dtype=np.int64), tuple(frames), tuple(target_ids), poses
+    )
 
 
 def in_submap(local: np.ndarray, config: VectoriserConfig, extra_m: float = 0.0) -> np.ndarray:
@@ -64,7 +71,8 @@ def submap_distance_m(local: np.ndarray, config: VectoriserConfig, extra_m: floa
 
 
 def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
-    """(A_b, V, F) vectors and (A_b, V) mask of the agents inside the submap, the target first."""
+    """(A_b, V, F) vectors, (A_b, V) mask and (A_b, 3) local poses (last position and heading) of the agents
+    inside the submap, the target first."""
     cfg, hist = prepared.config, prepared.hist
     a_count, h = hist.shape[:2]
     v_dim = cfg.max_vectors
@@ -93,18 +101,21 @@ def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
     mask = np.zeros((a_count, v_dim), dtype=bool)
     mask[:, :n_vec] = vmask
     out[~mask] = 0.0
-    last = local[np.arange(a_count), np.where(count > 0, order[np.arange(a_count), count - 1], 0)]
+    last_step = np.where(count > 0, order[np.arange(a_count), count - 1], 0)
+    last = local[np.arange(a_count), last_step]
     ti = prepared.agent_ids.index(target_id)
     keep = (count > 0) & in_submap(last, cfg, frame.submap_extra_m)
     keep[ti] = False
     idx = np.concatenate([[ti], np.flatnonzero(keep)])
     out = out[idx]
     out[0, mask[ti], F.IS_TARGET] = 1.0
-    return out, mask[idx]
+    heading = frame.heading_to_local(hist[idx, last_step[idx], HEADING])
+    return out, mask[idx], np.concatenate([last[idx], heading[:, None]], axis=1)
 
 
 def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
-    """(S_b, V, F) vectors and (S_b, V) mask of the map segments with a point inside the submap."""
+    """(S_b, V, F) vectors, (S_b, V) mask and (S_b, 3) local poses of the map segments with a point inside the
+    submap."""
     cfg = prepared.config
     local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
     # a segment with a point in the submap and at least one real vector (a single real point is padding for
@@ -123,4 +134,4 @@ def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
     mask = np.zeros((len(local), v_dim), dtype=bool)
     mask[:, : q - 1] = pmask[:, 1:]
     out[~mask] = 0.0
-    return out, mask
+    return out, mask, segment_poses(local, pmask)

@@ -1,0 +1,41 @@
+"""The scene-shared global graph: per branch, self-attention over polylines with relative-pose features
+(:mod:`densetnt.model.relative`), so a polyline's output does not depend on the frame and one pass serves every
+target of a scene."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from densetnt.model.attention import merge_heads, split_heads
+from densetnt.model.branch import BranchLayerNorm, BranchLinear
+from densetnt.model.relative import NUM_PAIR_FEATURES, distances, pair_attention
+
+
+class RelativeGlobalGraph(nn.Module):
+    """S branches of y_s = LayerNorm_s(x + Attention_s(x, poses)), computed together.
+
+    x (B, P, H) polyline features shared by the branches, poses (B, P, 4), polyline_mask (B, P) -> (B, S, P, H);
+    keys farther than ``radius_m`` (0: none) and padded polylines are nobody's keys; padded rows are zero.
+    """
+
+    def __init__(self, branches: int, hidden_size: int, heads: int, coord_scale: float, radius_m: float) -> None:
+        super().__init__()
+        self.heads, self.coord_scale, self.radius_m = heads, coord_scale, radius_m
+        self.qkv = BranchLinear(branches, hidden_size, 3 * hidden_size)
+        self.rel_query = BranchLinear(branches, hidden_size, heads * NUM_PAIR_FEATURES, bias=False)
+        self.rel_out = BranchLinear(branches, heads * (NUM_PAIR_FEATURES - 1), hidden_size, bias=False)
+        self.norm = BranchLayerNorm(branches, hidden_size)
+
+    def forward(self, x: torch.Tensor, poses: torch.Tensor, polyline_mask: torch.Tensor) -> torch.Tensor:
+        dist = distances(poses[..., :2], poses[..., :2])  # (B, P, P) metres
+        mask = polyline_mask.unsqueeze(1) & (dist <= self.radius_m) if self.radius_m > 0 else None  # (B, P, P)
+        q, k, v = (split_heads(t, self.heads).flatten(1, 2) for t in self.qkv.every_shared(x).chunk(3, dim=-1))
+        u = self.rel_query.every_shared(x).unflatten(-1, (self.heads, NUM_PAIR_FEATURES))  # (B, S, P, nh, 5)
+        u = u.transpose(2, 3).flatten(1, 2)  # (B, S nh, P, 5)
+        att, att_rel = pair_attention(q, k, v, u, poses, dist, polyline_mask, mask, self.coord_scale)
+        s = att.shape[1] // self.heads
+        att = merge_heads(att.unflatten(1, (s, self.heads)))  # (B, S, P, H)
+        att_rel = merge_heads(att_rel.unflatten(1, (s, self.heads)))  # (B, S, P, nh 4)
+        y = self.norm.every(x.unsqueeze(1) + att + self.rel_out.every(att_rel))
+        return y * polyline_mask[:, None, :, None].to(y.dtype)

@@ -1,0 +1,86 @@
+"""The scene encoder's relative-pose attention: the folded products equal the explicit feature form, and the
+encoder's features do not depend on the frame the poses are given in."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from densetnt.model import DenseTNT, ModelConfig
+from densetnt.model.relative import (
+    distances,
+    goal_attention,
+    goal_features,
+    key_mask,
+    pair_attention,
+    pair_features,
+    reference_attention,
+)
+
+CS = 0.1
+
+
+def _poses(n: int, p: int, gen: torch.Generator) -> torch.Tensor:
+    angle = torch.rand(n, p, generator=gen) * 2 * math.pi
+    return torch.cat([torch.randn(n, p, 2, generator=gen) * 30, torch.cos(angle)[..., None], torch.sin(angle)[..., None]], -1)
+
+
+@pytest.mark.parametrize("radius_m", [0.0, 25.0])
+def test_pair_attention_equals_the_explicit_features(radius_m):
+    gen = torch.Generator().manual_seed(0)
+    n, h, p, d = 2, 3, 9, 4
+    q, k, v = (torch.randn(n, h, p, d, generator=gen) for _ in range(3))
+    u = torch.randn(n, h, p, 5, generator=gen)
+    poses = _poses(n, p, gen)
+    valid = torch.rand(n, p, generator=gen) > 0.2
+    dist = distances(poses[..., :2], poses[..., :2])
+    mask = key_mask(valid, dist, radius_m)
+    out, feats = pair_attention(q, k, v, u, poses, dist, valid, mask if radius_m else None, CS)
+    ref_out, ref_feats = reference_attention(q, k, v, u, pair_features(poses, CS), mask)
+    torch.testing.assert_close(out, ref_out, atol=1e-4, rtol=1e-4)
+    torch.testing.assert_close(feats, ref_feats[..., [0, 1, 3, 4]], atol=1e-4, rtol=1e-4)  # all but the distance
+
+
+@pytest.mark.parametrize("radius_m", [0.0, 20.0])
+def test_goal_attention_equals_the_explicit_features(radius_m):
+    gen = torch.Generator().manual_seed(1)
+    n, h, g, p, d = 2, 2, 11, 7, 4
+    q = torch.randn(n, h, g, d, generator=gen)
+    k, v = (torch.randn(n, h, p, d, generator=gen) for _ in range(2))
+    u = torch.randn(n, h, g, 3, generator=gen)
+    goals, poses = torch.randn(n, g, 2, generator=gen) * 30, _poses(n, p, gen)
+    valid = torch.rand(n, p, generator=gen) > 0.2
+    dist = distances(goals, poses[..., :2])
+    mask = key_mask(valid, dist, radius_m)
+    out, feats = goal_attention(q, k, v, u, goals, poses, dist, valid, mask if radius_m else None, CS)
+    ref_out, ref_feats = reference_attention(q, k, v, u, goal_features(goals, poses, CS), mask)
+    torch.testing.assert_close(out, ref_out, atol=1e-4, rtol=1e-4)
+    torch.testing.assert_close(feats, ref_feats[..., :2], atol=1e-4, rtol=1e-4)
+    assert (~mask.any(-1)).any() or radius_m == 0.0  # some goal with no key in range: it gets zeros, not NaN
+    assert torch.isfinite(out).all()
+
+
+def test_scene_features_do_not_depend_on_the_frame_of_the_poses():
+    torch.manual_seed(0)
+    cfg = ModelConfig(hidden_size=32, subgraph_depth=1, encoder="scene", global_radius_m=40.0, goal_radius_m=30.0)
+    model = DenseTNT(cfg).eval()
+    gen = torch.Generator().manual_seed(2)
+    b, p, v = 2, 8, 5
+    vectors = torch.randn(b, p, v, cfg.num_features, generator=gen)
+    vmask = torch.rand(b, p, v, generator=gen) > 0.2
+    pmask = vmask.any(-1)
+    poses = _poses(b, p, gen)
+    theta = 0.9
+    rot = torch.tensor([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]], dtype=torch.float32)
+    moved = torch.cat([poses[..., :2] @ rot.T + torch.tensor([7.0, -40.0]), poses[..., 2:] @ rot.T], -1)
+    with torch.no_grad():
+        a, ctx_a = model.encode(vectors, vmask, pmask, poses)
+        c, ctx_c = model.encode(vectors, vmask, pmask, moved)
+    real = pmask[:, None, :, None].expand(-1, 3, -1, cfg.hidden_size)
+    h = cfg.hidden_size
+    assert (a[..., :h] - c[..., :h]).abs()[real].max() < 1e-4
+    torch.testing.assert_close(ctx_a, ctx_c, atol=1e-4, rtol=1e-4)
+    torch.testing.assert_close(a[..., h:], poses[:, None].expand(-1, 3, -1, -1))  # the poses as given, appended

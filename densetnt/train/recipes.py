@@ -21,6 +21,7 @@ CPU_RECIPE: tuple[str, ...] = (
     "model.encoder=scene",
     "data.vectoriser.frame=polyline",
     "model.global_radius_m=50",
+    "model.goal_radius_m=25",
 )
 CPU_BATCH_SIZE = 32
 

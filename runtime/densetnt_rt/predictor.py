@@ -14,11 +14,12 @@ from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
 from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.model.manifest import Manifest
-from densetnt_rt.pipeline import DecodeConfig, decode
+from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
+from densetnt_rt.vectorise.scene_row import scene_row
 
 DT_TOLERANCE = 0.02  # relative difference between a scene's step and the model's that is predicted as is
 FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
@@ -72,11 +73,16 @@ class TargetPrediction:
 
 
 class Predictor:
-    def __init__(self, models: Mapping[str, ModelSpec], k: int | None = None) -> None:
+    """``share_scene``: a scene model (polyline frames) encodes the union of its targets' submaps once (default);
+    False encodes each target's own submap, as in training (slower; the two differ only through the context the
+    global graph gives polylines within its radius of a submap's edge)."""
+
+    def __init__(self, models: Mapping[str, ModelSpec], k: int | None = None, share_scene: bool = True) -> None:
         if not models:
             raise ModelError("no model given")
         self.models = dict(models)
         self.k = k
+        self.share_scene = share_scene
         self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
@@ -117,24 +123,36 @@ class Predictor:
         return [out[t] for t in observed.targets]
 
     def _predict_group(self, scene: Scene, spec: ModelSpec, ids: list[str]) -> list[TargetPrediction]:
+        """A scene model (polyline frames) encodes the union of the targets' submaps once; a target-frame model
+        encodes each target's own submap."""
         timer = self.timer
+        shared = spec.vectoriser.frame == "polyline" and self.share_scene
         with timer.stage("vectorise"):
             prepared = prepare_scene(scene, spec.vectoriser, ids)
-            vb = vectorise_targets(prepared, ids)
+            if shared:
+                row = scene_row(prepared, ids)
+                frames = row.frames
+            else:
+                vb = vectorise_targets(prepared, ids)
+                frames = vb.frames
         with timer.stage("goal sampling"):
             gb = sample_goals(prepared, ids, spec.goals)
+        if shared:
+            encoded = encode_scene(spec.backend, row, timer)
+        else:
+            encoded = encode_rows(spec.backend, vb, timer)
         rows = [prepared.agent_ids.index(t) for t in ids]
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
-        dec = decode(spec.backend, vb, gb, speed, cfg, timer, spec.horizons_s)
+        dec = decode(spec.backend, None, gb, speed, cfg, timer, spec.horizons_s, encoded=encoded)
         with timer.stage("back-transform"):
-            return self._to_world(scene, spec, ids, vb, gb, dec)
+            return self._to_world(scene, spec, ids, frames, gb, dec)
 
     @staticmethod
-    def _to_world(scene: Scene, spec: ModelSpec, ids: list[str], vb, gb, dec) -> list[TargetPrediction]:
+    def _to_world(scene: Scene, spec: ModelSpec, ids: list[str], frames, gb, dec) -> list[TargetPrediction]:
         preds = []
         for b, tid in enumerate(ids):
-            frame = vb.frames[b]
+            frame = frames[b]
             cand = gb.row(b).astype(np.float64)
             preds.append(
                 TargetPrediction(

@@ -25,7 +25,9 @@ CS = 0.1
 
 def _poses(n: int, p: int, gen: torch.Generator) -> torch.Tensor:
     angle = torch.rand(n, p, generator=gen) * 2 * math.pi
-    return torch.cat([torch.randn(n, p, 2, generator=gen) * 30, torch.cos(angle)[..., None], torch.sin(angle)[..., None]], -1)
+    return torch.cat(
+        [torch.randn(n, p, 2, generator=gen) * 30, torch.cos(angle)[..., None], torch.sin(angle)[..., None]], -1
+    )
 
 
 @pytest.mark.parametrize("radius_m", [0.0, 25.0])

@@ -16,6 +16,42 @@ from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_radius
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
+from densetnt_rt.vectorise.scene_row import SceneRow
+
+
+@dataclass(frozen=True)
+class Encoded:
+    """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
+    bool, ctx (1, S, H) float32."""
+
+    feats: np.ndarray
+    pmask: np.ndarray
+    ctx: np.ndarray
+
+
+def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER) -> list[Encoded]:
+    """One encoder call per target of ``vectors``, each trimmed to its own polylines (target-frame models)."""
+    out = []
+    for b in range(vectors.size):
+        row = vectors.row(b)
+        with timer.stage("encoder"):
+            feats, ctx = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.poses)
+        out.append(Encoded(feats, row.polyline_mask, ctx))
+    return out
+
+
+def encode_scene(backend: Backend, row: SceneRow, timer=NO_TIMER) -> list[Encoded]:
+    """One encoder call for every target of a scene model's :class:`~densetnt_rt.vectorise.scene_row.SceneRow`;
+    each target reads its polylines out of it, with their poses in its own frame in the last 4 columns."""
+    with timer.stage("encoder"):
+        feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
+    h = feats.shape[-1] - 4
+    out = []
+    for rows, poses in zip(row.rows, row.poses):
+        f = feats[:, :, rows]  # (1, S, P_b, E)
+        f[..., h:] = poses[None, None]
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), np.ascontiguousarray(f[:, :, 0, :h])))
+    return out
 
 
 @dataclass(frozen=True)
@@ -98,24 +134,30 @@ def _score_reachable(
 
 def decode(
     backend: Backend,
-    vectors: VectorBatch,
+    vectors: VectorBatch | None,
     goals: GoalBatch,
     speed_mps: np.ndarray,
     cfg: DecodeConfig,
     timer=NO_TIMER,
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
+    encoded: list[Encoded] | None = None,
 ) -> Decoded:
-    """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call, three
-    scorer calls and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the
-    reach; ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step;
-    ``horizons_s``: the model's three goal horizons.
+    """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call (unless
+    ``encoded`` holds each target's encoder output already: a scene model encodes the scene once), three scorer
+    calls and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
+    ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step; ``horizons_s``: the
+    model's three goal horizons.
 
     Targets go through the graphs one at a time, each trimmed to its own polylines and candidates (one padded
     call for all of them is slower on two cores: docs/decisions.md); a call's memory is bounded by one target's.
     """
+    if encoded is None:
+        if vectors is None:
+            raise ValueError("decode needs the vectors or their encoder outputs")
+        encoded = encode_rows(backend, vectors, timer)
     parts = [
-        _decode_target(backend, vectors.row(b), goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
-        for b in range(vectors.size)
+        _decode_target(backend, encoded[b], goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
+        for b in range(len(encoded))
     ]
     return _concat(parts, goals.points.shape[1])
 
@@ -132,7 +174,7 @@ def _concat(parts: list[Decoded], num_goals: int) -> Decoded:
 
 def _decode_target(
     backend: Backend,
-    vectors: VectorBatch,
+    enc: Encoded,
     goals: GoalBatch,
     speed_mps: np.ndarray,
     cfg: DecodeConfig,
@@ -140,13 +182,11 @@ def _decode_target(
     horizons_s: tuple[float, ...],
 ) -> Decoded:
     """:func:`decode` of one target (a batch of size 1, trimmed to its own polylines and candidates)."""
-    b, n = vectors.size, cfg.goals_per_stage
+    b, n = 1, cfg.goals_per_stage
     h0, h1, h2 = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
-    with timer.stage("encoder"):
-        feats, ctx = backend.encode(vectors.vectors, vectors.vector_mask, vectors.polyline_mask, vectors.poses)
-    pmask = vectors.polyline_mask
+    feats, pmask, ctx = enc.feats, enc.pmask, enc.ctx
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
     with timer.stage("scorer 3s"):

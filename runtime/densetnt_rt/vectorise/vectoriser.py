@@ -73,6 +73,27 @@ def submap_distance_m(local: np.ndarray, config: VectoriserConfig, extra_m: floa
 def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
     """(A_b, V, F) vectors, (A_b, V) mask and (A_b, 3) local poses (last position and heading) of the agents
     inside the submap, the target first."""
+    out, mask, poses = all_agent_vectors(prepared, frame)
+    ti = prepared.agent_ids.index(target_id)
+    idx = kept_agents(prepared, frame, target_id, poses[:, :2])
+    out = out[idx]
+    out[0, mask[ti], F.IS_TARGET] = 1.0
+    return out, mask[idx], poses[idx]
+
+
+def kept_agents(prepared: PreparedScene, frame: TargetFrame, target_id: str, last_local: np.ndarray) -> np.ndarray:
+    """(A_b,) int64 indices of the agents whose last observed position (``last_local`` (A, 2), ``frame``) is inside
+    the target's submap, the target first."""
+    valid = (prepared.hist[:, :, VALID] > 0.5).any(1)
+    keep = valid & in_submap(last_local, prepared.config, frame.submap_extra_m)
+    ti = prepared.agent_ids.index(target_id)
+    keep[ti] = False
+    return np.concatenate([[ti], np.flatnonzero(keep)]).astype(np.int64)
+
+
+def all_agent_vectors(prepared: PreparedScene, frame: TargetFrame):
+    """(A, V, F) vectors in ``frame``, (A, V) mask and (A, 3) poses (last observed position and heading, in
+    ``frame``) of every agent of the scene."""
     cfg, hist = prepared.config, prepared.hist
     a_count, h = hist.shape[:2]
     v_dim = cfg.max_vectors
@@ -101,31 +122,33 @@ def _agent_vectors(prepared: PreparedScene, frame: TargetFrame, target_id: str):
     mask = np.zeros((a_count, v_dim), dtype=bool)
     mask[:, :n_vec] = vmask
     out[~mask] = 0.0
-    last_step = np.where(count > 0, order[np.arange(a_count), count - 1], 0)
-    last = local[np.arange(a_count), last_step]
-    ti = prepared.agent_ids.index(target_id)
-    keep = (count > 0) & in_submap(last, cfg, frame.submap_extra_m)
-    keep[ti] = False
-    idx = np.concatenate([[ti], np.flatnonzero(keep)])
-    out = out[idx]
-    out[0, mask[ti], F.IS_TARGET] = 1.0
-    heading = frame.heading_to_local(hist[idx, last_step[idx], HEADING])
-    return out, mask[idx], np.concatenate([last[idx], heading[:, None]], axis=1)
+    rows = np.arange(a_count)
+    last_step = np.where(count > 0, order[rows, count - 1], 0)
+    heading = frame.heading_to_local(hist[rows, last_step, HEADING])
+    return out, mask, np.concatenate([local[rows, last_step], heading[:, None]], axis=1)
 
 
 def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
     """(S_b, V, F) vectors, (S_b, V) mask and (S_b, 3) local poses of the map segments with a point inside the
     submap."""
-    cfg = prepared.config
     local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
-    # a segment with a point in the submap and at least one real vector (a single real point is padding for
-    # every graph: not worth a row)
-    keep = (in_submap(local, cfg, frame.submap_extra_m) & prepared.seg_mask).any(axis=1) & prepared.seg_mask[:, 1:].any(
-        axis=1
-    )
-    local, pmask, attr = local[keep], prepared.seg_mask[keep], prepared.seg_attr[keep]
+    keep = kept_segments(prepared, frame, local)
+    return segment_vectors(prepared, local[keep], keep)
+
+
+def kept_segments(prepared: PreparedScene, frame: TargetFrame, local: np.ndarray) -> np.ndarray:
+    """(S,) bool: segments (points ``local`` (S, Q, 2) in ``frame``) with a point in the submap and at least one
+    real vector (a single real point is padding for every graph: not worth a row)."""
+    inside = in_submap(local, prepared.config, frame.submap_extra_m) & prepared.seg_mask
+    return inside.any(axis=1) & prepared.seg_mask[:, 1:].any(axis=1)
+
+
+def segment_vectors(prepared: PreparedScene, local: np.ndarray, keep: np.ndarray):
+    """Vectors (S_k, V, F), mask (S_k, V) and poses (S_k, 3) of the segments ``keep`` ((S,) bool) whose points
+    ``local`` (S_k, Q, 2) are in one frame."""
+    pmask, attr = prepared.seg_mask[keep], prepared.seg_attr[keep]
     q = local.shape[1]
-    v_dim = cfg.max_vectors
+    v_dim = prepared.config.max_vectors
     out = np.zeros((len(local), v_dim, F.NUM_FEATURES), dtype=np.float32)
     out[:] = attr[:, None, :]
     out[:, : q - 1, F.START] = local[:, :-1]

@@ -59,6 +59,8 @@ class ModelConfig:
             raise ConfigError(f"model: encoder must be 'target' or 'scene', got {self.encoder!r}")
         if self.global_radius_m < 0 or self.goal_radius_m < 0:
             raise ConfigError("model: global_radius_m and goal_radius_m must be >= 0")
+        if self.encoder == "target" and (self.global_radius_m or self.goal_radius_m):
+            raise ConfigError("model: global_radius_m and goal_radius_m belong to encoder=scene")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

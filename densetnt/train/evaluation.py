@@ -40,6 +40,7 @@ def torch_predictor(
         future_steps=c.future_steps,
         info={"backend": "torch"},
         horizons_s=c.horizons_s,
+        goal_radius_m=c.goal_radius_m,
     )
     return Predictor({data.agent_type: spec})
 

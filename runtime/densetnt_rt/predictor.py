@@ -38,6 +38,7 @@ class ModelSpec:
     future_steps: int
     info: Mapping
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
+    goal_radius_m: float = 0.0  # a scene model's goal-to-map radius: each call gets only the elements near its goals
 
     @classmethod
     def from_manifest(cls, m: Manifest, backend: Backend) -> ModelSpec:
@@ -52,6 +53,7 @@ class ModelSpec:
             future_steps=m.future_steps,
             info=m.raw,
             horizons_s=m.horizons_s,
+            goal_radius_m=float(m.raw.get("model", {}).get("goal_radius_m", 0.0)),
         )
 
 
@@ -138,9 +140,9 @@ class Predictor:
         with timer.stage("goal sampling"):
             gb = sample_goals(prepared, ids, spec.goals)
         if shared:
-            encoded = encode_scene(spec.backend, row, timer)
+            encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m)
         else:
-            encoded = encode_rows(spec.backend, vb, timer)
+            encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)
         rows = [prepared.agent_ids.index(t) for t in ids]
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)

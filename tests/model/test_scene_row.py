@@ -61,3 +61,23 @@ def test_a_scene_encoding_gives_every_target_its_own_context(path):
         # the target sits 50 m or more inside its submap: the 50 m global graph sees the same keys in both
         np.testing.assert_allclose(s.ctx, a.ctx, atol=1e-4)
         np.testing.assert_allclose(s.feats[..., -4:], a.feats[..., -4:], atol=1e-4)  # its own frame's poses
+
+
+def test_cutting_each_call_to_the_elements_near_its_goals_changes_nothing():
+    from dataclasses import replace as dc_replace
+
+    from densetnt.train.config import DataConfig
+    from densetnt.train.evaluation import torch_predictor
+    from densetnt_rt.pipeline import DecodeConfig
+
+    torch.manual_seed(0)
+    cfg = ModelConfig(hidden_size=16, subgraph_depth=1, encoder="scene", global_radius_m=50.0, goal_radius_m=20.0)
+    model = DenseTNT(cfg)
+    data = DataConfig(vectoriser=POLY)
+    cut = torch_predictor(model, data, DecodeConfig())
+    whole = torch_predictor(model, data, DecodeConfig())
+    whole.models["vehicle"] = dc_replace(whole.models["vehicle"], goal_radius_m=0.0)
+    scene = load_scene(EXAMPLES[0])
+    for a, b in zip(cut.predict(scene), whole.predict(scene)):
+        np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-3)
+        np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-5)

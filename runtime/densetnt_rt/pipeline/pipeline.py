@@ -10,6 +10,7 @@ import numpy as np
 from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
+from densetnt_rt.pipeline.keys import cut_to_goals
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_radius_m, reachable, scatter
@@ -22,25 +23,27 @@ from densetnt_rt.vectorise.scene_row import SceneRow
 @dataclass(frozen=True)
 class Encoded:
     """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
-    bool, ctx (1, S, H) float32."""
+    bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0: none), which lets each call take
+    only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`)."""
 
     feats: np.ndarray
     pmask: np.ndarray
     ctx: np.ndarray
+    radius_m: float = 0.0
 
 
-def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER) -> list[Encoded]:
-    """One encoder call per target of ``vectors``, each trimmed to its own polylines (target-frame models)."""
+def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
+    """One encoder call per target of ``vectors``, each trimmed to its own polylines."""
     out = []
     for b in range(vectors.size):
         row = vectors.row(b)
         with timer.stage("encoder"):
             feats, ctx = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.poses)
-        out.append(Encoded(feats, row.polyline_mask, ctx))
+        out.append(Encoded(feats, row.polyline_mask, ctx, radius_m))
     return out
 
 
-def encode_scene(backend: Backend, row: SceneRow, timer=NO_TIMER) -> list[Encoded]:
+def encode_scene(backend: Backend, row: SceneRow, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
     """One encoder call for every target of a scene model's :class:`~densetnt_rt.vectorise.scene_row.SceneRow`;
     each target reads its polylines out of it, with their poses in its own frame in the last 4 columns."""
     with timer.stage("encoder"):
@@ -50,7 +53,7 @@ def encode_scene(backend: Backend, row: SceneRow, timer=NO_TIMER) -> list[Encode
     for rows, poses in zip(row.rows, row.poses):
         f = feats[:, :, rows]  # (1, S, P_b, E)
         f[..., h:] = poses[None, None]
-        out.append(Encoded(f, np.ones((1, len(rows)), bool), np.ascontiguousarray(f[:, :, 0, :h])))
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), np.ascontiguousarray(f[:, :, 0, :h]), radius_m))
     return out
 
 
@@ -72,8 +75,11 @@ class Decoded:
     stage_goals: tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-def _score(backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix) -> np.ndarray:
+def _score(
+    backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix, radius_m: float
+) -> np.ndarray:
     """(1, M, G) log-probabilities of one target's candidates under each of its M prefixes."""
+    feats, pmask = cut_to_goals(feats, pmask, goals.points[0][goals.mask[0]], radius_m)
     return backend.score_goals(
         np.array([stage], dtype=np.int64),
         goals.points,
@@ -116,11 +122,12 @@ def _score_reachable(
     speed_mps: np.ndarray,
     dt_s: float,
     cfg: DecodeConfig,
+    radius_m: float = 0.0,
 ) -> _Stage:
     """One stage scored over the candidates in reach of ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M)
     over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them. The rest count as zero probability and never
     enter NMS or ranking (which work on the scored candidates only)."""
-    args = (feats, pmask, ctx, prefixes, pmask_prefix)
+    args = (feats, pmask, ctx, prefixes, pmask_prefix, radius_m)
     keep = goals.mask
     if cfg.reach_m > 0:
         radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
@@ -186,7 +193,7 @@ def _decode_target(
     h0, h1, h2 = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
-    feats, pmask, ctx = enc.feats, enc.pmask, enc.ctx
+    feats, pmask, ctx, radius = enc.feats, enc.pmask, enc.ctx, enc.radius_m
 
     prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
     with timer.stage("scorer 3s"):
@@ -203,6 +210,7 @@ def _decode_target(
             v0[:, None],
             h0,
             cfg,
+            radius,
         )  # (B, 1, G')
     with timer.stage("nms + ranking"):
         sel0, s0, g0 = _select(st0, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N), (B, 1, N), (B, 1, N, 2)
@@ -214,7 +222,7 @@ def _decode_target(
     slot[:, :, 0] = True
     v1 = interval_speed_mps(v0[:, None], 0.0, g0, h0)  # (B, N)
     with timer.stage("scorer 5s"):
-        st1 = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg)
+        st1 = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg, radius)
     with timer.stage("nms + ranking"):
         sel1, s1, g1 = _select(st1, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N), (B, N, N, 2)
 
@@ -225,12 +233,13 @@ def _decode_target(
     starts = prefixes[:, :, 1]  # (B, N^2, 2)
     v2 = interval_speed_mps(v0[:, None], prefixes[:, :, 0], starts, h1 - h0)  # (B, N^2)
     with timer.stage("scorer 8s"):
-        st2 = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg)
+        st2 = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg, radius)
     with timer.stage("nms + ranking"):
         sel2, s2, g2 = _select(st2, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N), (B, N^2, N, 2)
         sets, chosen_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
     with timer.stage("completer"):
-        traj = backend.complete(sets.astype(np.float32), feats, pmask, ctx)  # (B, K, T, 2)
+        f_sets, m_sets = cut_to_goals(feats, pmask, sets.reshape(-1, 2), radius)
+        traj = backend.complete(sets.astype(np.float32), f_sets, m_sets, ctx)  # (B, K, T, 2)
     if cfg.smooth_degree > 0:
         steps = traj.shape[2]
         goal_steps = tuple(int(round(h / h2 * steps)) - 1 for h in horizons_s)

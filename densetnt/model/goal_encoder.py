@@ -7,7 +7,7 @@ from torch import nn
 
 from densetnt.model.attention import masked_attention, merge_heads, split_heads
 from densetnt.model.branch import BranchLinear, BranchMLP
-from densetnt.model.relative import NUM_GOAL_FEATURES, distances, goal_attention
+from densetnt.model.relative import NUM_GOAL_FEATURES, goal_attention, radius_bias
 
 POSE_SIZE = 4  # x, y, cos, sin of an element in the target frame (the scene encoder's elements carry it last)
 
@@ -41,13 +41,9 @@ class GoalEncoder(nn.Module):
         if relative:
             self.pose_kv = BranchLinear(branches, POSE_SIZE, 2 * hidden_size, bias=False)
             self.rel_query = BranchLinear(branches, hidden_size, heads * NUM_GOAL_FEATURES, bias=False)
-            self.rel_out = BranchLinear(branches, heads * (NUM_GOAL_FEATURES - 1), hidden_size, bias=False)
+            self.rel_out = BranchLinear(branches, heads * NUM_GOAL_FEATURES, hidden_size, bias=False)
             scale = torch.tensor([coord_scale, coord_scale, 1.0, 1.0])
             self.register_buffer("pose_scale", scale, persistent=False)
-
-    def _mask(self, valid: torch.Tensor, dist: torch.Tensor) -> torch.Tensor | None:
-        """(N, G, P) real elements within ``radius_m`` of each goal; None without a radius (padding only)."""
-        return valid.unsqueeze(1) & (dist <= self.radius_m) if self.radius_m > 0 else None
 
     def select(
         self, stage: torch.Tensor, goals: torch.Tensor, elements: torch.Tensor, polyline_mask: torch.Tensor
@@ -62,10 +58,9 @@ class GoalEncoder(nn.Module):
         e, pose = elements[..., : self.hidden_size], elements[..., self.hidden_size :]
         kv = self.kv.select(e, stage) + self.pose_kv.select(pose * self.pose_scale, stage)
         k, v = (split_heads(t, self.heads) for t in kv.chunk(2, dim=-1))  # (B, nh, P, hs)
-        dist = distances(goals, pose[..., :2])  # (B, G, P) metres
         u = split_heads(self.rel_query.select(f, stage), self.heads)  # (B, nh, G, 3)
-        mask = self._mask(polyline_mask, dist)
-        a, a_rel = goal_attention(q, k, v, u, goals, pose, dist, polyline_mask, mask, self.coord_scale)
+        mask = radius_bias(goals, pose[..., :2], self.radius_m)
+        a, a_rel = goal_attention(q, k, v, u, goals, pose, polyline_mask, mask, self.coord_scale)
         return f, merge_heads(a) + self.rel_out.select(merge_heads(a_rel), stage)
 
     def every(
@@ -83,10 +78,9 @@ class GoalEncoder(nn.Module):
         kv = self.kv.every(e) + self.pose_kv.every(pose * self.pose_scale)  # (B, S, P, 2H)
         k, v = (split_heads(t, self.heads).flatten(0, 1) for t in kv.chunk(2, dim=-1))  # (B S, nh, P, hs)
         g, pose_s = goals.flatten(0, 1), pose.flatten(0, 1)  # (B S, Z, 2), (B S, P, 4)
-        dist = distances(g, pose_s[..., :2])  # (B S, Z, P)
         valid = polyline_mask[:, None, :].expand(b, s, -1).flatten(0, 1)  # (B S, P)
         u = split_heads(self.rel_query.every(f), self.heads).flatten(0, 1)  # (B S, nh, Z, 3)
-        mask = self._mask(valid, dist)
-        a, a_rel = goal_attention(q.flatten(0, 1), k, v, u, g, pose_s, dist, valid, mask, self.coord_scale)
+        mask = radius_bias(g, pose_s[..., :2], self.radius_m)
+        a, a_rel = goal_attention(q.flatten(0, 1), k, v, u, g, pose_s, valid, mask, self.coord_scale)
         a, a_rel = merge_heads(a.unflatten(0, (b, s))), merge_heads(a_rel.unflatten(0, (b, s)))
         return f, a + self.rel_out.every(a_rel)

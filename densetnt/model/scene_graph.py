@@ -9,7 +9,7 @@ from torch import nn
 
 from densetnt.model.attention import merge_heads, split_heads
 from densetnt.model.branch import BranchLayerNorm, BranchLinear
-from densetnt.model.relative import NUM_PAIR_FEATURES, distances, pair_attention
+from densetnt.model.relative import NUM_PAIR_FEATURES, pair_attention, radius_bias
 
 
 class RelativeGlobalGraph(nn.Module):
@@ -24,18 +24,18 @@ class RelativeGlobalGraph(nn.Module):
         self.heads, self.coord_scale, self.radius_m = heads, coord_scale, radius_m
         self.qkv = BranchLinear(branches, hidden_size, 3 * hidden_size)
         self.rel_query = BranchLinear(branches, hidden_size, heads * NUM_PAIR_FEATURES, bias=False)
-        self.rel_out = BranchLinear(branches, heads * (NUM_PAIR_FEATURES - 1), hidden_size, bias=False)
+        self.rel_out = BranchLinear(branches, heads * NUM_PAIR_FEATURES, hidden_size, bias=False)
         self.norm = BranchLayerNorm(branches, hidden_size)
 
     def forward(self, x: torch.Tensor, poses: torch.Tensor, polyline_mask: torch.Tensor) -> torch.Tensor:
-        dist = distances(poses[..., :2], poses[..., :2])  # (B, P, P) metres
-        mask = polyline_mask.unsqueeze(1) & (dist <= self.radius_m) if self.radius_m > 0 else None  # (B, P, P)
+        xy = poses[..., :2]
+        mask = radius_bias(xy, xy, self.radius_m)  # (B, P, P + 1) or None
         q, k, v = (split_heads(t, self.heads).flatten(1, 2) for t in self.qkv.every_shared(x).chunk(3, dim=-1))
         u = self.rel_query.every_shared(x).unflatten(-1, (self.heads, NUM_PAIR_FEATURES))  # (B, S, P, nh, 5)
         u = u.transpose(2, 3).flatten(1, 2)  # (B, S nh, P, 5)
-        att, att_rel = pair_attention(q, k, v, u, poses, dist, polyline_mask, mask, self.coord_scale)
+        att, att_rel = pair_attention(q, k, v, u, poses, polyline_mask, mask, self.coord_scale)
         s = att.shape[1] // self.heads
         att = merge_heads(att.unflatten(1, (s, self.heads)))  # (B, S, P, H)
-        att_rel = merge_heads(att_rel.unflatten(1, (s, self.heads)))  # (B, S, P, nh 4)
+        att_rel = merge_heads(att_rel.unflatten(1, (s, self.heads)))  # (B, S, P, nh 5)
         y = self.norm.every(x.unsqueeze(1) + att + self.rel_out.every(att_rel))
         return y * polyline_mask[:, None, :, None].to(y.dtype)

@@ -11,16 +11,22 @@ import torch
 
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.model.relative import (
-    distances,
     goal_attention,
     goal_features,
-    key_mask,
     pair_attention,
     pair_features,
+    radius_bias,
+    squared_distances,
     reference_attention,
 )
 
 CS = 0.1
+
+
+def _mask(valid: torch.Tensor, d2: torch.Tensor, radius_m: float) -> torch.Tensor:
+    """(N, Nq, Nk): real keys within the radius (every real key for 0)."""
+    m = valid.unsqueeze(1).expand(d2.shape)
+    return m & (d2 <= radius_m**2) if radius_m > 0 else m
 
 
 def _poses(n: int, p: int, gen: torch.Generator) -> torch.Tensor:
@@ -38,12 +44,12 @@ def test_pair_attention_equals_the_explicit_features(radius_m):
     u = torch.randn(n, h, p, 5, generator=gen)
     poses = _poses(n, p, gen)
     valid = torch.rand(n, p, generator=gen) > 0.2
-    dist = distances(poses[..., :2], poses[..., :2])
-    mask = key_mask(valid, dist, radius_m)
-    out, feats = pair_attention(q, k, v, u, poses, dist, valid, mask if radius_m else None, CS)
-    ref_out, ref_feats = reference_attention(q, k, v, u, pair_features(poses, CS), mask)
+    xy = poses[..., :2]
+    out, feats = pair_attention(q, k, v, u, poses, valid, radius_bias(xy, xy, radius_m), CS)
+    full = _mask(valid, squared_distances(xy, xy), radius_m)
+    ref_out, ref_feats = reference_attention(q, k, v, u, pair_features(poses, CS), full)
     torch.testing.assert_close(out, ref_out, atol=1e-4, rtol=1e-4)
-    torch.testing.assert_close(feats, ref_feats[..., [0, 1, 3, 4]], atol=1e-4, rtol=1e-4)  # all but the distance
+    torch.testing.assert_close(feats, ref_feats, atol=1e-4, rtol=1e-4)
 
 
 @pytest.mark.parametrize("radius_m", [0.0, 20.0])
@@ -55,13 +61,12 @@ def test_goal_attention_equals_the_explicit_features(radius_m):
     u = torch.randn(n, h, g, 3, generator=gen)
     goals, poses = torch.randn(n, g, 2, generator=gen) * 30, _poses(n, p, gen)
     valid = torch.rand(n, p, generator=gen) > 0.2
-    dist = distances(goals, poses[..., :2])
-    mask = key_mask(valid, dist, radius_m)
-    out, feats = goal_attention(q, k, v, u, goals, poses, dist, valid, mask if radius_m else None, CS)
-    ref_out, ref_feats = reference_attention(q, k, v, u, goal_features(goals, poses, CS), mask)
+    out, feats = goal_attention(q, k, v, u, goals, poses, valid, radius_bias(goals, poses[..., :2], radius_m), CS)
+    full = _mask(valid, squared_distances(goals, poses[..., :2]), radius_m)
+    ref_out, ref_feats = reference_attention(q, k, v, u, goal_features(goals, poses, CS), full)
     torch.testing.assert_close(out, ref_out, atol=1e-4, rtol=1e-4)
-    torch.testing.assert_close(feats, ref_feats[..., :2], atol=1e-4, rtol=1e-4)
-    assert (~mask.any(-1)).any() or radius_m == 0.0  # some goal with no key in range: it gets zeros, not NaN
+    torch.testing.assert_close(feats, ref_feats, atol=1e-4, rtol=1e-4)
+    assert radius_m == 0 or (~full.any(-1)).any()  # some goal with no key in range: it gets zeros, not NaN
     assert torch.isfinite(out).all()
 
 

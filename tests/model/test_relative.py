@@ -16,8 +16,8 @@ from densetnt.model.relative import (
     pair_attention,
     pair_features,
     radius_bias,
-    squared_distances,
     reference_attention,
+    squared_distances,
 )
 
 CS = 0.1

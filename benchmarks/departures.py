@@ -12,6 +12,9 @@ Variants (docs/real-roads.md says what each departure is and why):
 - ``completer output``: the completer's trajectories as they come (``decode.smooth_degree = 0``).
 - ``paper-scale NMS``: the goal NMS radii of the synthetic-validation recipe (2.5 / 4.5 / 7.5 m at 3 / 5 / 8 s,
   speed-scaled) instead of the real-road radii.
+- ``each target encoded alone``: a scene model encodes each target's own submap (as in training) instead of the
+  union of the scene's submaps once (``Predictor.share_scene``); the two differ only in the context the global
+  graph gives polylines near a submap's edge.
 
 The switches act at inference only: the weights are the shipped ones (trained with every departure on), so a
 row says what removing the departure from the deployed predictor costs, not what a model trained without it
@@ -39,12 +42,17 @@ VARIANTS: dict[str, dict[str, dict]] = {
     "paper's submap (80 m circle)": {"vectoriser": {"submap_horizon_s": 0.0}},
     "completer output (no smoothing)": {"decode": {"smooth_degree": 0}},
     "paper-scale NMS (2.5 / 4.5 / 7.5 m)": {"decode": {"nms_radius_m": (2.5, 4.5, 7.5)}},
+    "each target encoded alone (as trained)": {"predictor": {"share_scene": False}},
 }
 
 
 def variant(pack: str | None, switches: dict[str, dict]) -> Predictor:
-    """The pack with ``switches`` ({"goals" | "vectoriser" | "decode": {field: value}}) applied to every bundle."""
+    """The pack with ``switches`` ({"goals" | "vectoriser" | "decode": {field: value}}) applied to every bundle
+    (and ``"predictor"``: attributes of the Predictor itself)."""
+    switches = dict(switches)
     predictor = Predictor.load(pack)
+    for name, value in switches.pop("predictor", {}).items():
+        setattr(predictor, name, value)
     for agent, spec in predictor.models.items():
         predictor.models[agent] = replace(
             spec, **{part: replace(getattr(spec, part), **kw) for part, kw in switches.items()}

@@ -77,14 +77,18 @@ class TargetPrediction:
 class Predictor:
     """``share_scene``: a scene model (polyline frames) encodes the union of its targets' submaps once (default);
     False encodes each target's own submap, as in training (slower; the two differ only through the context the
-    global graph gives polylines within its radius of a submap's edge)."""
+    global graph gives polylines within its radius of a submap's edge). ``batched``: the targets of a model go
+    through each graph call together, padded to the largest (else one call per target; same results)."""
 
-    def __init__(self, models: Mapping[str, ModelSpec], k: int | None = None, share_scene: bool = True) -> None:
+    def __init__(
+        self, models: Mapping[str, ModelSpec], k: int | None = None, share_scene: bool = True, batched: bool = False
+    ) -> None:
         if not models:
             raise ModelError("no model given")
         self.models = dict(models)
         self.k = k
         self.share_scene = share_scene
+        self.batched = batched
         self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
@@ -146,7 +150,7 @@ class Predictor:
         rows = [prepared.agent_ids.index(t) for t in ids]
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
-        dec = decode(spec.backend, None, gb, speed, cfg, timer, spec.horizons_s, encoded=encoded)
+        dec = decode(spec.backend, None, gb, speed, cfg, timer, spec.horizons_s, encoded=encoded, batched=self.batched)
         with timer.stage("back-transform"):
             return self._to_world(scene, spec, ids, frames, gb, dec)
 

@@ -81,3 +81,21 @@ def test_cutting_each_call_to_the_elements_near_its_goals_changes_nothing():
     for a, b in zip(cut.predict(scene), whole.predict(scene)):
         np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-3)
         np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-5)
+
+
+def test_one_call_per_stage_for_every_target_predicts_the_same():
+    from densetnt.train.config import DataConfig
+    from densetnt.train.evaluation import torch_predictor
+    from densetnt_rt.pipeline import DecodeConfig
+
+    torch.manual_seed(0)
+    cfg = ModelConfig(hidden_size=16, subgraph_depth=1, encoder="scene", global_radius_m=50.0, goal_radius_m=20.0)
+    predictor = torch_predictor(DenseTNT(cfg), DataConfig(vectoriser=POLY), DecodeConfig())
+    scene = load_scene(EXAMPLES[0])
+    alone = predictor.predict(scene)
+    predictor.batched = True
+    together = predictor.predict(scene)
+    assert len(together) >= 2
+    for a, b in zip(alone, together):
+        np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-3)
+        np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-5)

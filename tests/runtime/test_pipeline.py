@@ -180,3 +180,18 @@ def test_refined_goals_move_towards_a_peak_between_grid_points():
     np.testing.assert_array_equal(out[0, 1], xy[0, -1])  # the padding pick stays put
     same = refine_goals(lp[None], xy, mask, idx[None], 0.1)[0]  # nothing but the pick within the radius
     np.testing.assert_allclose(same[0, 0], xy[0, pick])
+
+
+def test_one_padded_call_per_stage_decodes_like_target_by_target():
+    scene = replace(straight_road_scene(length_m=300.0), targets=("1", "2"))
+    vb, prepared = vectorise_scene(scene, VectoriserConfig())
+    gb = sample_goals(prepared, scene.targets, GoalConfig())
+    cfg = DecodeConfig(goals_per_stage=4, k=5)
+    speed = np.array([10.0, 5.0])
+    one_by_one = decode(GaussianBackend(), vb, gb, speed, cfg)
+    backend = GaussianBackend()
+    batched = decode(backend, vb, gb, speed, cfg, batched=True)
+    assert [c[0] for c in backend.calls] == [0, 1, 2] and all(c[1][0] == 2 for c in backend.calls)
+    np.testing.assert_allclose(batched.goal_sets, one_by_one.goal_sets, atol=1e-5)
+    np.testing.assert_allclose(batched.probabilities, one_by_one.probabilities, atol=1e-6)
+    np.testing.assert_allclose(batched.trajectories, one_by_one.trajectories, atol=1e-4)

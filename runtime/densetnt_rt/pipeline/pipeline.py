@@ -57,6 +57,20 @@ def encode_scene(backend: Backend, row: SceneRow, timer=NO_TIMER, radius_m: floa
     return out
 
 
+def stack_encoded(parts: list[Encoded]) -> Encoded:
+    """Several targets' :class:`Encoded` as one batch, padded to the longest (padding masked)."""
+    b, (s, e), h = len(parts), (parts[0].feats.shape[1], parts[0].feats.shape[3]), parts[0].ctx.shape[2]
+    p = max(x.feats.shape[2] for x in parts)
+    feats = np.zeros((b, s, p, e), dtype=np.float32)
+    pmask = np.zeros((b, p), dtype=bool)
+    ctx = np.zeros((b, s, h), dtype=np.float32)
+    for i, x in enumerate(parts):
+        feats[i, :, : x.feats.shape[2]] = x.feats[0]
+        pmask[i, : x.pmask.shape[1]] = x.pmask[0]
+        ctx[i] = x.ctx[0]
+    return Encoded(feats, pmask, ctx, parts[0].radius_m)
+
+
 @dataclass(frozen=True)
 class Decoded:
     """Per-batch result in the target frames.
@@ -78,8 +92,8 @@ class Decoded:
 def _score(
     backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix, radius_m: float
 ) -> np.ndarray:
-    """(1, M, G) log-probabilities of one target's candidates under each of its M prefixes."""
-    feats, pmask = cut_to_goals(feats, pmask, goals.points[0][goals.mask[0]], radius_m)
+    """(B, M, G) log-probabilities of the targets' candidates under each of their M prefixes."""
+    feats, pmask = cut_to_goals(feats, pmask, goals.points, radius_m, goals.mask)
     return backend.score_goals(
         np.array([stage], dtype=np.int64),
         goals.points,
@@ -148,6 +162,7 @@ def decode(
     timer=NO_TIMER,
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
     encoded: list[Encoded] | None = None,
+    batched: bool = False,
 ) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call (unless
     ``encoded`` holds each target's encoder output already: a scene model encodes the scene once), three scorer
@@ -157,11 +172,14 @@ def decode(
 
     Targets go through the graphs one at a time, each trimmed to its own polylines and candidates (one padded
     call for all of them is slower on two cores: docs/decisions.md); a call's memory is bounded by one target's.
+    ``batched``: every target in one call per graph and stage instead, padded to the largest.
     """
     if encoded is None:
         if vectors is None:
             raise ValueError("decode needs the vectors or their encoder outputs")
         encoded = encode_rows(backend, vectors, timer)
+    if batched and len(encoded) > 1:
+        return _decode_target(backend, stack_encoded(encoded), goals, speed_mps, cfg, timer, horizons_s)
     parts = [
         _decode_target(backend, encoded[b], goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
         for b in range(len(encoded))
@@ -189,7 +207,7 @@ def _decode_target(
     horizons_s: tuple[float, ...],
 ) -> Decoded:
     """:func:`decode` of one target (a batch of size 1, trimmed to its own polylines and candidates)."""
-    b, n = 1, cfg.goals_per_stage
+    b, n = len(enc.feats), cfg.goals_per_stage
     h0, h1, h2 = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
@@ -238,7 +256,7 @@ def _decode_target(
         sel2, s2, g2 = _select(st2, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N), (B, N^2, N, 2)
         sets, chosen_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
     with timer.stage("completer"):
-        f_sets, m_sets = cut_to_goals(feats, pmask, sets.reshape(-1, 2), radius)
+        f_sets, m_sets = cut_to_goals(feats, pmask, sets.reshape(b, -1, 2), radius)
         traj = backend.complete(sets.astype(np.float32), f_sets, m_sets, ctx)  # (B, K, T, 2)
     if cfg.smooth_degree > 0:
         steps = traj.shape[2]

@@ -21,6 +21,7 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "Predictor": "densetnt_rt.predictor",
+    "StreamingPredictor": "densetnt_rt.predictor",
     "TargetPrediction": "densetnt_rt.predictor",
     "Scene": "densetnt_rt.scene",
     "Track": "densetnt_rt.scene",

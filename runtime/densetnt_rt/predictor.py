@@ -19,6 +19,7 @@ from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
+from densetnt_rt.vectorise.prepared import MapGeometry, map_geometry
 from densetnt_rt.vectorise.scene_row import scene_row
 
 DT_TOLERANCE = 0.02  # relative difference between a scene's step and the model's that is predicted as is
@@ -113,8 +114,11 @@ class Predictor:
             return self.models[alt]
         return next(iter(self.models.values()))
 
-    def predict(self, scene: Scene, name: str = "<scene>") -> list[TargetPrediction]:
-        """Predict every target of ``scene`` (future states, if any, are never read)."""
+    def predict(
+        self, scene: Scene, name: str = "<scene>", maps: dict[VectoriserConfig, MapGeometry] | None = None
+    ) -> list[TargetPrediction]:
+        """Predict every target of ``scene`` (future states, if any, are never read). ``maps``: the resampled
+        map of ``scene.map`` per vectoriser config, filled and reused across calls (:class:`StreamingPredictor`)."""
         observed = scene.observed()
         groups: dict[str, list[str]] = {}
         for tid in observed.targets:
@@ -124,17 +128,24 @@ class Predictor:
             spec = self.models[model_type]
             _check_time_layout(observed, spec, name)
             at_rate = replace(observed, dt_s=spec.dt_s) if off_rate(observed, spec.dt_s) else observed
-            for p in self._predict_group(at_rate, spec, ids):
+            for p in self._predict_group(at_rate, spec, ids, maps):
                 out[p.track_id] = p
         return [out[t] for t in observed.targets]
 
-    def _predict_group(self, scene: Scene, spec: ModelSpec, ids: list[str]) -> list[TargetPrediction]:
+    def _predict_group(
+        self, scene: Scene, spec: ModelSpec, ids: list[str], maps: dict[VectoriserConfig, MapGeometry] | None
+    ) -> list[TargetPrediction]:
         """A scene model (polyline frames) encodes the union of the targets' submaps once; a target-frame model
         encodes each target's own submap."""
         timer = self.timer
         shared = spec.vectoriser.frame == "polyline" and self.share_scene
         with timer.stage("vectorise"):
-            prepared = prepare_scene(scene, spec.vectoriser, ids)
+            geometry = None
+            if maps is not None:
+                geometry = maps.get(spec.vectoriser)
+                if geometry is None:
+                    geometry = maps[spec.vectoriser] = map_geometry(scene, spec.vectoriser)
+            prepared = prepare_scene(scene, spec.vectoriser, ids, geometry)
             if shared:
                 row = scene_row(prepared, ids)
                 frames = row.frames
@@ -174,6 +185,25 @@ class Predictor:
                 )
             )
         return preds
+
+
+class StreamingPredictor:
+    """A :class:`Predictor` for successive frames of one scene (a tracker's output at 10 Hz): while each frame's
+    ``scene.map`` is the same object as the previous frame's, the map is resampled and segmented once and reused
+    (per vectoriser config); a new map object starts over. The predictions equal ``predictor.predict(frame)``.
+
+    ``StreamingPredictor(Predictor.load()).predict(frame)`` per frame.
+    """
+
+    def __init__(self, predictor: Predictor) -> None:
+        self.predictor = predictor
+        self._map: object | None = None
+        self._maps: dict[VectoriserConfig, MapGeometry] = {}
+
+    def predict(self, scene: Scene, name: str = "<frame>") -> list[TargetPrediction]:
+        if scene.map is not self._map:
+            self._map, self._maps = scene.map, {}
+        return self.predictor.predict(scene, name, self._maps)
 
 
 def _with_k(cfg: DecodeConfig, k: int) -> DecodeConfig:

@@ -56,28 +56,80 @@ def region_boxes(scene: Scene, target_ids: Sequence[str], config: VectoriserConf
     return np.array(boxes, dtype=np.float64).reshape(-1, 4)
 
 
-def prepare_scene(scene: Scene, config: VectoriserConfig, target_ids: Sequence[str] | None = None) -> PreparedScene:
-    """Do every target-independent step of vectorisation for ``target_ids`` (default: the scene's targets),
-    resampling only the map near them. Reads only observed states."""
-    target_ids = tuple(scene.targets if target_ids is None else target_ids)
-    boxes = region_boxes(scene, target_ids, config)
-    chunk = config.points_per_segment - 1
-    lanes = scene.map.lanes
-    polylines, attrs = [l.centerline for l in lanes], [_lane_attrs(scene)]
+@dataclass(frozen=True)
+class MapGeometry:
+    """Every map polyline of one scene map resampled and cut into segments, no region cut: computed once and reused
+    for every frame of that map (:class:`~densetnt_rt.predictor.StreamingPredictor`).
+
+    points (M, 2) float64, owner (M,) int64, k (M,) int64 as from ``resample_polylines``; n_lane_points: the
+    lanes' points come first; seg_idx (S, Q) int64 into the points, seg_mask (S, Q) bool, seg_owner (S,) int64;
+    seg_box (S, 4) float64 each segment's (xmin, ymin, xmax, ymax); lane_width_m (num_lanes,) float64.
+    """
+
+    points: np.ndarray
+    owner: np.ndarray
+    k: np.ndarray
+    n_lane_points: int
+    seg_idx: np.ndarray
+    seg_mask: np.ndarray
+    seg_owner: np.ndarray
+    seg_box: np.ndarray
+    lane_width_m: np.ndarray
+
+
+def _map_polylines(scene: Scene, config: VectoriserConfig) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Every map polyline (lanes first; closed ones closed) and the attributes of each kind's polylines."""
+    polylines, attrs = [l.centerline for l in scene.map.lanes], [_lane_attrs(scene)]
     for kind, items, closed in _other_polylines(scene, config):
         polylines += [_close(p) if closed else p for p in items]
         a = np.zeros((len(items), F.NUM_FEATURES), dtype=np.float32)
         a[:, F.KIND + F.KINDS.index(kind)] = 1.0
         attrs.append(a)
-    # one pass over every map polyline (lanes first): a call per kind cost ~0.3 ms of numpy overhead each
-    all_pts, all_owner, all_k = resample_polylines(polylines, config.point_spacing_m, boxes, chunk)
-    n_lane = int(np.searchsorted(all_owner, len(lanes)))  # sorted by (owner, k): the lanes' points come first
-    lane_pts, lane_owner, lane_k = all_pts[:n_lane], all_owner[:n_lane], all_k[:n_lane]
-    all_attr = np.concatenate(attrs)
-    idx, mask, seg_owner = cut_segments(all_owner, all_k, config.points_per_segment)
-    widths = np.array(
+    return polylines, attrs
+
+
+def _lane_widths(scene: Scene) -> np.ndarray:
+    lanes = scene.map.lanes
+    return np.array(
         [l.width_m if l.width_m is not None else DEFAULT_LANE_WIDTH_M[l.type] for l in lanes], dtype=np.float64
     )
+
+
+def map_geometry(scene: Scene, config: VectoriserConfig) -> MapGeometry:
+    """The whole map of ``scene`` resampled and segmented (the part of :func:`prepare_scene` that depends on the
+    map alone)."""
+    polylines, _ = _map_polylines(scene, config)
+    pts, owner, k = resample_polylines(polylines, config.point_spacing_m, None, config.points_per_segment - 1)
+    idx, mask, seg_owner = cut_segments(owner, k, config.points_per_segment)
+    seg = pts[idx]  # (S, Q, 2); padding repeats a real point, so it never widens a box
+    box = np.concatenate([seg.min(1), seg.max(1)], 1) if len(seg) else np.zeros((0, 4))
+    n_lane = int(np.searchsorted(owner, len(scene.map.lanes)))
+    return MapGeometry(pts, owner, k, n_lane, idx, mask, seg_owner, box, _lane_widths(scene))
+
+
+def prepare_scene(
+    scene: Scene,
+    config: VectoriserConfig,
+    target_ids: Sequence[str] | None = None,
+    geometry: MapGeometry | None = None,
+) -> PreparedScene:
+    """Do every target-independent step of vectorisation for ``target_ids`` (default: the scene's targets),
+    resampling only the map near them, or taking the map near them from ``geometry`` (the same map's
+    :func:`map_geometry`: the same polylines, segments and goal candidates come out). Reads only observed
+    states."""
+    target_ids = tuple(scene.targets if target_ids is None else target_ids)
+    boxes = region_boxes(scene, target_ids, config)
+    polylines, attrs = _map_polylines(scene, config)
+    all_attr = np.concatenate(attrs)
+    if geometry is None:
+        # one pass over every map polyline (lanes first): a call per kind cost ~0.3 ms of numpy overhead each
+        chunk = config.points_per_segment - 1
+        all_pts, all_owner, all_k = resample_polylines(polylines, config.point_spacing_m, boxes, chunk)
+        n_lane = int(np.searchsorted(all_owner, len(scene.map.lanes)))  # sorted by (owner, k): lanes first
+        idx, mask, seg_owner = cut_segments(all_owner, all_k, config.points_per_segment)
+        widths = _lane_widths(scene)
+    else:
+        all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths = _near_regions(geometry, boxes)
     hist, agent_attr, agent_ids = _agents(scene, config)
     return PreparedScene(
         scene=scene,
@@ -85,14 +137,39 @@ def prepare_scene(scene: Scene, config: VectoriserConfig, target_ids: Sequence[s
         seg_points=all_pts[idx],
         seg_mask=mask,
         seg_attr=all_attr[seg_owner],
-        lane_points=lane_pts,
-        lane_owner=lane_owner,
-        lane_k=lane_k,
+        lane_points=all_pts[:n_lane],
+        lane_owner=all_owner[:n_lane],
+        lane_k=all_k[:n_lane],
         lane_width_m=widths,
         hist=hist,
         agent_attr=agent_attr,
         agent_ids=agent_ids,
         target_ids=target_ids,
+    )
+
+
+def _near_regions(g: MapGeometry, boxes: np.ndarray):
+    """The segments of ``g`` whose box meets a region box, and their points (renumbered, still sorted by
+    (owner, k), lanes first): the arrays :func:`prepare_scene` builds from a region-cut resampling."""
+    b = boxes[None]  # (1, R, 4)
+    s = g.seg_box[:, None]  # (S, 1, 4)
+    hit = (
+        (s[..., 0] <= b[..., 2]) & (s[..., 2] >= b[..., 0]) & (s[..., 1] <= b[..., 3]) & (s[..., 3] >= b[..., 1])
+    ).any(1)
+    used = np.zeros(len(g.points), dtype=bool)
+    used[g.seg_idx[hit][g.seg_mask[hit]]] = True
+    keep = np.flatnonzero(used)
+    new_index = np.cumsum(used) - 1
+    n_lane = int(np.searchsorted(keep, g.n_lane_points))
+    return (
+        g.points[keep],
+        g.owner[keep],
+        g.k[keep],
+        n_lane,
+        new_index[g.seg_idx[hit]],
+        g.seg_mask[hit],
+        g.seg_owner[hit],
+        g.lane_width_m,
     )
 
 

@@ -3,9 +3,8 @@
 
 It keeps the paper's optimiser (Adam, lr 1e-3 x 0.3) and shrinks the model (hidden 64, sub-graph depth 2) and
 the candidates scored per training target (1024, a sampled softmax; deployment scores all of them) so that a
-model trains in minutes on 2 cores. It trains the scene-shared encoder (``model.encoder=scene``: one encoder pass
-serves every target of a scene); ``--set model.encoder=target --set data.vectoriser.frame=target`` is the paper's
-target-centric one. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
+model trains in minutes on 2 cores. ``SCENE_ENCODER`` switches it to the scene-shared encoder
+(``model.encoder=scene``: one encoder pass serves every target of a scene) instead of the paper's target-frame one. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
 
 from __future__ import annotations
 
@@ -17,7 +16,10 @@ CPU_RECIPE: tuple[str, ...] = (
     "data.num_workers=0",  # DataLoader workers would take the 2 cores from the training threads
     "max_val_scenes=16",
     "optim.lr_step_epochs=3",
-    # the scene-shared encoder (docs/decisions.md): polylines in their own frames, relative-pose global graph
+)
+# the scene-shared encoder (docs/real-roads.md, section 9): polylines in their own frames, relative-pose attention
+# within 50 m (global graph) and 25 m (goal-to-map); not yet the pack's (its first training run is one epoch in)
+SCENE_ENCODER: tuple[str, ...] = (
     "model.encoder=scene",
     "data.vectoriser.frame=polyline",
     "model.global_radius_m=50",

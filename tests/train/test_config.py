@@ -80,3 +80,14 @@ def test_per_rank_batch_splits_the_global_batch():
     cfg = TrainConfig(batch_size=64, micro_batch_size=16)
     assert cfg.per_rank_batch(1) == (16, 4) and cfg.per_rank_batch(2) == (16, 2)
     assert TrainConfig(batch_size=6).per_rank_batch(4) == (2, 1)
+
+
+def test_a_scene_encoder_needs_polyline_frames_and_radii_need_a_scene_encoder():
+    with pytest.raises(ConfigError, match="data.vectoriser.frame=polyline"):
+        load_config(None, ["model.encoder=scene"])
+    with pytest.raises(ConfigError, match="data.vectoriser.frame=target"):
+        load_config(None, ["data.vectoriser.frame=polyline"])
+    with pytest.raises(ConfigError, match="belong to encoder=scene"):
+        load_config(None, ["model.goal_radius_m=25"])
+    cfg = load_config(None, ["model.encoder=scene", "data.vectoriser.frame=polyline", "model.goal_radius_m=25"])
+    assert cfg.model.element_size == cfg.model.hidden_size + 4

@@ -25,3 +25,18 @@ def test_initial_state_reads_a_checkpoint(tmp_path):
     torch.save({"format": CHECKPOINT_FORMAT, "model": model.state_dict()}, tmp_path / "best.pt")
     state = initial_state(tmp_path / "best.pt")
     assert set(state) == set(model.state_dict())
+
+
+def test_a_target_frame_model_warm_starts_a_scene_model_and_a_different_model_is_refused(capsys):
+    import pytest
+
+    from densetnt.train.trainer import load_initial
+
+    source = DenseTNT(ModelConfig(hidden_size=16, subgraph_depth=1))
+    state = source.state_dict()
+    scene = DenseTNT(ModelConfig(hidden_size=16, subgraph_depth=1, encoder="scene", global_radius_m=50.0))
+    load_initial(scene, state, "source")
+    torch.testing.assert_close(scene.state_dict()["subgraph.mlp0.linear.weight"], state["subgraph.mlp0.linear.weight"])
+    assert "new: global_graph.rel_out.weight" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="a different model"):
+        load_initial(DenseTNT(ModelConfig(hidden_size=32, subgraph_depth=1)), state, "source")

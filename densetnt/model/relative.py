@@ -16,7 +16,8 @@ q k^T as a few more columns (and into the values for the outputs): no pass over 
 the softmax. Lengths are times ``coord_scale``, squared distances times ``D2_SCALE`` more (O(1) at 30 m). The
 padding mask folds into the product too; keys farther than a radius (0: none) get a steep float bias (one more
 product and a clamp, no boolean tensors: onnxruntime is slow on those), and a zero-valued sentinel key catches
-a query with no key in range, so it gets zeros. :func:`reference_attention` computes the same explicitly.
+a query with no key in range, so it gets zeros. tests/model/test_relative.py checks the folded form against the
+explicit one.
 """
 
 from __future__ import annotations
@@ -139,37 +140,3 @@ def goal_attention(q, k, v, u, goals, poses, key_valid, mask, coord_scale: float
         [coord_scale * (sx - hq * gx), coord_scale * (sy - hq * gy), (D2_SCALE * coord_scale * coord_scale) * d2], -1
     )
     return out, feats
-
-
-def reference_attention(q, k, v, u, rel, mask):
-    """The same as the two above from explicit features rel (N, Nq, Nk, R) (already scaled): softmax(q k^T /
-    sqrt(d) + u . rel) and (att v, att rel). For tests; it materialises (N, h, Nq, Nk, R)."""
-    m = mask.unsqueeze(1)
-    bias = (u.unsqueeze(-2) * rel.unsqueeze(1)).sum(-1)
-    scores = (torch.matmul(q / math.sqrt(q.shape[-1]), k.transpose(-1, -2)) + bias).masked_fill(~m, MASKED_LOGIT)
-    att = torch.softmax(scores, -1) * m.any(-1, keepdim=True).to(q.dtype)
-    return torch.matmul(att, v), (att.unsqueeze(-1) * rel.unsqueeze(1)).sum(-2)
-
-
-def pair_features(poses: torch.Tensor, coord_scale: float) -> torch.Tensor:
-    """(N, P, 4) -> (N, P, P, 5): the pair features of j (axis 2) seen from i (axis 1), explicitly (tests)."""
-    x, y, c, s = poses.unbind(-1)
-    dx, dy = x[:, None, :] - x[:, :, None], y[:, None, :] - y[:, :, None]
-    ci, si, cj, sj = c[:, :, None], s[:, :, None], c[:, None, :], s[:, None, :]
-    return torch.stack(
-        [
-            coord_scale * (ci * dx + si * dy),
-            coord_scale * (ci * dy - si * dx),
-            D2_SCALE * coord_scale * coord_scale * (dx * dx + dy * dy),
-            ci * cj + si * sj,
-            ci * sj - si * cj,
-        ],
-        -1,
-    )
-
-
-def goal_features(goals: torch.Tensor, poses: torch.Tensor, coord_scale: float) -> torch.Tensor:
-    """(N, G, 2), (N, P, 4) -> (N, G, P, 3): element minus goal and squared distance, scaled, explicitly (tests)."""
-    d = poses[:, None, :, :2] - goals[:, :, None, :]
-    d2 = (d * d).sum(-1, keepdim=True)
-    return torch.cat([coord_scale * d, D2_SCALE * coord_scale * coord_scale * d2], -1)

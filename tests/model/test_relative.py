@@ -10,17 +10,44 @@ import pytest
 import torch
 
 from densetnt.model import DenseTNT, ModelConfig
-from densetnt.model.relative import (
-    goal_attention,
-    goal_features,
-    pair_attention,
-    pair_features,
-    radius_bias,
-    reference_attention,
-    squared_distances,
-)
+from densetnt.model.attention import MASKED_LOGIT
+from densetnt.model.relative import D2_SCALE, goal_attention, pair_attention, radius_bias, squared_distances
 
 CS = 0.1
+
+
+def reference_attention(q, k, v, u, rel, mask):
+    """pair_attention / goal_attention from explicit features rel (N, Nq, Nk, R) (already scaled):
+    softmax(q k^T / sqrt(d) + u . rel) and (att v, att rel); it materialises (N, h, Nq, Nk, R)."""
+    m = mask.unsqueeze(1)
+    bias = (u.unsqueeze(-2) * rel.unsqueeze(1)).sum(-1)
+    scores = (torch.matmul(q / math.sqrt(q.shape[-1]), k.transpose(-1, -2)) + bias).masked_fill(~m, MASKED_LOGIT)
+    att = torch.softmax(scores, -1) * m.any(-1, keepdim=True).to(q.dtype)
+    return torch.matmul(att, v), (att.unsqueeze(-1) * rel.unsqueeze(1)).sum(-2)
+
+
+def pair_features(poses: torch.Tensor, coord_scale: float) -> torch.Tensor:
+    """(N, P, 4) -> (N, P, P, 5): the pair features of j (axis 2) seen from i (axis 1), explicitly."""
+    x, y, c, s = poses.unbind(-1)
+    dx, dy = x[:, None, :] - x[:, :, None], y[:, None, :] - y[:, :, None]
+    ci, si, cj, sj = c[:, :, None], s[:, :, None], c[:, None, :], s[:, None, :]
+    return torch.stack(
+        [
+            coord_scale * (ci * dx + si * dy),
+            coord_scale * (ci * dy - si * dx),
+            D2_SCALE * coord_scale * coord_scale * (dx * dx + dy * dy),
+            ci * cj + si * sj,
+            ci * sj - si * cj,
+        ],
+        -1,
+    )
+
+
+def goal_features(goals: torch.Tensor, poses: torch.Tensor, coord_scale: float) -> torch.Tensor:
+    """(N, G, 2), (N, P, 4) -> (N, G, P, 3): element minus goal and squared distance, scaled, explicitly."""
+    d = poses[:, None, :, :2] - goals[:, :, None, :]
+    d2 = (d * d).sum(-1, keepdim=True)
+    return torch.cat([coord_scale * d, D2_SCALE * coord_scale * coord_scale * d2], -1)
 
 
 def _mask(valid: torch.Tensor, d2: torch.Tensor, radius_m: float) -> torch.Tensor:

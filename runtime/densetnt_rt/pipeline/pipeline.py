@@ -206,7 +206,8 @@ def _decode_target(
     timer,
     horizons_s: tuple[float, ...],
 ) -> Decoded:
-    """:func:`decode` of one target (a batch of size 1, trimmed to its own polylines and candidates)."""
+    """:func:`decode` of the targets of ``enc`` (one target trimmed to its own polylines and candidates, or a
+    padded batch of them)."""
     b, n = len(enc.feats), cfg.goals_per_stage
     h0, h1, h2 = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)

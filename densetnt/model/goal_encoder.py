@@ -18,7 +18,7 @@ class GoalEncoder(nn.Module):
     Used by the scorer (one branch, picked by ``stage``) and by the completer (goal s of a set in branch s).
     ``relative`` (the scene encoder): each element is its frame-free feature followed by its pose in the target
     frame (H + 4 columns); the pose enters the keys and values, the goal-to-element offset and distance enter
-    the logits and the output (:func:`~densetnt.model.relative.relative_attention`), and elements farther than
+    the logits and the output (:func:`~densetnt.model.relative.goal_attention`), and elements farther than
     ``radius_m`` from the goal (0: none) are not attended to.
     """
 

@@ -38,11 +38,6 @@ RADIUS_SHARPNESS = 1.0e4  # logit per m^2 beyond the radius: exp() underflows 1 
 RADIUS_FLOOR = 3.0 * SENTINEL_LOGIT  # far below the sentinel; bounded, as softmax is slow on huge negatives
 
 
-def squared_distances(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """(N, Nq, 2) and (N, Nk, 2) points -> (N, Nq, Nk) squared distances (m^2), one product."""
-    return torch.baddbmm((b * b).sum(-1).unsqueeze(1), a, b.transpose(1, 2), alpha=-2.0) + (a * a).sum(-1, keepdim=True)
-
-
 def radius_bias(a: torch.Tensor, b: torch.Tensor, radius_m: float) -> torch.Tensor | None:
     """(N, Nq, Nk + 1) logit bias: 0 within ``radius_m`` of the query, -RADIUS_SHARPNESS (d^2 - r^2) beyond, 0
     for the sentinel key (last); float ops only (one product and a clamp). None for radius 0 (every key)."""

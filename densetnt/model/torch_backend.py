@@ -30,10 +30,8 @@ class TorchBackend:
         self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, poses: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """``poses`` may be left out for a target-frame model (it reads none), as its exported graph does."""
-        if poses is None:
-            poses = np.zeros((*polyline_mask.shape, 4), dtype=np.float32)
-        args = (self._t(vectors), self._t(vector_mask), self._t(polyline_mask), self._t(poses))
-        elements, context = self.model.encode(*args)
+        pose_t = None if poses is None else self._t(poses)
+        elements, context = self.model.encode(self._t(vectors), self._t(vector_mask), self._t(polyline_mask), pose_t)
         return self._np(elements), self._np(context)
 
     @torch.no_grad()

@@ -127,6 +127,7 @@ class _Job:
             self.scenes,
             self.tolerances,
             horizons_s=mc.horizons_s,
+            goal_radius_m=mc.goal_radius_m,
         )
 
 

@@ -138,7 +138,12 @@ def synthetic_calls(reference: Backend, sigs: dict[str, GraphSignature], seed: i
 
 
 def _predictor(
-    backend: Backend, cfg: BundleConfig, dt_s: float, future_steps: int, horizons_s: tuple[float, ...]
+    backend: Backend,
+    cfg: BundleConfig,
+    dt_s: float,
+    future_steps: int,
+    horizons_s: tuple[float, ...],
+    goal_radius_m: float = 0.0,
 ) -> Predictor:
     spec = ModelSpec(
         agent_type=cfg.agent_type,
@@ -150,6 +155,7 @@ def _predictor(
         future_steps=future_steps,
         info={},
         horizons_s=horizons_s,
+        goal_radius_m=goal_radius_m,  # as the deployed spec reads it from model.json: each call cut to its goals
     )
     return Predictor({cfg.agent_type: spec})
 
@@ -164,12 +170,13 @@ def compare_scene(
     dt_s: float,
     future_steps: int,
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
+    goal_radius_m: float = 0.0,
 ) -> tuple[list[GraphCall], dict[str, float], dict]:
     """Predict ``scene`` on both backends. Returns the torch graph calls, the per-output diffs of replaying them on
     onnxruntime, and the decoded comparison ``{"scene", "targets", "trajectories_m", "same_goals"}``."""
     recorder = RecordingBackend(torch_backend)
-    ref = _predictor(recorder, cfg, dt_s, future_steps, horizons_s).predict(scene, name)
-    got = _predictor(ort_backend, cfg, dt_s, future_steps, horizons_s).predict(scene, name)
+    ref = _predictor(recorder, cfg, dt_s, future_steps, horizons_s, goal_radius_m).predict(scene, name)
+    got = _predictor(ort_backend, cfg, dt_s, future_steps, horizons_s, goal_radius_m).predict(scene, name)
     diffs: dict[str, float] = {}
     for call in recorder.calls:
         diffs = _merge(diffs, output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph, call.inputs)))
@@ -193,6 +200,7 @@ def check_parity(
     tolerances: Tolerances = Tolerances(),
     strict: bool = True,
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
+    goal_radius_m: float = 0.0,
 ) -> ParityReport:
     """Compare the backends on synthetic batches and on ``scenes`` ((name, scene) pairs). With ``strict``,
     raise :class:`ParityError` listing every output beyond tolerance."""
@@ -203,7 +211,7 @@ def check_parity(
         )
     for name, scene in scenes:
         _, diffs, decoded = compare_scene(
-            scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps, horizons_s
+            scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps, horizons_s, goal_radius_m
         )
         report.add_case(f"scene {name}", "scene", diffs)
         report.decoded.append(decoded)

@@ -24,8 +24,7 @@ class EncoderGraph(nn.Module):
     def forward(
         self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        poses = torch.zeros(polyline_mask.shape + (4,), dtype=vectors.dtype)
-        element_features, target_context = self.model.encode(vectors, vector_mask, polyline_mask, poses)
+        element_features, target_context = self.model.encode(vectors, vector_mask, polyline_mask)
         return element_features, target_context
 
 

@@ -11,9 +11,14 @@ import torch
 
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.model.attention import MASKED_LOGIT
-from densetnt.model.relative import D2_SCALE, goal_attention, pair_attention, radius_bias, squared_distances
+from densetnt.model.relative import D2_SCALE, goal_attention, pair_attention, radius_bias
 
 CS = 0.1
+
+
+def squared_distances(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """(N, Nq, 2) and (N, Nk, 2) points -> (N, Nq, Nk) squared distances (m^2), one product."""
+    return torch.baddbmm((b * b).sum(-1).unsqueeze(1), a, b.transpose(1, 2), alpha=-2.0) + (a * a).sum(-1, keepdim=True)
 
 
 def reference_attention(q, k, v, u, rel, mask):

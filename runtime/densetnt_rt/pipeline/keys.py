@@ -35,7 +35,7 @@ def near_elements(points: np.ndarray, element_xy: np.ndarray, radius_m: float) -
 def cut_to_goals(feats: np.ndarray, pmask: np.ndarray, points: np.ndarray, radius_m: float, point_mask=None):
     """A scene model's element features (B, S, P, H + 4) (poses last: x, y first) and mask (B, P) cut to each
     row's elements near its ``points`` (B, N, 2) (real ones: ``point_mask`` (B, N), default all), padded to the
-    longest row, at least one element each (no call has zero keys). Unchanged when ``radius_m`` is 0
+    longest row, at least one column (no call has zero keys). Unchanged when ``radius_m`` is 0
     (attention over every element)."""
     if radius_m <= 0:
         return feats, pmask
@@ -44,16 +44,12 @@ def cut_to_goals(feats: np.ndarray, pmask: np.ndarray, points: np.ndarray, radiu
     for r in range(b):
         pts = points[r] if point_mask is None else points[r][point_mask[r]]
         keeps.append(np.flatnonzero(near_elements(pts, feats[r, 0, :, -4:-2], radius_m) & pmask[r]))
-    width = max(1, max(len(k) for k in keeps))
     if b == 1 and len(keeps[0]) == pmask.shape[1]:
         return feats, pmask
+    width = max(1, max(len(k) for k in keeps))  # a row with nothing near keeps one padding key: the sentinel answers
     out = np.zeros((b, feats.shape[1], width, feats.shape[3]), dtype=feats.dtype)
     mask = np.zeros((b, width), dtype=bool)
     for r, k in enumerate(keeps):
-        if len(k) == 0:  # nothing near: one element (masked out in the graph by its distance)
-            k = np.zeros(1, dtype=np.int64)
-            out[r, :, :1] = feats[r, :, :1]
-            continue
         out[r, :, : len(k)] = feats[r, :, k].transpose(1, 0, 2)
         mask[r, : len(k)] = True
     return out, mask

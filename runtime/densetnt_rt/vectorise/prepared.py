@@ -77,15 +77,22 @@ class MapGeometry:
     lane_width_m: np.ndarray
 
 
-def _map_polylines(scene: Scene, config: VectoriserConfig) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Every map polyline (lanes first; closed ones closed) and the attributes of each kind's polylines."""
-    polylines, attrs = [l.centerline for l in scene.map.lanes], [_lane_attrs(scene)]
-    for kind, items, closed in _other_polylines(scene, config):
+def _map_polylines(scene: Scene, config: VectoriserConfig) -> list[np.ndarray]:
+    """Every map polyline, lanes first, closed ones closed (the order of :func:`_map_attrs`)."""
+    polylines = [l.centerline for l in scene.map.lanes]
+    for _, items, closed in _other_polylines(scene, config):
         polylines += [_close(p) if closed else p for p in items]
+    return polylines
+
+
+def _map_attrs(scene: Scene, config: VectoriserConfig) -> np.ndarray:
+    """(num map polylines, F) float32 static features, lanes first (signals: the scene's current step)."""
+    attrs = [_lane_attrs(scene)]
+    for kind, items, _ in _other_polylines(scene, config):
         a = np.zeros((len(items), F.NUM_FEATURES), dtype=np.float32)
         a[:, F.KIND + F.KINDS.index(kind)] = 1.0
         attrs.append(a)
-    return polylines, attrs
+    return np.concatenate(attrs)
 
 
 def _lane_widths(scene: Scene) -> np.ndarray:
@@ -98,8 +105,9 @@ def _lane_widths(scene: Scene) -> np.ndarray:
 def map_geometry(scene: Scene, config: VectoriserConfig) -> MapGeometry:
     """The whole map of ``scene`` resampled and segmented (the part of :func:`prepare_scene` that depends on the
     map alone)."""
-    polylines, _ = _map_polylines(scene, config)
-    pts, owner, k = resample_polylines(polylines, config.point_spacing_m, None, config.points_per_segment - 1)
+    pts, owner, k = resample_polylines(
+        _map_polylines(scene, config), config.point_spacing_m, None, config.points_per_segment - 1
+    )
     idx, mask, seg_owner = cut_segments(owner, k, config.points_per_segment)
     seg = pts[idx]  # (S, Q, 2); padding repeats a real point, so it never widens a box
     box = np.concatenate([seg.min(1), seg.max(1)], 1) if len(seg) else np.zeros((0, 4))
@@ -119,11 +127,11 @@ def prepare_scene(
     states."""
     target_ids = tuple(scene.targets if target_ids is None else target_ids)
     boxes = region_boxes(scene, target_ids, config)
-    polylines, attrs = _map_polylines(scene, config)
-    all_attr = np.concatenate(attrs)
+    all_attr = _map_attrs(scene, config)  # per frame: signals change, the geometry does not
     if geometry is None:
         # one pass over every map polyline (lanes first): a call per kind cost ~0.3 ms of numpy overhead each
         chunk = config.points_per_segment - 1
+        polylines = _map_polylines(scene, config)
         all_pts, all_owner, all_k = resample_polylines(polylines, config.point_spacing_m, boxes, chunk)
         n_lane = int(np.searchsorted(all_owner, len(scene.map.lanes)))  # sorted by (owner, k): lanes first
         idx, mask, seg_owner = cut_segments(all_owner, all_k, config.points_per_segment)

@@ -62,7 +62,8 @@ def test_recorded_scenes_match_within_tolerance_at_sizes_unlike_the_export(kind,
     used = _dynamic_sizes_used(calls)
     for axis, values in used.items():
         assert EXPORT_SIZES[axis] not in values, f"{axis} {values} includes the export size"
-    assert min(used["P"]) > 100 and min(used["G"]) > 1000 and used["M"] == {1, 6, 36}
+    # M: 1 row at 3 s, N = 6 at 5 s, at 8 s the best 6 prefixes, then 12, then the last 18 where needed
+    assert min(used["P"]) > 100 and min(used["G"]) > 1000 and {1, 6} <= used["M"] <= {1, 6, 12, 18}
     assert diffs["log_probs"] <= LOG_PROB_TOL and diffs["trajectories"] <= TRAJ_TOL_M
     assert diffs["element_features"] <= 1e-4
     assert decoded["same_goals"] and decoded["trajectories_m"] <= TRAJ_TOL_M

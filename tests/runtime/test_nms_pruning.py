@@ -26,17 +26,18 @@ def test_pruned_nms_matches_full_nms(sharpness):
     mask[1, 3000:] = False  # a target with fewer candidates
     centres = rng.uniform(0, 60, (b, m, 1, 2))
     logits = -sharpness * np.linalg.norm(pts[:, None] - centres, axis=-1) + rng.normal(0, 0.3, (b, m, g))
-    logits = np.where(mask[:, None], logits, -np.inf)
+    rows = mask[:, None] & (np.linalg.norm(pts[:, None] - centres, axis=-1) < 40.0)  # (B, M, G): each row's reach
+    logits = np.where(rows, logits, -np.inf)
     lp = (
         logits
         - np.log(np.exp(logits - logits.max(-1, keepdims=True)).sum(-1, keepdims=True))
         - logits.max(-1, keepdims=True)
     )
     radius = np.array([2.0, 3.5, 6.0])
-    idx, score = _nms(lp, pts, mask, n, radius, DecodeConfig())
+    idx, score = _nms(lp, pts, rows, n, radius, DecodeConfig())
     rows_pts = np.repeat(pts, m, axis=0)
     ref_idx, ref_score = nms_goals(
-        lp.reshape(b * m, g), rows_pts, np.repeat(mask, m, axis=0), n, np.repeat(radius, m), "mass"
+        lp.reshape(b * m, g), rows_pts, rows.reshape(b * m, g), n, np.repeat(radius, m), "mass"
     )
     assert np.array_equal(idx.reshape(b * m, n), ref_idx)
     # the dropped candidates hold less than e^-16 of the best one's probability in all: the suppressed mass of

@@ -105,8 +105,14 @@ def test_three_stage_decode_calls_and_shapes():
     backend = GaussianBackend()
     cfg = DecodeConfig(goals_per_stage=4, k=5, reach_m=0.0)  # every candidate
     out = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
-    assert [c[0] for c in backend.calls] == [0, 1, 2] * 2  # target by target
-    assert [c[1][1] for c in backend.calls] == [1, 4, 16] * 2  # M = 1, N, N^2 prefixes in one call each
+    stages = [c[0] for c in backend.calls]
+    firsts = [i for i, st in enumerate(stages) if st == 0]
+    assert len(firsts) == 2 and firsts[0] == 0  # target by target
+    for a, b in zip(firsts, firsts[1:] + [len(stages)]):
+        calls = backend.calls[a:b]
+        assert [c[0] for c in calls[:2]] == [0, 1] and all(c[0] == 2 for c in calls[2:])
+        assert [c[1][1] for c in calls[:3]] == [1, 4, 6]  # M = 1, N, then the 6 best of the N^2 prefixes
+        assert sum(c[1][1] for c in calls[2:]) <= 16
     assert out.trajectories.shape == (2, 5, 80, 2) and out.goal_sets.shape == (2, 5, 3, 2)
     np.testing.assert_allclose(out.probabilities.sum(1), 1.0)
     assert (np.diff(out.log_scores, axis=1) <= 1e-12).all()  # ranked best first
@@ -151,7 +157,10 @@ def test_a_batch_decodes_target_by_target_as_each_target_alone():
     cfg = DecodeConfig(goals_per_stage=4, k=5)
     backend = GaussianBackend()
     whole = decode(backend, vb, gb, np.array([10.0, 5.0]), cfg)
-    assert [c[0] for c in backend.calls] == [0, 1, 2, 0, 1, 2] and all(c[1][0] == 1 for c in backend.calls)
+    stages = [c[0] for c in backend.calls]
+    second = stages.index(0, 1)  # the second target starts over at 3 s
+    assert stages[:2] == stages[second : second + 2] == [0, 1] and 0 not in stages[second + 1 :]
+    assert all(c[1][0] == 1 for c in backend.calls)
     for t, speed in enumerate((10.0, 5.0)):
         alone = decode(GaussianBackend(), vb.row(t), gb.take(t), np.array([speed]), cfg)
         g = alone.heatmap.shape[1]
@@ -191,7 +200,8 @@ def test_one_padded_call_per_stage_decodes_like_target_by_target():
     one_by_one = decode(GaussianBackend(), vb, gb, speed, cfg)
     backend = GaussianBackend()
     batched = decode(backend, vb, gb, speed, cfg, batched=True)
-    assert [c[0] for c in backend.calls] == [0, 1, 2] and all(c[1][0] == 2 for c in backend.calls)
+    stages = [c[0] for c in backend.calls]
+    assert stages[:3] == [0, 1, 2] and set(stages[3:]) <= {2} and all(c[1][0] == 2 for c in backend.calls)
     np.testing.assert_allclose(batched.goal_sets, one_by_one.goal_sets, atol=1e-5)
     np.testing.assert_allclose(batched.probabilities, one_by_one.probabilities, atol=1e-6)
     np.testing.assert_allclose(batched.trajectories, one_by_one.trajectories, atol=1e-4)

@@ -87,7 +87,8 @@ def test_decoding_in_reach_scores_fewer_candidates_and_picks_the_same_goals():
     pruned = decode(reach_backend, vb, gb, speed, replace(base, reach_m=15.0, reach_speed_factor=1.0))
     assert all(r < f for r, f in zip(reach_backend.goal_counts, full_backend.goal_counts))
     np.testing.assert_array_equal(pruned.goal_sets, full.goal_sets)
-    np.testing.assert_allclose(pruned.probabilities, full.probabilities, rtol=1e-6)
+    # the 5th set's probability (4e-9) comes from far tails, which each prefix's own reach drops
+    np.testing.assert_allclose(pruned.probabilities, full.probabilities, rtol=1e-6, atol=1e-12)
     assert pruned.heatmap.shape == full.heatmap.shape
 
 

@@ -90,8 +90,9 @@ def refine_goals(
     ``radius_m`` of each selected goal (itself included), so that a peak lying between grid points is not
     rounded to one of them.
 
-    log_probs: (B, M, G) score rows of B targets; points: (B, G, 2) and mask: (B, G) bool the targets'
-    candidates (shared by their M rows); idx: (B, M, n) int64 selected candidates. A pick that is not a real
+    log_probs: (B, M, G) score rows of B targets; points: (B, G, 2) the targets' candidates (shared by their M
+    rows) and mask (B, G) or (B, M, G) bool their real candidates (per row); idx: (B, M, n) int64 selected
+    candidates. A pick that is not a real
     candidate (the padding picks of a row with fewer than n) keeps its own position.
     """
     b_count, m, g = log_probs.shape

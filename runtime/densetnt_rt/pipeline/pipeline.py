@@ -1,5 +1,6 @@
 """The three-stage DenseTNT decoding around the graphs: score at 3 s, NMS, score all N prefixes at 5 s,
-NMS, score all N^2 prefixes at 8 s, NMS, rank the N^3 goal sets, complete the top K, back to the world."""
+NMS, score the N^2 prefixes at 8 s best first (until no unscored one can change the top K), NMS, rank the goal
+sets, complete the top K, back to the world."""
 
 from __future__ import annotations
 
@@ -7,13 +8,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.keys import cut_to_goals
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
-from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_radius_m, reachable, scatter
+from densetnt_rt.pipeline.reach import (
+    compact,
+    interval_speed_mps,
+    reach_radius_m,
+    reachable,
+    renormalise_rows,
+    row_reach,
+    scatter,
+)
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
@@ -77,8 +86,8 @@ class Decoded:
 
     trajectories: (B, K, T, 2) float32 local; probabilities: (B, K) float64; goal_sets: (B, K, 3, 2) local;
     log_scores: (B, K) joint log-scores; heatmap: (B, G) float64 marginal probability of each candidate at 8 s
-    over the N^2 kept prefixes (for pictures); stage_goals: three arrays (B, N), (B, N, N), (B, N, N, N) of
-    candidate indices selected at each stage.
+    over the prefixes the 8 s stage scored (for pictures); stage_goals: three arrays (B, N), (B, N, N),
+    (B, N^2, N) of candidate indices selected at each stage (-1 at 8 s for prefixes it did not need to score).
     """
 
     trajectories: np.ndarray
@@ -110,11 +119,13 @@ def _score(
 class _Stage:
     """One stage's scores over the candidates it scored (packed to the front of each row).
 
-    log_probs: (B, M, G') float32; goals: the (B, G') scored candidates (points float32, mask bool);
-    index: (B, G') int64 position of each in the full (B, G) grid (masked entries point at 0).
+    log_probs: (B, M, G') float32, each row normalised over its own candidates ``rows`` (B, M, G') bool (those in
+    reach of its start point; PADDED_LOG_PROB elsewhere); goals: the (B, G') scored candidates (points float32,
+    mask bool); index: (B, G') int64 position of each in the full (B, G) grid (masked entries point at 0).
     """
 
     log_probs: np.ndarray
+    rows: np.ndarray
     goals: GoalBatch
     index: np.ndarray
 
@@ -127,30 +138,28 @@ def _score_reachable(
     backend: Backend,
     stage: int,
     goals: GoalBatch,
-    feats,
-    pmask,
-    ctx,
+    enc: Encoded,
     prefixes,
     pmask_prefix,
     starts: np.ndarray,
     speed_mps: np.ndarray,
     dt_s: float,
     cfg: DecodeConfig,
-    radius_m: float = 0.0,
 ) -> _Stage:
     """One stage scored over the candidates in reach of ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M)
-    over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them. The rest count as zero probability and never
-    enter NMS or ranking (which work on the scored candidates only)."""
-    args = (feats, pmask, ctx, prefixes, pmask_prefix, radius_m)
-    keep = goals.mask
-    if cfg.reach_m > 0:
-        radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
-        keep = reachable(goals.points, goals.mask, starts, radius)
-    if np.array_equal(keep, goals.mask):
+    over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them: one call over the union of the rows' disks,
+    each row then normalised over its own disk. The rest count as zero probability and never enter NMS or
+    ranking (which work on the scored candidates only)."""
+    args = (enc.feats, enc.pmask, enc.ctx, prefixes, pmask_prefix, enc.radius_m)
+    if cfg.reach_m <= 0:
         index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)
-        return _Stage(_score(backend, stage, goals, *args), goals, index)
-    sub, index = compact(goals, keep)
-    return _Stage(_score(backend, stage, sub, *args), sub, index)
+        lp = _score(backend, stage, goals, *args)
+        return _Stage(lp, np.broadcast_to(goals.mask[:, None], lp.shape), goals, index)
+    radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
+    sub, index = compact(goals, reachable(goals.points, goals.mask, starts, radius))
+    rows = row_reach(sub.points, sub.mask, starts, radius)  # (B, M, G')
+    lp = renormalise_rows(_score(backend, stage, sub, *args), rows, PADDED_LOG_PROB)
+    return _Stage(lp, rows, sub, index)
 
 
 def decode(
@@ -165,8 +174,8 @@ def decode(
     batched: bool = False,
 ) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call (unless
-    ``encoded`` holds each target's encoder output already: a scene model encodes the scene once), three scorer
-    calls and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
+    ``encoded`` holds each target's encoder output already: a scene model encodes the scene once), one scorer
+    call at 3 s and at 5 s, one or more at 8 s (:func:`_last_stage`) and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
     ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step; ``horizons_s``: the
     model's three goal horizons.
 
@@ -209,28 +218,13 @@ def _decode_target(
     """:func:`decode` of the targets of ``enc`` (one target trimmed to its own polylines and candidates, or a
     padded batch of them)."""
     b, n = len(enc.feats), cfg.goals_per_stage
-    h0, h1, h2 = horizons_s
+    h0, h1, _ = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
-    feats, pmask, ctx, radius = enc.feats, enc.pmask, enc.ctx, enc.radius_m
 
-    prefixes = np.zeros((b, 1, NUM_SLOTS, 2))
+    prefixes, slot = np.zeros((b, 1, NUM_SLOTS, 2)), np.zeros((b, 1, NUM_SLOTS), bool)
     with timer.stage("scorer 3s"):
-        st0 = _score_reachable(
-            backend,
-            0,
-            goals,
-            feats,
-            pmask,
-            ctx,
-            prefixes,
-            np.zeros((b, 1, NUM_SLOTS), bool),
-            np.zeros((b, 1, 2)),
-            v0[:, None],
-            h0,
-            cfg,
-            radius,
-        )  # (B, 1, G')
+        st0 = _score_reachable(backend, 0, goals, enc, prefixes, slot, np.zeros((b, 1, 2)), v0[:, None], h0, cfg)
     with timer.stage("nms + ranking"):
         sel0, s0, g0 = _select(st0, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N), (B, 1, N), (B, 1, N, 2)
     sel0, s0, g0 = sel0[:, 0], s0[:, 0], g0[:, 0]  # (B, N), (B, N), (B, N, 2)
@@ -241,41 +235,123 @@ def _decode_target(
     slot[:, :, 0] = True
     v1 = interval_speed_mps(v0[:, None], 0.0, g0, h0)  # (B, N)
     with timer.stage("scorer 5s"):
-        st1 = _score_reachable(backend, 1, goals, feats, pmask, ctx, prefixes, slot, g0, v1, h1 - h0, cfg, radius)
+        st1 = _score_reachable(backend, 1, goals, enc, prefixes, slot, g0, v1, h1 - h0, cfg)
     with timer.stage("nms + ranking"):
         sel1, s1, g1 = _select(st1, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N), (B, N, N, 2)
 
-    prefixes = np.zeros((b, n * n, NUM_SLOTS, 2))
-    prefixes[:, :, 0] = np.repeat(g0, n, axis=1)
-    prefixes[:, :, 1] = g1.reshape(b, n * n, 2)
-    slot = np.ones((b, n * n, NUM_SLOTS), bool)
-    starts = prefixes[:, :, 1]  # (B, N^2, 2)
-    v2 = interval_speed_mps(v0[:, None], prefixes[:, :, 0], starts, h1 - h0)  # (B, N^2)
-    with timer.stage("scorer 8s"):
-        st2 = _score_reachable(backend, 2, goals, feats, pmask, ctx, prefixes, slot, starts, v2, h2 - h1, cfg, radius)
-    with timer.stage("nms + ranking"):
-        sel2, s2, g2 = _select(st2, n, cfg.nms_radius_m[2] * scale, cfg)  # (B, N^2, N), (B, N^2, N, 2)
-        sets, chosen_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
+    last = _last_stage(backend, goals, enc, g0, g1, s0, s1, v0, cfg, scale, horizons_s, timer)
+    sets, chosen_scores = last.sets, last.log_scores
     with timer.stage("completer"):
-        f_sets, m_sets = cut_to_goals(feats, pmask, sets.reshape(b, -1, 2), radius)
-        traj = backend.complete(sets.astype(np.float32), f_sets, m_sets, ctx)  # (B, K, T, 2)
+        f_sets, m_sets = cut_to_goals(enc.feats, enc.pmask, sets.reshape(b, -1, 2), enc.radius_m)
+        traj = backend.complete(sets.astype(np.float32), f_sets, m_sets, enc.ctx)  # (B, K, T, 2)
     if cfg.smooth_degree > 0:
         steps = traj.shape[2]
-        goal_steps = tuple(int(round(h / h2 * steps)) - 1 for h in horizons_s)
+        goal_steps = tuple(int(round(h / horizons_s[2] * steps)) - 1 for h in horizons_s)
         traj = smooth_trajectories(traj, sets, goal_steps, cfg.smooth_degree)
     if cfg.snap_final_to_goal:
         traj = traj.copy()
         traj[:, :, -1] = sets[:, :, 2]
-    with timer.stage("nms + ranking"):
-        heat = st2.to_grid(_marginal_8s(s0, s1, st2.log_probs, st2.goals.mask), goals.points.shape[1], 0.0)
-    return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, heat, (sel0, sel1, sel2))
+    return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, last.heatmap, (sel0, sel1, last.sel))
+
+
+@dataclass
+class _LastStage:
+    """The 8 s stage over the prefixes it scored: sel (B, N^2, N) candidate indices (-1 for prefixes never
+    scored), the ranked goal sets (B, K, 3, 2) and their log-scores (B, K), and the 8 s heatmap (B, G)."""
+
+    sel: np.ndarray
+    sets: np.ndarray
+    log_scores: np.ndarray
+    heatmap: np.ndarray
+
+
+# prefixes the 8 s stage scores in its first call; each further call takes twice as many as the one before
+FIRST_PREFIXES = 6
+
+
+def _last_stage(backend, goals: GoalBatch, enc: Encoded, g0, g1, s0, s1, v0, cfg, scale, horizons_s, timer):
+    """The 8 s stage, scoring the N^2 prefixes best first and stopping once no set through an unscored prefix
+    can enter the top K: a set's joint log-score is s0 + s1 + s2 with s2 <= 0, so s0 + s1 of a prefix bounds
+    every set through it. When the K sets the ranking keeps (none suppressed, none filled in) all score above
+    the best unscored prefix's bound, scoring the rest would change nothing: the result equals scoring all
+    N^2 prefixes. Each prefix is normalised over its own reach, so which call scores it does not matter."""
+    b, n = g0.shape[:2]
+    bound = (s0[:, :, None] + s1).reshape(b, n * n)  # (B, N^2) upper bound of each prefix's sets
+    order = np.argsort(-bound, axis=1, kind="stable")
+    prefixes_all = np.stack([np.repeat(g0, n, axis=1), g1.reshape(b, n * n, 2)], axis=2)  # (B, N^2, 2 slots, 2)
+    sel = np.full((b, n * n, n), -1, dtype=np.int64)
+    s2 = np.full((b, n * n, n), -np.inf)
+    g2 = np.zeros((b, n * n, n, 2))
+    heat = _Heat(b, goals.points.shape[1], bound)
+    done, size = 0, FIRST_PREFIXES
+    while True:
+        rows = order[:, done : done + size]  # (B, c) prefixes of this call
+        prefixes = np.take_along_axis(prefixes_all, rows[:, :, None, None], axis=1)  # (B, c, 2, 2)
+        st = _score_prefixes(backend, goals, enc, prefixes, v0, cfg, horizons_s, timer)
+        with timer.stage("nms + ranking"):
+            bi = np.arange(b)[:, None]
+            sel[bi, rows], s2[bi, rows], g2[bi, rows] = _select(st, n, cfg.nms_radius_m[2] * scale[:, None], cfg)
+            heat.add(st, rows)
+            done += rows.shape[1]
+            sets, log_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
+            if done >= n * n:
+                break
+            next_bound = np.take_along_axis(bound, order[:, done : done + 1], axis=1)[:, 0]  # (B,)
+            if _settled(sets[:, :, 2], log_scores, next_bound, cfg.set_nms_radius_m * scale).all():
+                break
+        size *= 2
+    return _LastStage(sel, sets, log_scores, heat.result())
+
+
+def _score_prefixes(backend, goals: GoalBatch, enc: Encoded, prefixes, v0, cfg, horizons_s, timer) -> _Stage:
+    """One 8 s scorer call for the prefixes (B, c, 2 slots, 2): 3 s and 5 s goals, reach from the 5 s goal."""
+    h0, h1, h2 = horizons_s
+    v2 = interval_speed_mps(v0[:, None], prefixes[:, :, 0], prefixes[:, :, 1], h1 - h0)  # (B, c)
+    slot = np.ones(prefixes.shape[:3], bool)
+    with timer.stage("scorer 8s"):
+        return _score_reachable(backend, 2, goals, enc, prefixes, slot, prefixes[:, :, 1], v2, h2 - h1, cfg)
+
+
+# s2 is a log of a probability mass <= 1, up to float rounding: the bound allows for that much above 0
+BOUND_SLACK = 1e-5
+
+
+def _settled(finals: np.ndarray, log_scores: np.ndarray, next_bound: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
+    """(B,) bool: the ranking's K sets (8 s goals ``finals`` (B, K, 2), ``log_scores`` (B, K)) all beat
+    ``next_bound`` (B,) and none was filled in for lack of sets (a fill-in lies within the set-suppression
+    ``radius_m`` (B,) of a kept set; kept sets lie farther apart)."""
+    beat = (log_scores > (next_bound + BOUND_SLACK)[:, None]).all(axis=1)
+    d = finals[:, :, None, :] - finals[:, None, :, :]
+    close = (d * d).sum(-1) <= (radius_m**2)[:, None, None]
+    k = finals.shape[1]
+    close[:, np.arange(k), np.arange(k)] = False
+    return beat & ~(close.any(axis=(1, 2)) & (radius_m > 0))
+
+
+class _Heat:
+    """The 8 s heatmap over the scored prefixes: sum of p(prefix) * p(goal | prefix) over them, p(prefix)
+    normalised over the scored ones (bound (B, N^2): each prefix's log-probability s0 + s1)."""
+
+    def __init__(self, b: int, num_goals: int, bound: np.ndarray) -> None:
+        self.bound, self.top = bound, bound.max(axis=1, keepdims=True)
+        self.sum, self.weight = np.zeros((b, num_goals)), np.zeros((b, 1))
+
+    def add(self, st: _Stage, rows: np.ndarray) -> None:
+        w = np.exp(np.take_along_axis(self.bound, rows, axis=1) - self.top)  # (B, c)
+        p = np.where(st.rows, np.exp(st.log_probs.astype(np.float64)), 0.0)  # (B, c, G')
+        self.sum += st.to_grid((w[:, :, None] * p).sum(axis=1), self.sum.shape[1], 0.0)
+        self.weight += w.sum(axis=1, keepdims=True)
+
+    def result(self) -> np.ndarray:
+        return self.sum / np.maximum(self.weight, 1e-300)
 
 
 def _select(st: _Stage, n: int, radius: np.ndarray, cfg: DecodeConfig):
-    """NMS of every row of a stage: -> indices into the full grid (B, M, n), scores (B, M, n), goals (B, M, n, 2)."""
+    """NMS of every row of a stage: -> indices into the full grid (B, M, n), scores (B, M, n), goals (B, M, n, 2).
+    radius: (B,) or (B, M) metres."""
     pts = st.goals.points.astype(np.float64)
-    sel, score = _nms(st.log_probs, pts, st.goals.mask, n, radius, cfg)  # (B, M, n) into the scored candidates
-    goal = _goal_points(st.log_probs, pts, st.goals.mask, sel, cfg)
+    sel, score = _nms(st.log_probs, pts, st.rows, n, radius, cfg)  # (B, M, n) into the scored candidates
+    goal = _goal_points(st.log_probs, pts, st.rows, sel, cfg)
     b, m, _ = sel.shape
     full = np.take_along_axis(st.index, sel.reshape(b, m * n), axis=1).reshape(b, m, n)
     return full, score, goal
@@ -299,25 +375,24 @@ def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
     return sets, log_scores
 
 
-def _nms(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):
-    """NMS for every (target, prefix) row: lp (B, M, G) -> idx (B, M, n), scores (B, M, n). Target by target,
-    over its own candidates only (the batch pads every target to the largest count), its M rows first cut to
-    their relevant candidates (:func:`~densetnt_rt.pipeline.nms.keep_relevant`)."""
+def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):
+    """NMS for every (target, prefix) row: lp (B, M, G), rows_mask (B, M, G) each row's candidates, radius (B,)
+    or (B, M) -> idx (B, M, n), scores (B, M, n). Target by target, over its own candidates only (the batch pads
+    every target to the largest count), its M rows first cut to their relevant candidates
+    (:func:`~densetnt_rt.pipeline.nms.keep_relevant`)."""
     b, m, _ = lp.shape
     idx = np.zeros((b, m, n), dtype=np.int64)
     score = np.full((b, m, n), -np.inf)
-    for t, g in enumerate(_real_counts(mask)):
-        rows_lp, rows_mask = lp[t, :, :g], np.broadcast_to(mask[t, :g], (m, g))
+    radius = np.broadcast_to(np.asarray(radius, dtype=np.float64).reshape(b, -1), (b, m))
+    for t, g in enumerate(_real_counts(np.any(rows_mask, axis=1))):
+        rows_lp, rows_in = lp[t, :, :g], rows_mask[t, :, :g]
         points = pts[t, None, :g]  # (1, g, 2): shared by the M rows
-        radius_rows = np.full(m, radius[t])
-        keep = keep_relevant(rows_lp, rows_mask, n)
+        keep = keep_relevant(rows_lp, rows_in, n)
         if keep is None:  # every candidate matters (the usual case for a trained model's 5 s and 8 s rows)
-            idx[t], score[t] = nms_goals(rows_lp, points, rows_mask, n, radius_rows, cfg.goal_score)
+            idx[t], score[t] = nms_goals(rows_lp, points, rows_in, n, radius[t], cfg.goal_score)
             continue
-        rows = np.arange(m)[:, None]
-        i, score[t] = nms_goals(
-            rows_lp[rows, keep], points[0][keep], rows_mask[rows, keep], n, radius_rows, cfg.goal_score
-        )
+        r = np.arange(m)[:, None]
+        i, score[t] = nms_goals(rows_lp[r, keep], points[0][keep], rows_in[r, keep], n, radius[t], cfg.goal_score)
         idx[t] = np.take_along_axis(keep, i, axis=1)
     return idx, score
 
@@ -335,12 +410,3 @@ def _goal_points(lp: np.ndarray, pts: np.ndarray, mask: np.ndarray, sel: np.ndar
     if cfg.refine_radius_m <= 0:
         return np.take_along_axis(pts, sel.reshape(b, m * n)[..., None], axis=1).reshape(b, m, n, 2)
     return refine_goals(lp, pts, mask, sel, cfg.refine_radius_m)
-
-
-def _marginal_8s(s0: np.ndarray, s1: np.ndarray, lp2: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """(B, G) sum over the kept prefixes of p(prefix) * p(goal | prefix), renormalised over the prefixes."""
-    b = s0.shape[0]
-    w = joint_log_scores(s0, s1, np.zeros(s1.shape + (1,)))[..., 0].reshape(b, -1)  # (B, N^2)
-    w = np.exp(w - w.max(1, keepdims=True))
-    w = w / w.sum(1, keepdims=True)
-    return np.where(mask, (w[:, :, None] * np.exp(lp2)).sum(1), 0.0)

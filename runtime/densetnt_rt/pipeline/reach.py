@@ -4,7 +4,8 @@ A stage starting from the goals of the previous stage (the target itself for the
 within ``reach_m + reach_speed_factor * v * dt_s + reach_accel_mps2 / 2 * dt_s^2`` of at least one of those start
 points, v the larger of the target's current speed and the prefix's mean speed over its last interval
 (:func:`interval_speed_mps`). The rest of the grid is never fed to the scorer (whose cost is linear in the candidate
-count), and counts as zero probability.
+count), and counts as zero probability. Each prefix's distribution then covers the candidates in its own disk
+(:func:`row_reach`, :func:`renormalise_rows`), so a prefix scores the same whichever prefixes share its call.
 """
 
 from __future__ import annotations
@@ -50,6 +51,26 @@ def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m
     none = ~keep.any(axis=1)
     keep[none] = mask[none]
     return keep
+
+
+def row_reach(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
+    """(B, M, G) bool: the real candidates within ``radius_m`` (B, M) of each start point (B, M, 2) itself; a
+    row with none in reach keeps every real candidate (as :func:`reachable` does for a target)."""
+    d = points[:, None, :, :].astype(np.float32) - starts[:, :, None, :].astype(np.float32)  # (B, M, G, 2)
+    rows = (np.einsum("bmgi,bmgi->bmg", d, d) <= (radius_m**2).astype(np.float32)[..., None]) & mask[:, None]
+    none = ~rows.any(axis=2)  # (B, M)
+    rows[none] = np.broadcast_to(mask[:, None], rows.shape)[none]
+    return rows
+
+
+def renormalise_rows(log_probs: np.ndarray, rows: np.ndarray, fill: float) -> np.ndarray:
+    """(B, M, G) log-probabilities normalised over each row's own candidates ``rows`` (B, M, G) bool, ``fill``
+    elsewhere: a log-softmax over all G restricted to a subset is the same log-softmax over that subset alone."""
+    lp = np.where(rows, log_probs.astype(np.float64), -np.inf)
+    top = lp.max(axis=2, keepdims=True)
+    top = np.where(np.isfinite(top), top, 0.0)
+    lse = top + np.log(np.maximum(np.exp(lp - top).sum(axis=2, keepdims=True), 1e-300))
+    return np.where(rows, lp - lse, fill).astype(np.float32)
 
 
 def compact(goals: GoalBatch, keep: np.ndarray) -> tuple[GoalBatch, np.ndarray]:

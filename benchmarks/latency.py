@@ -104,7 +104,8 @@ def build_backends(
     bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
     predictors = {name: Predictor.load(path, threads=2) for name, path in bundles.items()}
     data = DataConfig(agent_type="vehicle", vectoriser=bcfg.vectoriser, goals=bcfg.goals)
-    predictors["torch eager"] = torch_predictor(model, data, bcfg.decode)
+    # the same pipeline: targets side by side on 2 threads, as the onnxruntime predictor runs them
+    predictors["torch eager"] = torch_predictor(model, data, bcfg.decode, target_threads=2)
     torch.save({"model": mcfg, "state_dict": model.state_dict()}, work / "torch_model.pt")
     return predictors, model, bundles["onnxruntime"]
 

@@ -25,8 +25,14 @@ if TYPE_CHECKING:
 
 
 def torch_predictor(
-    model: DenseTNT, data: DataConfig, decode: DecodeConfig, device: str | torch.device = "cpu"
+    model: DenseTNT,
+    data: DataConfig,
+    decode: DecodeConfig,
+    device: str | torch.device = "cpu",
+    target_threads: int = 1,
 ) -> Predictor:
+    """The runtime's :class:`Predictor` with eager torch in place of onnxruntime (``target_threads``: targets
+    predicted side by side on that many threads, all on the one torch backend)."""
     from densetnt.model.torch_backend import TorchBackend
 
     c = model.config
@@ -42,7 +48,7 @@ def torch_predictor(
         horizons_s=c.horizons_s,
         goal_radius_m=c.goal_radius_m,
     )
-    return Predictor({data.agent_type: spec})
+    return Predictor({data.agent_type: spec}, target_threads=target_threads)
 
 
 def evaluate_scenes(

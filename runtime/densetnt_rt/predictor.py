@@ -1,10 +1,12 @@
 """``Predictor``: scene in, K world-frame trajectories per target out. Vectorise, sample goals, run the graphs
 with the three-stage decoding, transform back. Targets are routed to the bundle of their agent type and the
-targets of one type share the vectoriser's map work, then go through the graphs one at a time (decode)."""
+targets of one type share the vectoriser's map work, then go through the graphs one at a time (decode), or,
+with ``target_threads`` > 1, several at a time on that many threads (each graph call then single-threaded)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -24,6 +26,8 @@ from densetnt_rt.vectorise.scene_row import scene_row
 
 DT_TOLERANCE = 0.02  # relative difference between a scene's step and the model's that is predicted as is
 FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
+# a unit of prediction work: run(lanes) -> its targets' predictions; lanes: it runs beside others on a lane backend
+Task = Callable[[bool], list["TargetPrediction"]]
 
 
 @dataclass(frozen=True)
@@ -40,13 +44,16 @@ class ModelSpec:
     info: Mapping
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
     goal_radius_m: float = 0.0  # a scene model's goal-to-map radius: each call gets only the elements near its goals
+    # the same model for calls made side by side from several threads (single-threaded sessions); None: backend
+    lane_backend: Backend | None = None
 
     @classmethod
-    def from_manifest(cls, m: Manifest, backend: Backend) -> ModelSpec:
-        """The spec of bundle manifest ``m`` running on ``backend``."""
+    def from_manifest(cls, m: Manifest, backend: Backend, lane_backend: Backend | None = None) -> ModelSpec:
+        """The spec of bundle manifest ``m`` running on ``backend`` (and ``lane_backend`` side by side)."""
         return cls(
             agent_type=m.agent_type,
             backend=backend,
+            lane_backend=lane_backend,
             vectoriser=m.vectoriser,
             goals=m.goals,
             decode=m.decode,
@@ -79,17 +86,29 @@ class Predictor:
     """``share_scene``: a scene model (polyline frames) encodes the union of its targets' submaps once (default);
     False encodes each target's own submap, as in training (slower; the two differ only through the context the
     global graph gives polylines within its radius of a submap's edge). ``batched``: the targets of a model go
-    through each graph call together, padded to the largest (else one call per target; same results)."""
+    through each graph call together, padded to the largest (else one call per target; same results).
+    ``target_threads`` > 1: the targets of a model are predicted that many at a time, each on its own thread
+    with its model's ``lane_backend`` (a lone target still gets the multi-threaded ``backend``); the results are
+    those of one target after another on the lane backend."""
 
     def __init__(
-        self, models: Mapping[str, ModelSpec], k: int | None = None, share_scene: bool = True, batched: bool = False
+        self,
+        models: Mapping[str, ModelSpec],
+        k: int | None = None,
+        share_scene: bool = True,
+        batched: bool = False,
+        target_threads: int = 1,
     ) -> None:
         if not models:
             raise ModelError("no model given")
+        if target_threads < 1:
+            raise ModelError(f"target_threads must be >= 1, got {target_threads}")
         self.models = dict(models)
         self.k = k
         self.share_scene = share_scene
         self.batched = batched
+        self.target_threads = target_threads
+        self._pool: ThreadPoolExecutor | None = None
         self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
@@ -97,14 +116,18 @@ class Predictor:
         cls, path: str | Path | None = None, threads: int = 2, k: int | None = None, provider: str = "cpu"
     ) -> Predictor:
         """Load a bundle or a pack (default: the pack shipped with the runtime), checking every manifest.
+        ``threads``: CPU threads; one target runs its graphs on that many onnxruntime threads, several targets
+        run side by side on that many threads (single-threaded sessions; CPU provider only).
         ``provider``: the onnxruntime execution provider (``cpu``, ``cuda``, ... or a full provider name)."""
         from densetnt_rt.model.ort_backend import OrtBackend
         from densetnt_rt.model.pack import default_pack, find_manifests
 
+        lanes = threads > 1 and provider == "cpu"
         models = {}
         for m in find_manifests(Path(path) if path is not None else default_pack()):
-            models[m.agent_type] = ModelSpec.from_manifest(m, OrtBackend(m, threads, provider))
-        return cls(models, k=k)
+            lane = OrtBackend(m, 1, provider) if lanes else None
+            models[m.agent_type] = ModelSpec.from_manifest(m, OrtBackend(m, threads, provider), lane)
+        return cls(models, k=k, target_threads=threads if lanes else 1)
 
     def route(self, agent_type: str) -> ModelSpec:
         if agent_type in self.models:
@@ -123,22 +146,31 @@ class Predictor:
         groups: dict[str, list[str]] = {}
         for tid in observed.targets:
             groups.setdefault(self.route(observed.track(tid).type).agent_type, []).append(tid)
-        out: dict[str, TargetPrediction] = {}
+        tasks: list[Task] = []
         for model_type, ids in groups.items():
             spec = self.models[model_type]
             _check_time_layout(observed, spec, name)
             at_rate = replace(observed, dt_s=spec.dt_s) if off_rate(observed, spec.dt_s) else observed
-            for p in self._predict_group(at_rate, spec, ids, maps):
-                out[p.track_id] = p
+            tasks += self._group_tasks(at_rate, spec, ids, maps)
+        out = {p.track_id: p for preds in self._run(tasks) for p in preds}
         return [out[t] for t in observed.targets]
 
-    def _predict_group(
+    def _run(self, tasks: list[Task]) -> list[list[TargetPrediction]]:
+        """Every task's predictions, in order: side by side on the lane backends when there are several tasks and
+        ``target_threads`` > 1, else one after another on the models' own backends."""
+        if self.target_threads > 1 and len(tasks) > 1:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(self.target_threads, thread_name_prefix="densetnt-target")
+            return list(self._pool.map(lambda task: task(True), tasks))
+        return [task(False) for task in tasks]
+
+    def _group_tasks(
         self, scene: Scene, spec: ModelSpec, ids: list[str], maps: dict[VectoriserConfig, MapGeometry] | None
-    ) -> list[TargetPrediction]:
-        """A scene model (polyline frames) encodes the union of the targets' submaps once; a target-frame model
-        encodes each target's own submap."""
+    ) -> list[Task]:
+        """The map work of one model's targets (shared), then one task per target: a target-frame model
+        vectorises, samples, encodes and decodes each target on its own; a scene model (polyline frames) encodes
+        the union of the targets' submaps once first (:meth:`_shared_tasks`)."""
         timer = self.timer
-        shared = spec.vectoriser.frame == "polyline" and self.share_scene
         with timer.stage("vectorise"):
             geometry = None
             if maps is not None:
@@ -146,6 +178,34 @@ class Predictor:
                 if geometry is None:
                     geometry = maps[spec.vectoriser] = map_geometry(scene, spec.vectoriser)
             prepared = prepare_scene(scene, spec.vectoriser, ids, geometry)
+        rows = [prepared.agent_ids.index(t) for t in ids]
+        speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
+        cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
+        if spec.vectoriser.frame == "polyline" and self.share_scene or self.batched:
+            return self._shared_tasks(scene, prepared, spec, ids, speed, cfg)
+
+        def task(b: int) -> Task:
+            def run(lanes: bool) -> list[TargetPrediction]:
+                backend = _backend(spec, lanes)
+                with timer.stage("vectorise"):
+                    vb = vectorise_targets(prepared, [ids[b]])
+                with timer.stage("goal sampling"):
+                    gb = sample_goals(prepared, [ids[b]], spec.goals)
+                encoded = encode_rows(backend, vb, timer, spec.goal_radius_m)
+                dec = decode(backend, None, gb, speed[b : b + 1], cfg, timer, spec.horizons_s, encoded=encoded)
+                with timer.stage("back-transform"):
+                    return self._to_world(scene, spec, [ids[b]], vb.frames, gb, dec)
+
+            return run
+
+        return [task(b) for b in range(len(ids))]
+
+    def _shared_tasks(self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], speed, cfg) -> list[Task]:
+        """The targets vectorised and sampled as one batch and, for a scene model, encoded once; then one decoding
+        task per target, or (``batched``) one task for all of them in one padded call per graph."""
+        timer = self.timer
+        shared = spec.vectoriser.frame == "polyline" and self.share_scene
+        with timer.stage("vectorise"):
             if shared:
                 row = scene_row(prepared, ids)
                 frames = row.frames
@@ -158,12 +218,26 @@ class Predictor:
             encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m)
         else:
             encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)
-        rows = [prepared.agent_ids.index(t) for t in ids]
-        speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
-        cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
-        dec = decode(spec.backend, None, gb, speed, cfg, timer, spec.horizons_s, encoded=encoded, batched=self.batched)
-        with timer.stage("back-transform"):
-            return self._to_world(scene, spec, ids, frames, gb, dec)
+        if self.batched:
+
+            def run_all(lanes: bool) -> list[TargetPrediction]:
+                h = spec.horizons_s
+                dec = decode(spec.backend, None, gb, speed, cfg, timer, h, encoded=encoded, batched=True)
+                with timer.stage("back-transform"):
+                    return self._to_world(scene, spec, ids, frames, gb, dec)
+
+            return [run_all]
+
+        def task(b: int) -> Task:
+            def run(lanes: bool) -> list[TargetPrediction]:
+                g, one = gb.take(b), encoded[b : b + 1]
+                dec = decode(_backend(spec, lanes), None, g, speed[b : b + 1], cfg, timer, spec.horizons_s, encoded=one)
+                with timer.stage("back-transform"):
+                    return self._to_world(scene, spec, [ids[b]], frames[b : b + 1], g, dec)
+
+            return run
+
+        return [task(b) for b in range(len(ids))]
 
     @staticmethod
     def _to_world(scene: Scene, spec: ModelSpec, ids: list[str], frames, gb, dec) -> list[TargetPrediction]:
@@ -204,6 +278,11 @@ class StreamingPredictor:
         if scene.map is not self._map:
             self._map, self._maps = scene.map, {}
         return self.predictor.predict(scene, name, self._maps)
+
+
+def _backend(spec: ModelSpec, lanes: bool) -> Backend:
+    """The backend a task runs on: the lane backend when tasks run side by side (and the model has one)."""
+    return spec.lane_backend if lanes and spec.lane_backend is not None else spec.backend
 
 
 def _with_k(cfg: DecodeConfig, k: int) -> DecodeConfig:

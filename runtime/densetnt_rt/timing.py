@@ -1,8 +1,10 @@
 """Optional per-stage wall-clock timing of a prediction, for the latency benchmark. The predictor and the
-decoder call ``timer.stage(name)`` around each step; the default :data:`NO_TIMER` does nothing."""
+decoder call ``timer.stage(name)`` around each step; the default :data:`NO_TIMER` does nothing. Targets predicted
+side by side on several threads add up their stages' times (so stages can sum to more than the wall clock)."""
 
 from __future__ import annotations
 
+import threading
 import time
 from collections import defaultdict
 from collections.abc import Iterator
@@ -14,6 +16,7 @@ class StageTimer:
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
+        self._lock = threading.Lock()
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
@@ -21,7 +24,8 @@ class StageTimer:
         try:
             yield
         finally:
-            self.seconds[name] += time.perf_counter() - start
+            with self._lock:
+                self.seconds[name] += time.perf_counter() - start
 
     def reset(self) -> None:
         self.seconds = defaultdict(float)

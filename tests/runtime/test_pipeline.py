@@ -82,8 +82,9 @@ class GaussianBackend:
         ahead = np.array([30.0, 50.0, 80.0])[int(stage[0])]
         d2 = ((goals - np.array([0.0, ahead])) ** 2).sum(-1)[:, None, :]  # (B, 1, G)
         d2 = np.broadcast_to(d2, (goals.shape[0], prefixes.shape[1], goals.shape[1]))  # (B, M, G)
-        logit = np.where(goal_mask[:, None], -d2 / 8.0, -1e9)
-        return (logit - np.log(np.exp(logit).sum(-1, keepdims=True))).astype(np.float32)
+        logit = np.where(goal_mask[:, None], -d2.astype(np.float64) / 8.0, -1e9)
+        top = logit.max(-1, keepdims=True)  # candidates far from the peak must not underflow to log(0)
+        return (logit - top - np.log(np.exp(logit - top).sum(-1, keepdims=True))).astype(np.float32)
 
     def complete(self, goal_sets, feats, pmask, ctx):
         t = np.arange(1, self.steps + 1) / 10.0

@@ -1,0 +1,94 @@
+"""Targets predicted side by side on threads (``Predictor(target_threads=N)``) give exactly the predictions of
+one target after another on the same lane backend; a lone target keeps the model's multi-threaded backend."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from densetnt_rt.errors import ModelError
+from densetnt_rt.goals import GoalConfig
+from densetnt_rt.pipeline import DecodeConfig
+from densetnt_rt.predictor import ModelSpec, Predictor
+from densetnt_rt.scene import Scene
+from densetnt_rt.vectorise import VectoriserConfig
+from tests.runtime.test_pipeline import GaussianBackend
+from tests.scenes import straight_road_scene, straight_track
+
+
+class ThreadRecordingBackend(GaussianBackend):
+    """The fake backend, remembering which threads called it."""
+
+    def __init__(self):
+        super().__init__()
+        self.threads: set[str] = set()
+
+    def encode(self, *args):
+        self.threads.add(threading.current_thread().name)
+        return super().encode(*args)
+
+
+def _spec(agent_type: str, backend, lane) -> ModelSpec:
+    return ModelSpec(
+        agent_type=agent_type,
+        backend=backend,
+        lane_backend=lane,
+        vectoriser=VectoriserConfig(),
+        goals=GoalConfig(),
+        decode=DecodeConfig(goals_per_stage=4, k=5),
+        dt_s=0.1,
+        future_steps=80,
+        info={},
+    )
+
+
+def _scene(n_vehicles: int, pedestrian: bool) -> Scene:
+    base = straight_road_scene(length_m=300.0)
+    tracks = list(base.tracks)
+    for i in range(n_vehicles - 1):  # more cars on the lane, at different speeds
+        tracks.append(straight_track(f"v{i}", (20.0 + 15.0 * i, 0.0), (4.0 + 2.0 * i, 0.0)))
+    if pedestrian:
+        tracks.append(straight_track("p", (60.0, 3.0), (0.0, 1.2), agent_type="pedestrian", length_m=0.5, width_m=0.5))
+    targets = ("1", *[f"v{i}" for i in range(n_vehicles - 1)]) + (("p",) if pedestrian else ())
+    return replace(base, tracks=tuple(tracks), targets=targets)
+
+
+def _predictors():
+    main = {t: ThreadRecordingBackend() for t in ("vehicle", "pedestrian")}
+    lanes = {t: ThreadRecordingBackend() for t in ("vehicle", "pedestrian")}
+    models = {t: _spec(t, main[t], lanes[t]) for t in main}
+    one_by_one = {t: _spec(t, ThreadRecordingBackend(), None) for t in main}
+    return Predictor(models, target_threads=2), Predictor(one_by_one), main, lanes
+
+
+@pytest.mark.parametrize("n_vehicles, pedestrian", [(4, True), (3, False), (1, True)])
+def test_side_by_side_equals_one_after_another(n_vehicles, pedestrian):
+    scene = _scene(n_vehicles, pedestrian)
+    side, alone, main, lanes = _predictors()
+    got, want = side.predict(scene), alone.predict(scene)
+    assert [p.track_id for p in got] == list(scene.targets)
+    for a, b in zip(got, want):
+        assert a.track_id == b.track_id and a.model == b.model
+        np.testing.assert_array_equal(a.trajectories, b.trajectories)
+        np.testing.assert_array_equal(a.probabilities, b.probabilities)
+        np.testing.assert_array_equal(a.heatmap, b.heatmap)
+        np.testing.assert_array_equal(a.candidates, b.candidates)
+    n = n_vehicles + pedestrian
+    used = set().union(*(b.threads for b in lanes.values()))
+    assert all(name.startswith("densetnt-target") for name in used) and len(used) == min(2, n) * (n > 1)
+    assert not any(b.threads for b in main.values())  # several targets: only the lane backends
+
+
+def test_a_lone_target_runs_on_the_models_own_backend():
+    side, _, main, lanes = _predictors()
+    side.predict(_scene(1, False))
+    assert main["vehicle"].threads == {threading.current_thread().name}
+    assert not any(b.threads for b in lanes.values())
+
+
+def test_target_threads_must_be_positive():
+    with pytest.raises(ModelError, match="target_threads"):
+        Predictor({"vehicle": _spec("vehicle", GaussianBackend(), None)}, target_threads=0)

@@ -222,7 +222,7 @@ class Predictor:
 
             def run_all(lanes: bool) -> list[TargetPrediction]:
                 h = spec.horizons_s
-                dec = decode(spec.backend, None, gb, speed, cfg, timer, h, encoded=encoded, batched=True)
+                dec = decode(_backend(spec, lanes), None, gb, speed, cfg, timer, h, encoded=encoded, batched=True)
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, ids, frames, gb, dec)
 

@@ -31,12 +31,12 @@ class ThreadRecordingBackend(GaussianBackend):
         return super().encode(*args)
 
 
-def _spec(agent_type: str, backend, lane) -> ModelSpec:
+def _spec(agent_type: str, backend, lane, frame: str = "target") -> ModelSpec:
     return ModelSpec(
         agent_type=agent_type,
         backend=backend,
         lane_backend=lane,
-        vectoriser=VectoriserConfig(),
+        vectoriser=VectoriserConfig(frame=frame),
         goals=GoalConfig(),
         decode=DecodeConfig(goals_per_stage=4, k=5),
         dt_s=0.1,
@@ -56,12 +56,13 @@ def _scene(n_vehicles: int, pedestrian: bool) -> Scene:
     return replace(base, tracks=tuple(tracks), targets=targets)
 
 
-def _predictors():
+def _predictors(frame: str = "target", batched: bool = False):
     main = {t: ThreadRecordingBackend() for t in ("vehicle", "pedestrian")}
     lanes = {t: ThreadRecordingBackend() for t in ("vehicle", "pedestrian")}
-    models = {t: _spec(t, main[t], lanes[t]) for t in main}
-    one_by_one = {t: _spec(t, ThreadRecordingBackend(), None) for t in main}
-    return Predictor(models, target_threads=2), Predictor(one_by_one), main, lanes
+    models = {t: _spec(t, main[t], lanes[t], frame) for t in main}
+    one_by_one = {t: _spec(t, ThreadRecordingBackend(), None, frame) for t in main}
+    side = Predictor(models, target_threads=2, batched=batched)
+    return side, Predictor(one_by_one, batched=batched), main, lanes
 
 
 @pytest.mark.parametrize("n_vehicles, pedestrian", [(4, True), (3, False), (1, True)])
@@ -80,6 +81,19 @@ def test_side_by_side_equals_one_after_another(n_vehicles, pedestrian):
     used = set().union(*(b.threads for b in lanes.values()))
     assert all(name.startswith("densetnt-target") for name in used) and len(used) == min(2, n) * (n > 1)
     assert not any(b.threads for b in main.values())  # several targets: only the lane backends
+
+
+@pytest.mark.parametrize("frame, batched", [("polyline", False), ("target", True), ("polyline", True)])
+def test_shared_encoding_and_padded_calls_side_by_side_equal_one_after_another(frame, batched):
+    """A scene model encodes the targets once, then decodes them side by side; batched: one task per model."""
+    scene = _scene(4, True)
+    side, alone, main, lanes = _predictors(frame, batched)
+    for a, b in zip(side.predict(scene), alone.predict(scene)):
+        assert a.track_id == b.track_id
+        np.testing.assert_array_equal(a.trajectories, b.trajectories)
+        np.testing.assert_array_equal(a.probabilities, b.probabilities)
+        np.testing.assert_array_equal(a.heatmap, b.heatmap)
+    assert main["vehicle"].threads == {threading.current_thread().name}  # the encoder: once, before the tasks
 
 
 def test_a_lone_target_runs_on_the_models_own_backend():

@@ -5,6 +5,7 @@ with ``target_threads`` > 1, several at a time on that many threads (each graph 
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
@@ -86,7 +87,9 @@ class Predictor:
     """``share_scene``: a scene model (polyline frames) encodes the union of its targets' submaps once (default);
     False encodes each target's own submap, as in training (slower; the two differ only through the context the
     global graph gives polylines within its radius of a submap's edge). ``batched``: the targets of a model go
-    through each graph call together, padded to the largest (else one call per target; same results).
+    through each graph call together, padded to the largest (else one call per target; same trajectories and
+    probabilities; the 8 s heatmap covers the prefixes scored, which in one padded call are those all its targets
+    needed).
     ``target_threads`` > 1: the targets of a model are predicted that many at a time, each on its own thread
     with its model's ``lane_backend`` (a lone target still gets the multi-threaded ``backend``); the results are
     those of one target after another on the lane backend."""
@@ -109,6 +112,7 @@ class Predictor:
         self.batched = batched
         self.target_threads = target_threads
         self._pool: ThreadPoolExecutor | None = None
+        self._pool_lock = threading.Lock()
         self.timer = NO_TIMER  # a StageTimer here collects the time of each step (the latency benchmark)
 
     @classmethod
@@ -159,8 +163,9 @@ class Predictor:
         """Every task's predictions, in order: side by side on the lane backends when there are several tasks and
         ``target_threads`` > 1, else one after another on the models' own backends."""
         if self.target_threads > 1 and len(tasks) > 1:
-            if self._pool is None:
-                self._pool = ThreadPoolExecutor(self.target_threads, thread_name_prefix="densetnt-target")
+            with self._pool_lock:  # predict() may itself be called from several threads
+                if self._pool is None:
+                    self._pool = ThreadPoolExecutor(self.target_threads, thread_name_prefix="densetnt-target")
             return list(self._pool.map(lambda task: task(True), tasks))
         return [task(False) for task in tasks]
 

@@ -67,3 +67,24 @@ def test_points_shared_by_the_rows_give_the_same_picks_as_repeated_points():
     repeated = nms_goals(lp, np.repeat(pts, r, axis=0), mask, 6, radius)
     assert np.array_equal(shared[0], repeated[0])
     np.testing.assert_array_equal(shared[1], repeated[1])
+
+
+def test_a_row_picks_the_same_whichever_rows_share_its_call():
+    """The cut's width is set by the call's widest row: a sharp row that runs out of free candidates within a
+    narrow cut must still get the picks of NMS over all of its candidates (free ones far away, not the
+    suppressed ones next to its mode)."""
+    xs, ys = np.meshgrid(np.arange(-2.0, 2.5, 1.0), np.arange(0.0, 200.0, 1.0), indexing="ij")
+    pts = np.stack([xs.ravel(), ys.ravel()], -1)[None]  # (1, G, 2): a 4 m x 200 m lane at 1 m
+    g = pts.shape[1]
+    d2 = (pts[0, :, 1] - 100.0) ** 2
+    rows_lp = np.stack([-d2 / 30.0, -d2 / 30.0, -d2 / 3000.0])  # sharp, sharp, broad
+    rows_lp = rows_lp - np.log(np.exp(rows_lp).sum(1, keepdims=True))
+    mask = np.ones((1, 3, g), bool)
+    cfg, radius = DecodeConfig(), np.array([[17.0, 17.0, 17.0]])
+    alone, alone_s = _nms(rows_lp[None, :2], pts, mask[:, :2], 6, radius[:, :2], cfg)  # two sharp rows: narrow cut
+    mixed, mixed_s = _nms(rows_lp[None, [0, 2]], pts, mask[:, :2], 6, radius[:, :2], cfg)  # beside a broad row
+    full, full_s = nms_goals(rows_lp[:1], pts, mask[0, :1], 6, radius[0, :1], "mass")
+    np.testing.assert_array_equal(alone[0, 0], full[0])
+    np.testing.assert_array_equal(mixed[0, 0], full[0])
+    np.testing.assert_allclose(alone_s[0, 0], full_s[0], atol=1e-6)
+    assert np.ptp(pts[0, full[0], 1]) > 60.0  # the later picks are the far free candidates

@@ -118,3 +118,10 @@ def test_the_acceleration_term_widens_every_stage_of_decoding():
 def test_negative_reach_is_a_config_error():
     with pytest.raises(ConfigError, match="reach_m"):
         DecodeConfig(reach_m=-1.0)
+
+
+def test_a_reach_within_the_refine_radius_is_a_config_error():
+    # a refined goal lies within refine_radius_m of its candidate: a smaller reach could leave a prefix no candidate
+    with pytest.raises(ConfigError, match="reach_m must exceed refine_radius_m"):
+        DecodeConfig(reach_m=1.0, refine_radius_m=1.5)
+    DecodeConfig(reach_m=0.0, refine_radius_m=1.5)  # no pruning: fine

@@ -24,11 +24,16 @@ class ThreadRecordingBackend(GaussianBackend):
 
     def __init__(self):
         super().__init__()
-        self.threads: set[str] = set()
+        self.threads: set[str] = set()  # threads that encoded
+        self.scored: set[str] = set()  # threads that scored goals
 
     def encode(self, *args):
         self.threads.add(threading.current_thread().name)
         return super().encode(*args)
+
+    def score_goals(self, *args):
+        self.scored.add(threading.current_thread().name)
+        return super().score_goals(*args)
 
 
 def _spec(agent_type: str, backend, lane, frame: str = "target") -> ModelSpec:
@@ -94,6 +99,9 @@ def test_shared_encoding_and_padded_calls_side_by_side_equal_one_after_another(f
         np.testing.assert_array_equal(a.probabilities, b.probabilities)
         np.testing.assert_array_equal(a.heatmap, b.heatmap)
     assert main["vehicle"].threads == {threading.current_thread().name}  # the encoder: once, before the tasks
+    assert not any(b.scored for b in main.values())  # the decoding: side by side, on the lane backends
+    scored = set().union(*(b.scored for b in lanes.values()))
+    assert scored and all(name.startswith("densetnt-target") for name in scored)
 
 
 def test_a_lone_target_runs_on_the_models_own_backend():

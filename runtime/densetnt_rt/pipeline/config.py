@@ -54,6 +54,8 @@ class DecodeConfig:
             raise ConfigError("decode: refine_radius_m must be >= 0")
         if self.reach_m < 0 or self.reach_speed_factor < 0 or self.reach_accel_mps2 < 0:
             raise ConfigError("decode: reach_m, reach_speed_factor and reach_accel_mps2 must be >= 0")
+        if 0 < self.reach_m <= self.refine_radius_m:  # a refined goal must have its own candidate in reach
+            raise ConfigError("decode: reach_m must exceed refine_radius_m (or be 0: no reach pruning)")
         if not 0 <= self.smooth_degree <= 12:
             raise ConfigError("decode: smooth_degree must be within 0-12 (0: off)")
         if self.goal_score not in ("mass", "point"):

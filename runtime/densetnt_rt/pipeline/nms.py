@@ -62,6 +62,19 @@ def nms_goals(
     return idx, out
 
 
+def took_suppressed(picks_xy: np.ndarray, picked: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
+    """(R,) bool: rows whose NMS took a suppressed candidate, i.e. a pick within ``radius_m`` (R,) of an earlier
+    pick (a free candidate never is: the earlier pick would have suppressed it). picks_xy (R, n, 2) the picks'
+    positions, picked (R, n) bool the real picks (finite scores). Same float32 test as :func:`nms_goals`."""
+    x = picks_xy[..., 0].astype(np.float32)
+    y = picks_xy[..., 1].astype(np.float32)
+    dx, dy = x[:, :, None] - x[:, None, :], y[:, :, None] - y[:, None, :]  # (R, n, n): [k, j] pick k to pick j
+    r2 = (np.asarray(radius_m, dtype=np.float64) ** 2).astype(np.float32)[:, None, None]
+    earlier = np.tril(np.ones(dx.shape[1:], dtype=bool), k=-1)  # j < k
+    near = (dx * dx + dy * dy <= r2) & earlier & picked[:, :, None] & picked[:, None, :]
+    return near.any(axis=(1, 2))
+
+
 def negligible_margin_nats(num_candidates: int) -> float:
     """Candidates more than this many nats below a row's best hold, all together, less than e^-16 (1e-7) of the
     best one's probability, so dropping them changes no mass score by more than that."""
@@ -72,7 +85,8 @@ def keep_relevant(log_probs: np.ndarray, mask: np.ndarray, n: int, min_keep: int
     """(R, T) int64 indices of the T best candidates of every row, T the largest count of candidates within
     :func:`negligible_margin_nats` of their row's best (at least ``min_keep`` and ``n``); None when that is
     every candidate. NMS on those T gives the picks of NMS on all G whenever a row still has a free
-    candidate among them, and every suppressed mass within 1.2e-7 of the row's best probability."""
+    candidate among them, and every suppressed mass within 1.2e-7 of the row's best probability; a row that
+    ran out of free candidates among its T (:func:`took_suppressed`) must be redone on all G."""
     r, g = log_probs.shape
     lp = np.where(mask, log_probs, -np.inf)
     best = lp.max(axis=1, keepdims=True)

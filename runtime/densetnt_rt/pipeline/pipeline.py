@@ -12,7 +12,7 @@ from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, 
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.keys import cut_to_goals
-from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
+from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals, took_suppressed
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.pipeline.reach import (
     compact,
@@ -274,7 +274,8 @@ def _last_stage(backend, goals: GoalBatch, enc: Encoded, g0, g1, s0, s1, v0, cfg
     can enter the top K: a set's joint log-score is s0 + s1 + s2 with s2 <= 0, so s0 + s1 of a prefix bounds
     every set through it. When the K sets the ranking keeps (none suppressed, none filled in) all score above
     the best unscored prefix's bound, scoring the rest would change nothing: the result equals scoring all
-    N^2 prefixes. Each prefix is normalised over its own reach, so which call scores it does not matter."""
+    N^2 prefixes. Each prefix is normalised over its own reach and its NMS does not depend on the other rows
+    (:func:`_nms`), so which call scores it does not matter (up to float rounding, and the NMS cut's 1.2e-7)."""
     b, n = g0.shape[:2]
     bound = (s0[:, :, None] + s1).reshape(b, n * n)  # (B, N^2) upper bound of each prefix's sets
     order = np.argsort(-bound, axis=1, kind="stable")
@@ -379,7 +380,9 @@ def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius:
     """NMS for every (target, prefix) row: lp (B, M, G), rows_mask (B, M, G) each row's candidates, radius (B,)
     or (B, M) -> idx (B, M, n), scores (B, M, n). Target by target, over its own candidates only (the batch pads
     every target to the largest count), its M rows first cut to their relevant candidates
-    (:func:`~densetnt_rt.pipeline.nms.keep_relevant`)."""
+    (:func:`~densetnt_rt.pipeline.nms.keep_relevant`); a row that ran out of free candidates among them is redone
+    on all of its own, so every row's picks are those of NMS on its candidates alone, whichever rows share the
+    call (the cut's width depends on them)."""
     b, m, _ = lp.shape
     idx = np.zeros((b, m, n), dtype=np.int64)
     score = np.full((b, m, n), -np.inf)
@@ -394,6 +397,11 @@ def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius:
         r = np.arange(m)[:, None]
         i, score[t] = nms_goals(rows_lp[r, keep], points[0][keep], rows_in[r, keep], n, radius[t], cfg.goal_score)
         idx[t] = np.take_along_axis(keep, i, axis=1)
+        redo = took_suppressed(points[0][idx[t]], np.isfinite(score[t]), radius[t])  # (M,)
+        if redo.any():
+            idx[t, redo], score[t, redo] = nms_goals(
+                rows_lp[redo], points, rows_in[redo], n, radius[t][redo], cfg.goal_score
+            )
     return idx, score
 
 

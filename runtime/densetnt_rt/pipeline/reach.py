@@ -55,7 +55,9 @@ def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m
 
 def row_reach(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
     """(B, M, G) bool: the real candidates within ``radius_m`` (B, M) of each start point (B, M, 2) itself; a
-    row with none in reach keeps every real candidate (as :func:`reachable` does for a target)."""
+    row with none in reach keeps every real candidate, as :func:`reachable` does for a target (only the 3 s
+    stage's one row can: a later start is a goal of the stage before, within ``refine_radius_m`` < ``reach_m``
+    of a candidate, so its own disk is never empty and its row never depends on the other rows of its call)."""
     d = points[:, None, :, :].astype(np.float32) - starts[:, :, None, :].astype(np.float32)  # (B, M, G, 2)
     rows = (np.einsum("bmgi,bmgi->bmg", d, d) <= (radius_m**2).astype(np.float32)[..., None]) & mask[:, None]
     none = ~rows.any(axis=2)  # (B, M)

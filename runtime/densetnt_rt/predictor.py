@@ -186,8 +186,9 @@ class Predictor:
         rows = [prepared.agent_ids.index(t) for t in ids]
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
-        if spec.vectoriser.frame == "polyline" and self.share_scene or self.batched:
-            return self._shared_tasks(scene, prepared, spec, ids, speed, cfg)
+        shared = spec.vectoriser.frame == "polyline" and self.share_scene
+        if shared or self.batched:
+            return self._shared_tasks(scene, prepared, spec, ids, speed, cfg, shared)
 
         def task(b: int) -> Task:
             def run(lanes: bool) -> list[TargetPrediction]:
@@ -205,11 +206,12 @@ class Predictor:
 
         return [task(b) for b in range(len(ids))]
 
-    def _shared_tasks(self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], speed, cfg) -> list[Task]:
-        """The targets vectorised and sampled as one batch and, for a scene model, encoded once; then one decoding
-        task per target, or (``batched``) one task for all of them in one padded call per graph."""
+    def _shared_tasks(
+        self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], speed, cfg, shared: bool
+    ) -> list[Task]:
+        """The targets vectorised and sampled as one batch and, for a scene model (``shared``), encoded once; then
+        one decoding task per target, or (``batched``) one task for all of them in one padded call per graph."""
         timer = self.timer
-        shared = spec.vectoriser.frame == "polyline" and self.share_scene
         with timer.stage("vectorise"):
             if shared:
                 row = scene_row(prepared, ids)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import densetnt_rt.pipeline.pipeline as pipeline
-from densetnt_rt.goals import GoalConfig, sample_goals
-from densetnt_rt.pipeline import DecodeConfig, decode
-from densetnt_rt.pipeline.reach import renormalise_rows, row_reach
+from densetnt_rt.goals import GoalBatch, GoalConfig, sample_goals
+from densetnt_rt.pipeline import DecodeConfig, decode, top_k_sets
+from densetnt_rt.pipeline.reach import reach_cut, renormalise_rows
 from densetnt_rt.vectorise import VectoriserConfig, vectorise_scene
 from tests.runtime.test_pipeline import GaussianBackend
 from tests.scenes import straight_road_scene
@@ -95,16 +95,22 @@ def test_it_stops_early_when_the_best_prefixes_settle_the_top_k(monkeypatch):
 def test_a_set_filled_in_for_lack_of_distinct_sets_does_not_settle_the_ranking():
     finals = np.array([[[0.0, 0.0], [1.0, 0.0]], [[0.0, 0.0], [10.0, 0.0]]])  # target 0: 2nd set is a fill-in
     scores = np.log(np.array([[0.5, 0.4], [0.5, 0.4]]))
-    settled = pipeline._settled(finals, scores, np.log(np.array([0.3, 0.3])), np.array([3.0, 3.0]))
+    _, ranked, kept = top_k_sets(scores, finals, 2, np.array([3.0, 3.0]), with_kept=True)
+    np.testing.assert_array_equal(ranked, scores)
+    assert kept.tolist() == [1, 2]
+    settled = pipeline._settled(kept, ranked, np.log(np.array([0.3, 0.3])))
     assert settled.tolist() == [False, True]
-    assert not pipeline._settled(finals[1:], scores[1:], np.log(np.array([0.45])), np.array([3.0]))[0]
+    assert not pipeline._settled(kept[1:], ranked[1:], np.log(np.array([0.45])))[0]
 
 
 def test_each_row_is_normalised_over_its_own_reach():
     pts = np.array([[[0.0, 0.0], [3.0, 0.0], [10.0, 0.0], [0.0, 0.0]]], np.float32)
-    mask = np.array([[True, True, True, False]])
-    rows = row_reach(pts, mask, np.array([[[0.0, 0.0], [10.0, 0.0], [100.0, 0.0]]]), np.array([[4.0, 1.0, 1.0]]))
-    assert rows[0].tolist() == [[True, True, False, False], [False, False, True, False], [True, True, True, False]]
+    goals = GoalBatch(pts, np.array([[True, True, True, False]]), np.zeros(1, bool))
+    starts = np.array([[[0.0, 0.0], [10.0, 0.0], [100.0, 0.0]]])
+    sub, index, rows = reach_cut(goals, starts, np.array([[4.0, 1.0, 1.0]]))
+    assert index[0].tolist() == [0, 1, 2]  # the padding point is never scored
+    assert rows[0].tolist() == [[True, True, False], [False, False, True], [True, True, True]]
+    rows = np.concatenate([rows, np.zeros((1, 3, 1), bool)], axis=2)  # the padding column back, unscored
     lp = np.log(np.array([[[0.2, 0.3, 0.5, 1e-9]] * 3]))
     out = renormalise_rows(lp, rows, -1e9)
     np.testing.assert_allclose(np.exp(out[0, 0, :2]), [0.4, 0.6], rtol=1e-6)

@@ -6,8 +6,14 @@ import numpy as np
 
 
 def nms_goals(
-    log_probs: np.ndarray, points: np.ndarray, mask: np.ndarray, n: int, radius_m: np.ndarray, score: str = "mass"
-) -> tuple[np.ndarray, np.ndarray]:
+    log_probs: np.ndarray,
+    points: np.ndarray,
+    mask: np.ndarray,
+    n: int,
+    radius_m: np.ndarray,
+    score: str = "mass",
+    with_ran_out: bool = False,
+):
     """Select ``n`` goals per row: take the best, suppress candidates within ``radius_m`` of it, repeat.
 
     log_probs: (R, G) float log-probabilities; points: (R, G, 2) candidates, or (1, G, 2) shared by the rows;
@@ -16,6 +22,7 @@ def nms_goals(
     the log of the probability mass the pick suppresses (itself included), with ``"point"`` its own
     log-probability. When every real candidate is suppressed, the best unselected one is still taken (scored by
     its own probability); a row with fewer than ``n`` real candidates gets log_score -inf for the missing picks.
+    ``with_ran_out``: also return ran_out (R,) bool, the rows that took such a suppressed candidate.
     """
     r, g = log_probs.shape
     lp = np.where(mask, log_probs.astype(np.float64), -np.inf)
@@ -35,12 +42,14 @@ def nms_goals(
     newly = np.empty((r, g), dtype=bool)
     d2 = np.empty((r, g), dtype=np.float32)
     tmp = np.empty((r, g), dtype=np.float32)
+    ran_out = np.zeros(r, dtype=bool)
     for k in range(n):
         pick = np.argmax(key, axis=1)
         spent = key[rows, pick] == -np.inf  # every real candidate suppressed: the best one not yet selected
         if spent.any():
             pick[spent] = np.argmax(left[spent], axis=1)
         ok = left[rows, pick] > -np.inf
+        ran_out |= spent & ok
         idx[:, k] = pick
         np.subtract(x, x_rows[rows, pick][:, None], out=d2)
         np.square(d2, out=d2)
@@ -59,20 +68,7 @@ def nms_goals(
         np.copyto(key, -np.inf, where=near)
         key[rows, pick] = -np.inf
         left[rows, pick] = -np.inf
-    return idx, out
-
-
-def took_suppressed(picks_xy: np.ndarray, picked: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
-    """(R,) bool: rows whose NMS took a suppressed candidate, i.e. a pick within ``radius_m`` (R,) of an earlier
-    pick (a free candidate never is: the earlier pick would have suppressed it). picks_xy (R, n, 2) the picks'
-    positions, picked (R, n) bool the real picks (finite scores). Same float32 test as :func:`nms_goals`."""
-    x = picks_xy[..., 0].astype(np.float32)
-    y = picks_xy[..., 1].astype(np.float32)
-    dx, dy = x[:, :, None] - x[:, None, :], y[:, :, None] - y[:, None, :]  # (R, n, n): [k, j] pick k to pick j
-    r2 = (np.asarray(radius_m, dtype=np.float64) ** 2).astype(np.float32)[:, None, None]
-    earlier = np.tril(np.ones(dx.shape[1:], dtype=bool), k=-1)  # j < k
-    near = (dx * dx + dy * dy <= r2) & earlier & picked[:, :, None] & picked[:, None, :]
-    return near.any(axis=(1, 2))
+    return (idx, out, ran_out) if with_ran_out else (idx, out)
 
 
 def negligible_margin_nats(num_candidates: int) -> float:
@@ -86,7 +82,7 @@ def keep_relevant(log_probs: np.ndarray, mask: np.ndarray, n: int, min_keep: int
     :func:`negligible_margin_nats` of their row's best (at least ``min_keep`` and ``n``); None when that is
     every candidate. NMS on those T gives the picks of NMS on all G whenever a row still has a free
     candidate among them, and every suppressed mass within 1.2e-7 of the row's best probability; a row that
-    ran out of free candidates among its T (:func:`took_suppressed`) must be redone on all G."""
+    ran out of free candidates among its T (``nms_goals(..., with_ran_out=True)``) must be redone on all G."""
     r, g = log_probs.shape
     lp = np.where(mask, log_probs, -np.inf)
     best = lp.max(axis=1, keepdims=True)

@@ -12,17 +12,9 @@ from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, 
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.keys import cut_to_goals
-from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals, took_suppressed
+from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
-from densetnt_rt.pipeline.reach import (
-    compact,
-    interval_speed_mps,
-    reach_radius_m,
-    reachable,
-    renormalise_rows,
-    row_reach,
-    scatter,
-)
+from densetnt_rt.pipeline.reach import interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
@@ -156,8 +148,7 @@ def _score_reachable(
         lp = _score(backend, stage, goals, *args)
         return _Stage(lp, np.broadcast_to(goals.mask[:, None], lp.shape), goals, index)
     radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
-    sub, index = compact(goals, reachable(goals.points, goals.mask, starts, radius))
-    rows = row_reach(sub.points, sub.mask, starts, radius)  # (B, M, G')
+    sub, index, rows = reach_cut(goals, starts, radius)  # rows (B, M, G'): each row's own candidates
     lp = renormalise_rows(_score(backend, stage, sub, *args), rows, PADDED_LOG_PROB)
     return _Stage(lp, rows, sub, index)
 
@@ -294,11 +285,11 @@ def _last_stage(backend, goals: GoalBatch, enc: Encoded, g0, g1, s0, s1, v0, cfg
             sel[bi, rows], s2[bi, rows], g2[bi, rows] = _select(st, n, cfg.nms_radius_m[2] * scale[:, None], cfg)
             heat.add(st, rows)
             done += rows.shape[1]
-            sets, log_scores = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
+            sets, log_scores, kept = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
             if done >= n * n:
                 break
             next_bound = np.take_along_axis(bound, order[:, done : done + 1], axis=1)[:, 0]  # (B,)
-            if _settled(sets[:, :, 2], log_scores, next_bound, cfg.set_nms_radius_m * scale).all():
+            if _settled(kept, log_scores, next_bound).all():
                 break
         size *= 2
     return _LastStage(sel, sets, log_scores, heat.result())
@@ -317,16 +308,12 @@ def _score_prefixes(backend, goals: GoalBatch, enc: Encoded, prefixes, v0, cfg, 
 BOUND_SLACK = 1e-5
 
 
-def _settled(finals: np.ndarray, log_scores: np.ndarray, next_bound: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
-    """(B,) bool: the ranking's K sets (8 s goals ``finals`` (B, K, 2), ``log_scores`` (B, K)) all beat
-    ``next_bound`` (B,) and none was filled in for lack of sets (a fill-in lies within the set-suppression
-    ``radius_m`` (B,) of a kept set; kept sets lie farther apart)."""
+def _settled(kept: np.ndarray, log_scores: np.ndarray, next_bound: np.ndarray) -> np.ndarray:
+    """(B,) bool: the ranking kept its K sets without filling any in (``kept`` (B,) sets kept before filling,
+    from :func:`~densetnt_rt.pipeline.ranking.top_k_sets`) and all of them (``log_scores`` (B, K)) beat
+    ``next_bound`` (B,)."""
     beat = (log_scores > (next_bound + BOUND_SLACK)[:, None]).all(axis=1)
-    d = finals[:, :, None, :] - finals[:, None, :, :]
-    close = (d * d).sum(-1) <= (radius_m**2)[:, None, None]
-    k = finals.shape[1]
-    close[:, np.arange(k), np.arange(k)] = False
-    return beat & ~(close.any(axis=(1, 2)) & (radius_m > 0))
+    return beat & (kept == log_scores.shape[1])
 
 
 class _Heat:
@@ -363,7 +350,7 @@ def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
     g1 (B, N, N, 2), g2 (B, N^3, 2): the goals of each stage."""
     b, n = g0.shape[:2]
     joint = joint_log_scores(s0, s1, s2.reshape(b, n, n, n)).reshape(b, n**3)
-    chosen, log_scores = top_k_sets(joint, g2, cfg.k, cfg.set_nms_radius_m * scale)
+    chosen, log_scores, kept = top_k_sets(joint, g2, cfg.k, cfg.set_nms_radius_m * scale, with_kept=True)
     i, j = chosen // (n * n), (chosen // n) % n
     sets = np.stack(
         [
@@ -373,7 +360,7 @@ def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
         ],
         axis=2,
     )  # (B, K, 3, 2)
-    return sets, log_scores
+    return sets, log_scores, kept
 
 
 def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):
@@ -395,9 +382,9 @@ def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius:
             idx[t], score[t] = nms_goals(rows_lp, points, rows_in, n, radius[t], cfg.goal_score)
             continue
         r = np.arange(m)[:, None]
-        i, score[t] = nms_goals(rows_lp[r, keep], points[0][keep], rows_in[r, keep], n, radius[t], cfg.goal_score)
+        cut = (rows_lp[r, keep], points[0][keep], rows_in[r, keep], n, radius[t], cfg.goal_score)
+        i, score[t], redo = nms_goals(*cut, with_ran_out=True)  # redo (M,): the cut was too narrow for the row
         idx[t] = np.take_along_axis(keep, i, axis=1)
-        redo = took_suppressed(points[0][idx[t]], np.isfinite(score[t]), radius[t])  # (M,)
         if redo.any():
             idx[t, redo], score[t, redo] = nms_goals(
                 rows_lp[redo], points, rows_in[redo], n, radius[t][redo], cfg.goal_score

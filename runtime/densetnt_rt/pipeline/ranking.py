@@ -13,19 +13,18 @@ def joint_log_scores(s0: np.ndarray, s1: np.ndarray, s2: np.ndarray) -> np.ndarr
     return s0[:, :, None, None] + s1[:, :, :, None] + s2
 
 
-def top_k_sets(
-    joint: np.ndarray, final_goals: np.ndarray, k: int, radius_m: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def top_k_sets(joint: np.ndarray, final_goals: np.ndarray, k: int, radius_m: np.ndarray, with_kept: bool = False):
     """Best ``k`` goal sets per target, skipping sets whose 8 s goal is within ``radius_m`` of a better kept set.
 
     joint: (B, Z) log-scores of Z flattened sets; final_goals: (B, Z, 2) their 8 s goals; radius_m: (B,) (0 turns
     suppression off). Returns flat set indices (B, k) int64 and their log-scores (B, k). When suppression
     leaves fewer than k sets, the best suppressed ones fill the rest, in score order; sets with -inf score come
-    last.
+    last. ``with_kept``: also return kept (B,) int64, the sets kept before any filling in (k when none was).
     """
     b_count, z = joint.shape
     order = np.argsort(-joint, axis=1, kind="stable")  # (B, Z), -inf last
     chosen = np.zeros((b_count, k), dtype=np.int64)
+    kept = np.zeros(b_count, dtype=np.int64)
     for b in range(b_count):
         goals = final_goals[b, order[b]]
         r2 = float(radius_m[b]) ** 2
@@ -43,11 +42,13 @@ def top_k_sets(
                     spare.append(pos)
                     continue
             keep.append(pos)
+        kept[b] = len(keep)
         if len(keep) < k:
             rest = spare + [p for p in range(z) if p not in keep and p not in spare]
             keep = sorted(keep + rest[: k - len(keep)])
         chosen[b] = order[b, keep]
-    return chosen, np.take_along_axis(joint, chosen, axis=1)
+    scores = np.take_along_axis(joint, chosen, axis=1)
+    return (chosen, scores, kept) if with_kept else (chosen, scores)
 
 
 def mode_probabilities(log_scores: np.ndarray) -> np.ndarray:

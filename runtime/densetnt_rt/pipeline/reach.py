@@ -5,7 +5,7 @@ within ``reach_m + reach_speed_factor * v * dt_s + reach_accel_mps2 / 2 * dt_s^2
 points, v the larger of the target's current speed and the prefix's mean speed over its last interval
 (:func:`interval_speed_mps`). The rest of the grid is never fed to the scorer (whose cost is linear in the candidate
 count), and counts as zero probability. Each prefix's distribution then covers the candidates in its own disk
-(:func:`row_reach`, :func:`renormalise_rows`), so a prefix scores the same whichever prefixes share its call.
+(:func:`reach_cut`, :func:`renormalise_rows`), so a prefix scores the same whichever prefixes share its call.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 
 from densetnt_rt.goals import GoalBatch
 
-REACH_CHUNK = 1 << 18  # start-candidate pairs per vectorised pass of reachable() (per target)
+REACH_CHUNK = 1 << 18  # start-candidate pairs per vectorised pass of in_disks() (per target)
 
 
 def reach_radius_m(
@@ -31,13 +31,10 @@ def interval_speed_mps(speed_mps: np.ndarray, start: np.ndarray | float, end: np
     return np.maximum(speed_mps, np.linalg.norm(np.asarray(end) - start, axis=-1) / dt_s)
 
 
-def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
-    """(B, G) bool: real candidates within ``radius_m`` of at least one start point.
-
-    points (B, G, 2) candidates; mask (B, G) real candidates; starts (B, M, 2); radius_m (B, M). A target none of
-    whose candidates is in reach keeps them all (a start point off the grid must still get scored goals).
-    """
-    keep = np.zeros(mask.shape, dtype=bool)
+def in_disks(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
+    """(B, M, G) bool: the real candidates (points (B, G, 2), mask (B, G)) within ``radius_m`` (B, M) of each
+    start point (B, M, 2), computed in passes of REACH_CHUNK start-candidate pairs."""
+    out = np.empty(starts.shape[:2] + mask.shape[1:], dtype=bool)
     r2 = (radius_m**2).astype(np.float32)  # (B, M)
     px, py = (np.ascontiguousarray(points[..., i], dtype=np.float32) for i in (0, 1))  # (B, G) each
     sx, sy = (starts[..., i].astype(np.float32) for i in (0, 1))  # (B, M) each
@@ -46,23 +43,40 @@ def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m
         m = slice(m0, m0 + step)
         dx = px[:, None, :] - sx[:, m, None]  # (B, step, G)
         dy = py[:, None, :] - sy[:, m, None]
-        keep |= (dx * dx + dy * dy <= r2[:, m, None]).any(axis=1)
-    keep &= mask
-    none = ~keep.any(axis=1)
+        out[:, m] = dx * dx + dy * dy <= r2[:, m, None]
+    return out & mask[:, None]
+
+
+def _union(disks: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(B, G) the candidates in at least one of ``disks`` (B, M, G); a target with none keeps all of ``mask``."""
+    keep = np.any(disks, axis=1)
+    none = ~np.any(keep, axis=1)
     keep[none] = mask[none]
     return keep
 
 
-def row_reach(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
-    """(B, M, G) bool: the real candidates within ``radius_m`` (B, M) of each start point (B, M, 2) itself; a
-    row with none in reach keeps every real candidate, as :func:`reachable` does for a target (only the 3 s
-    stage's one row can: a later start is a goal of the stage before, within ``refine_radius_m`` < ``reach_m``
-    of a candidate, so its own disk is never empty and its row never depends on the other rows of its call)."""
-    d = points[:, None, :, :].astype(np.float32) - starts[:, :, None, :].astype(np.float32)  # (B, M, G, 2)
-    rows = (np.einsum("bmgi,bmgi->bmg", d, d) <= (radius_m**2).astype(np.float32)[..., None]) & mask[:, None]
-    none = ~rows.any(axis=2)  # (B, M)
-    rows[none] = np.broadcast_to(mask[:, None], rows.shape)[none]
-    return rows
+def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
+    """(B, G) bool: real candidates within ``radius_m`` of at least one start point.
+
+    points (B, G, 2) candidates; mask (B, G) real candidates; starts (B, M, 2); radius_m (B, M). A target none of
+    whose candidates is in reach keeps them all (a start point off the grid must still get scored goals).
+    """
+    return _union(in_disks(points, mask, starts, radius_m), mask)
+
+
+def reach_cut(goals: GoalBatch, starts: np.ndarray, radius_m: np.ndarray) -> tuple[GoalBatch, np.ndarray, np.ndarray]:
+    """The candidates a stage scores and each of its rows' own: the union of the disks (:func:`reachable`) packed
+    to the front (:func:`compact`: a (B, G') batch and its (B, G') indices into the grid), and rows (B, M, G')
+    bool, each start's own disk within it. A row with none in its disk keeps every scored candidate, as a target
+    with none keeps its grid (only the 3 s stage's one row can: a later start is a goal of the stage before,
+    within ``refine_radius_m`` < ``reach_m`` of a candidate, so its own disk is never empty and its row never
+    depends on the other rows of its call)."""
+    disks = in_disks(goals.points, goals.mask, starts, radius_m)  # (B, M, G)
+    sub, index = compact(goals, _union(disks, goals.mask))
+    rows = np.take_along_axis(disks, index[:, None, :], axis=2) & sub.mask[:, None]  # (B, M, G')
+    none = ~rows.any(axis=2)
+    rows[none] = np.broadcast_to(sub.mask[:, None], rows.shape)[none]
+    return sub, index, rows
 
 
 def renormalise_rows(log_probs: np.ndarray, rows: np.ndarray, fill: float) -> np.ndarray:

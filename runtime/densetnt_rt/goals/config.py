@@ -12,7 +12,9 @@ from densetnt_rt.errors import ConfigError
 class GoalConfig:
     """Where goal candidates go.
 
-    dense: every ``spacing_m`` on a grid aligned with the target frame, kept where it lies on a lane's surface
+    dense: every ``spacing_m`` on a grid (``lattice``: "target", aligned with the target frame as in the paper;
+    "scene", aligned with the world axes through world (0, 0), the same cells for every target of a scene, so work
+    per cell can be shared across targets), kept where it lies on a lane's surface
     (within half the lane width of the centreline, plus ``spacing_m * sqrt(2) / 2`` so that every point of the
     surface is within that distance of a candidate), in driveways/parking areas, on crosswalks when
     ``include_crosswalks``, and within ``free_space_radius_m`` of the target whatever the map says (pedestrians
@@ -25,11 +27,13 @@ class GoalConfig:
     along an arc from its current pose with bounded curvature (lateral acceleration ``envelope_lat_accel_mps2``
     at its current speed, turning radius >= ``envelope_min_turn_radius_m``) and arc length <= v t + a t^2 / 2
     (``envelope_accel_mps2``), widened by ``envelope_margin_m`` + ``envelope_margin_per_m`` per metre travelled.
-    It covers the futures the map does not hold: map tiles that end, parking lots, lanes the map omits.
+    It covers the futures the map does not hold: map tiles that end, parking lots, lanes the map omits. On the
+    scene lattice its cells (laid out in the target frame) are snapped to the nearest scene cell.
     """
 
     mode: Literal["dense", "sparse"] = "dense"
     spacing_m: float = 1.0
+    lattice: Literal["target", "scene"] = "target"
     sparse_spacing_m: float = 3.0
     include_driveways: bool = True
     include_crosswalks: bool = False
@@ -47,6 +51,8 @@ class GoalConfig:
     def __post_init__(self) -> None:
         if self.mode not in ("dense", "sparse"):
             raise ConfigError(f"goals: mode must be 'dense' or 'sparse', got {self.mode!r}")
+        if self.lattice not in ("target", "scene"):
+            raise ConfigError(f"goals: lattice must be 'target' or 'scene', got {self.lattice!r}")
         if self.spacing_m <= 0 or self.sparse_spacing_m <= 0 or self.fallback_radius_m <= 0:
             raise ConfigError("goals: spacings and fallback_radius_m must be positive")
         if self.envelope_horizon_s > 0:

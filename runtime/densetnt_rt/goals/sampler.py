@@ -58,18 +58,41 @@ def _target_candidates(
     """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's, the free-space
     disk's and the kinematic envelope's cells deduplicated and clipped in one pass; the fallback's, the disk's
     and the envelope's when the map has none."""
-    s = config.spacing_m
-    free = [_free_space_cells(config), _envelope_cells(prepared, target_id, frame, config)]
+    lat = lattice_frame(frame, config)
+    free = [_free_space_cells(lat, frame, config), _envelope_cells(prepared, target_id, lat, frame, config)]
     if config.mode == "sparse":
         pts = _sparse(prepared, frame, config)
         if len(pts):
             return pts, False
     else:
-        map_cells = _dense_cells(prepared, frame, config)
-        if any(in_submap(c * s, prepared.config, frame.submap_extra_m).any() for c in map_cells):
-            return _finish([*map_cells, *free], s, prepared, frame), False
-    pts = _finish([_fallback_cells(prepared, target_id, frame, config), *free], s, prepared, frame)
+        map_cells = _dense_cells(prepared, lat, frame, config)
+        if any(
+            in_submap(_cell_points(c, lat, frame, config), prepared.config, frame.submap_extra_m).any()
+            for c in map_cells
+        ):
+            return _finish([*map_cells, *free], lat, prepared, frame, config), False
+    pts = _finish([_fallback_cells(prepared, target_id, lat, frame, config), *free], lat, prepared, frame, config)
     return (pts if len(pts) else np.zeros((1, 2), dtype=np.float32)), True
+
+
+def lattice_frame(frame: TargetFrame, config: GoalConfig) -> TargetFrame:
+    """The frame the goal grid is laid out in: the target's own, or (scene lattice) the world axes shifted to the
+    scene cell nearest the target, so cell (i, j) of it is world cell (i, j) + that cell for every target."""
+    if config.lattice == "target":
+        return frame
+    anchor = np.round(frame.origin / config.spacing_m) * config.spacing_m
+    return TargetFrame(origin=anchor, heading_rad=np.pi / 2)  # heading +y: no rotation
+
+
+def _cell_points(cells: np.ndarray, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
+    """(N, 2) int64 cells of ``lattice`` -> (N, 2) float64 points in the target frame."""
+    pts = cells * config.spacing_m
+    return pts if lattice is frame else frame.to_local(lattice.to_world(pts))
+
+
+def _to_lattice(points: np.ndarray, lattice: TargetFrame, frame: TargetFrame) -> np.ndarray:
+    """(..., 2) target-frame points -> (..., 2) float64 points in the lattice frame."""
+    return points if lattice is frame else lattice.to_local(frame.to_world(points))
 
 
 def sample_target_goals(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
@@ -77,40 +100,49 @@ def sample_target_goals(prepared: PreparedScene, frame: TargetFrame, config: Goa
     free-space disk; may be empty (the target then takes the fallback)."""
     if config.mode == "sparse":
         return _sparse(prepared, frame, config)
-    return _finish(_dense_cells(prepared, frame, config), config.spacing_m, prepared, frame)
+    lat = lattice_frame(frame, config)
+    return _finish(_dense_cells(prepared, lat, frame, config), lat, prepared, frame, config)
 
 
-def _free_space_cells(config: GoalConfig) -> np.ndarray:
-    """(N, 2) int64 grid cells within ``free_space_radius_m`` of the target, map or not; none in sparse mode
+def _free_space_cells(lattice: TargetFrame, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
+    """(N, 2) int64 lattice cells within ``free_space_radius_m`` of the target, map or not; none in sparse mode
     (TNT's anchors stay on the lanes)."""
     if config.mode != "dense" or config.free_space_radius_m <= 0:
         return np.zeros((0, 2), dtype=np.int64)
-    return grid_in_disk(np.zeros(2), config.free_space_radius_m, config.spacing_m)
+    return grid_in_disk(_to_lattice(np.zeros(2), lattice, frame), config.free_space_radius_m, config.spacing_m)
 
 
-def _envelope_cells(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
-    """(N, 2) int64 cells of the target's kinematic envelope (none when ``envelope_horizon_s`` is 0 or in sparse
-    mode)."""
+def _envelope_cells(
+    prepared: PreparedScene, target_id: str, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig
+) -> np.ndarray:
+    """(N, 2) int64 lattice cells of the target's kinematic envelope (none when ``envelope_horizon_s`` is 0 or in
+    sparse mode); laid out in the target frame, snapped to the scene lattice's nearest cells there."""
     if config.mode != "dense" or config.envelope_horizon_s <= 0:
         return np.zeros((0, 2), dtype=np.int64)
     i = prepared.agent_ids.index(target_id)
     speed_mps = float(np.hypot(*prepared.hist[i, -1, VX : VX + 2]))
-    return envelope_cells(speed_mps, config)
+    cells = envelope_cells(speed_mps, config)
+    if lattice is frame:
+        return cells
+    return np.round(_to_lattice(cells * config.spacing_m, lattice, frame) / config.spacing_m).astype(np.int64)
 
 
-def _dense_cells(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> list[np.ndarray]:
-    """(N_i, 2) int64 grid cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks."""
+def _dense_cells(
+    prepared: PreparedScene, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig
+) -> list[np.ndarray]:
+    """(N_i, 2) int64 lattice cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks."""
     vcfg, s = prepared.config, config.spacing_m
     margin = s * np.sqrt(2.0) / 2.0
     cells = []
     if len(prepared.lane_points):
-        pts = frame.to_local(prepared.lane_points)
+        pts = lattice.to_local(prepared.lane_points)
         owner, k = prepared.lane_owner, prepared.lane_k
         same = (owner[1:] == owner[:-1]) & (k[1:] == k[:-1] + 1)
         a, b = pts[:-1][same], pts[1:][same]
         half_width = np.minimum(0.5 * prepared.lane_width_m[owner[:-1][same]], MAX_HALF_WIDTH_M)
         reach = half_width + margin
-        near = submap_distance_m(0.5 * (a + b), vcfg, frame.submap_extra_m) <= vcfg.radius_m + reach + s
+        mid = 0.5 * (a + b) if lattice is frame else frame.to_local(lattice.to_world(0.5 * (a + b)))
+        near = submap_distance_m(mid, vcfg, frame.submap_extra_m) <= vcfg.radius_m + reach + s
         cells.append(grid_near_segments(a[near], b[near], reach[near], s))
     polygons = []
     if config.include_driveways:
@@ -120,7 +152,7 @@ def _dense_cells(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig
     for poly in polygons:
         local = frame.to_local(poly)
         if submap_distance_m(local, vcfg, frame.submap_extra_m).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
-            cells.append(grid_in_polygon(local, s))
+            cells.append(grid_in_polygon(local if lattice is frame else lattice.to_local(poly), s))
     return cells
 
 
@@ -138,22 +170,27 @@ def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> 
 
 def fallback_goals(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
     """(G, 2) float32 grid points within ``fallback_radius_m`` of the constant-velocity path (never empty)."""
-    out = _finish([_fallback_cells(prepared, target_id, frame, config)], config.spacing_m, prepared, frame)
+    lat = lattice_frame(frame, config)
+    out = _finish([_fallback_cells(prepared, target_id, lat, frame, config)], lat, prepared, frame, config)
     return out if len(out) else np.zeros((1, 2), dtype=np.float32)
 
 
-def _fallback_cells(prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
-    """(N, 2) int64 grid cells within ``fallback_radius_m`` of the constant-velocity path over
+def _fallback_cells(
+    prepared: PreparedScene, target_id: str, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig
+) -> np.ndarray:
+    """(N, 2) int64 lattice cells within ``fallback_radius_m`` of the constant-velocity path over
     ``fallback_horizon_s``."""
     i = prepared.agent_ids.index(target_id)
     vel = frame.dir_to_local(prepared.hist[i, -1, VX : VX + 2])
-    end = vel * config.fallback_horizon_s
-    return grid_near_segments(np.zeros((1, 2)), end[None], np.array([config.fallback_radius_m]), config.spacing_m)
+    ends = _to_lattice(np.stack([np.zeros(2), vel * config.fallback_horizon_s]), lattice, frame)
+    return grid_near_segments(ends[:1], ends[1:], np.array([config.fallback_radius_m]), config.spacing_m)
 
 
-def _finish(cells: list[np.ndarray], spacing_m: float, prepared: PreparedScene, frame: TargetFrame) -> np.ndarray:
-    """(G, 2) float32 local points of the unique ``cells`` inside the target's submap."""
+def _finish(
+    cells: list[np.ndarray], lattice: TargetFrame, prepared: PreparedScene, frame: TargetFrame, config: GoalConfig
+) -> np.ndarray:
+    """(G, 2) float32 target-frame points of the unique lattice ``cells`` inside the target's submap."""
     if not cells:
         return np.zeros((0, 2), dtype=np.float32)
-    pts = unique_cells(np.concatenate(cells)) * spacing_m
+    pts = _cell_points(unique_cells(np.concatenate(cells)), lattice, frame, config)
     return pts[in_submap(pts, prepared.config, frame.submap_extra_m)].astype(np.float32)

@@ -14,10 +14,26 @@ from torch import nn
 from densetnt.model.layers import linear_2d
 
 MASKED_LOGIT = -1.0e9  # added to the logit of a padded key: exp() of it underflows to exactly 0
+SOFTMAX_RANGE = 60.0  # logits more than this below their row's maximum are raised to it (weight e^-60 = 9e-27)
+
+
+def floor_logits(scores: torch.Tensor) -> torch.Tensor:
+    """``scores`` with every logit at least its row's maximum - SOFTMAX_RANGE (last axis).
+
+    onnxruntime's Softmax takes a slow path on inputs far below the row maximum (exp of < -87 relative: 12-25x
+    slower on rows where most keys are masked, measured on 939 x 470 scores), which masked and out-of-range keys
+    always are. Raised to e^-60 of the largest weight they stay negligible (below float32 resolution once summed
+    with it), and the row stays on the fast path: two passes over the scores instead of a 12x slower softmax."""
+    return torch.maximum(scores, scores.amax(dim=-1, keepdim=True) - SOFTMAX_RANGE)
 
 
 def masked_attention(
-    q: torch.Tensor, k: torch.Tensor, v: torch.Tensor, key_mask: torch.Tensor, fold_mask: bool = False
+    q: torch.Tensor,
+    k: torch.Tensor,
+    v: torch.Tensor,
+    key_mask: torch.Tensor,
+    fold_mask: bool = False,
+    floor: bool = False,
 ) -> torch.Tensor:
     """softmax(q k^T / sqrt(d)) v over the keys where ``key_mask`` is True.
 
@@ -29,7 +45,8 @@ def masked_attention(
     (Nq, Nk) scores in the q k^T product; ``fold_mask`` instead appends it to every key as one more feature,
     matched by a 1 appended to every query, so q' k'^T is the biased scores with no separate pass over them.
     That costs a copy of q and k and pays where the scores are much larger than q and k (many keys: attention
-    over the polylines of a submap), not over a few keys (the vectors of one polyline).
+    over the polylines of a submap), not over a few keys (the vectors of one polyline). ``floor`` raises the
+    padded keys' logits to :func:`floor_logits` (where padding is common: the vectors of a polyline).
     """
     lead, nq, nk, d = q.shape[:-2], q.shape[-2], k.shape[-2], q.shape[-1]
     bias = torch.zeros(key_mask.shape, dtype=q.dtype, device=q.device).masked_fill(~key_mask, MASKED_LOGIT)
@@ -42,6 +59,8 @@ def masked_attention(
         scores = torch.bmm(q3, k3.transpose(1, 2))  # (N, Nq, Nk)
     else:
         scores = torch.baddbmm(bias, q3, k3.transpose(1, 2))  # (N, Nq, Nk)
+    if floor:
+        scores = floor_logits(scores)
     out = torch.bmm(torch.softmax(scores, dim=-1), v.reshape(-1, nk, v.shape[-1]))  # (N, Nq, Dv)
     has_key = key_mask.any(dim=-1, keepdim=True).unsqueeze(-1).expand(*lead, 1, 1).reshape(-1, 1, 1)
     return (out * has_key.to(out.dtype)).reshape(*lead, nq, v.shape[-1])
@@ -69,5 +88,5 @@ class SelfAttention(nn.Module):
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
         q, k, v = (split_heads(t, self.heads) for t in linear_2d(self.qkv, x).chunk(3, dim=-1))  # (..., nh, N, hs)
-        out = masked_attention(q, k, v, mask.unsqueeze(-2))  # (..., nh, N, hs)
+        out = masked_attention(q, k, v, mask.unsqueeze(-2), floor=True)  # (..., nh, N, hs): padding is common
         return merge_heads(out)

@@ -23,6 +23,9 @@ class ModelConfig:
     (polylines in their own frames, a relative-pose global graph, so one encoder pass serves every target of a
     scene; the goal-to-map attention then reads each element's pose in the target frame). global_radius_m and
     goal_radius_m (scene encoder only): keys farther than this are not attended to (0: every key).
+    goal_context: "target" (the paper: the goal scorer's goal-to-map attention asks from the goal's position in
+    the target frame) or "shared" (scene encoder only: a goal cell's map context no target enters,
+    :mod:`densetnt.model.goal_context`, so targets sharing a cell can share it; the completer keeps the paper's).
     """
 
     hidden_size: int = 128
@@ -38,6 +41,7 @@ class ModelConfig:
     encoder: str = "target"
     global_radius_m: float = 0.0
     goal_radius_m: float = 0.0
+    goal_context: str = "target"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -61,6 +65,10 @@ class ModelConfig:
             raise ConfigError("model: global_radius_m and goal_radius_m must be >= 0")
         if self.encoder == "target" and (self.global_radius_m or self.goal_radius_m):
             raise ConfigError("model: global_radius_m and goal_radius_m belong to encoder=scene")
+        if self.goal_context not in ("target", "shared"):
+            raise ConfigError(f"model: goal_context must be 'target' or 'shared', got {self.goal_context!r}")
+        if self.goal_context == "shared" and self.encoder != "scene":
+            raise ConfigError("model: goal_context=shared needs encoder=scene (relative poses)")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

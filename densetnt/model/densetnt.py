@@ -9,6 +9,7 @@ from torch import nn
 from densetnt.model.completer import Completer
 from densetnt.model.config import ModelConfig
 from densetnt.model.global_graph import GlobalGraph
+from densetnt.model.goal_context import SharedGoalContext
 from densetnt.model.goal_encoder import GoalEncoder
 from densetnt.model.goal_scorer import GoalScorer
 from densetnt.model.scene_graph import RelativeGlobalGraph
@@ -32,6 +33,11 @@ class DenseTNT(nn.Module):
             else GlobalGraph(s, h, c.global_heads)
         )
         self.goal_encoder = GoalEncoder(s, h, c.goal_heads, c.coord_scale, self.scene, c.goal_radius_m)
+        self.goal_context = (
+            SharedGoalContext(s, h, c.goal_heads, c.coord_scale, c.goal_radius_m)
+            if c.goal_context == "shared"
+            else None
+        )
         self.scorer = GoalScorer(s, c.num_slots, h, c.coord_scale)
         self.completer = Completer(s, h, c.horizon_steps, c.future_steps, c.coord_scale)
         slot_stage = torch.arange(c.num_slots)[None, :] < torch.arange(s)[:, None]  # (S, C) slot c feeds stage s
@@ -77,7 +83,11 @@ class DenseTNT(nn.Module):
         prefix_mask: torch.Tensor,
     ) -> torch.Tensor:
         """-> log_probs (B, M, G); element_features (B, P, E) and target_context (B, H) of branch ``stage``."""
-        f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
+        if self.goal_context is None:
+            f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
+        else:
+            f = self.goal_encoder.features(stage, goals)
+            a = self.goal_context.select(stage, goals, element_features, polyline_mask)
         return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
 
     def complete(

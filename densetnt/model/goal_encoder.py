@@ -45,11 +45,15 @@ class GoalEncoder(nn.Module):
             scale = torch.tensor([coord_scale, coord_scale, 1.0, 1.0])
             self.register_buffer("pose_scale", scale, persistent=False)
 
+    def features(self, stage: torch.Tensor, goals: torch.Tensor) -> torch.Tensor:
+        """goals (B, G, 2) -> F (B, G, H) of branch ``stage``: the goal's own feature, no attention."""
+        return self.mlp1.select(self.mlp0.select(goals * self.coord_scale, stage), stage)
+
     def select(
         self, stage: torch.Tensor, goals: torch.Tensor, elements: torch.Tensor, polyline_mask: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """goals (B, G, 2), elements (B, P, E) of branch ``stage``, polyline_mask (B, P) -> F, A: (B, G, H)."""
-        f = self.mlp1.select(self.mlp0.select(goals * self.coord_scale, stage), stage)  # (B, G, H)
+        f = self.features(stage, goals)  # (B, G, H)
         q = split_heads(self.q.select(f, stage), self.heads)  # (B, nh, G, hs)
         if not self.relative:
             k, v = (split_heads(t, self.heads) for t in self.kv.select(elements, stage).chunk(2, dim=-1))

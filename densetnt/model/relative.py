@@ -26,7 +26,7 @@ import math
 
 import torch
 
-from densetnt.model.attention import MASKED_LOGIT
+from densetnt.model.attention import MASKED_LOGIT, floor_logits
 
 NUM_PAIR_FEATURES = 5  # forward, left, squared distance, cos and sin of the heading difference
 NUM_GOAL_FEATURES = 3  # x and y offset of the element from the goal, squared distance
@@ -72,6 +72,7 @@ def _attend(q, k, v, q_extra, k_extra, key_valid, bias):
     scores = torch.matmul(query, keys.transpose(-1, -2))  # (N, h, Nq, Nk + 1)
     if bias is not None:
         scores = scores + bias.unsqueeze(1)
+    scores = floor_logits(scores)  # masked, far and sentinel keys: off onnxruntime's slow softmax path
     real = key_valid.to(dt)[:, None, :, None].expand(n, h, -1, 1)
     vals = torch.cat([v, ke, real], -1)  # (N, h, Nk, D + R + 1)
     vals = torch.cat([vals, torch.zeros_like(vals[:, :, :1])], 2)  # the sentinel's value: zero

@@ -130,9 +130,11 @@ def test_a_failed_check_leaves_nothing_behind(bundle, tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_scene_encoder_model_exports_with_poses_and_predicts_as_torch(tmp_path):
+@pytest.mark.parametrize("goal_context", ["target", "shared"])
+def test_a_scene_encoder_model_exports_with_poses_and_predicts_as_torch(tmp_path, goal_context):
     """The scene encoder's graphs take the poses and E = H + 4 element columns; parity (synthetic calls and decoded
-    scenes, each scorer call cut to the elements near its goals as deployed) holds, and the runtime loads it."""
+    scenes, each scorer call cut to the elements near its goals as deployed) holds, and the runtime loads it; with
+    the paper's goal-to-map attention and with the shared goal context."""
     from dataclasses import replace
 
     import torch
@@ -140,7 +142,15 @@ def test_a_scene_encoder_model_exports_with_poses_and_predicts_as_torch(tmp_path
     from densetnt.model import DenseTNT, ModelConfig
 
     torch.manual_seed(0)
-    cfg = ModelConfig(hidden_size=16, subgraph_depth=1, encoder="scene", global_radius_m=50.0, goal_radius_m=25.0)
+    cfg = ModelConfig(
+        hidden_size=16,
+        subgraph_depth=1,
+        encoder="scene",
+        global_radius_m=50.0,
+        goal_radius_m=25.0,
+        goal_context=goal_context,
+        goal_heads=2,
+    )
     bc = BundleConfig()
     bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"))
     out = export_bundle(DenseTNT(cfg).eval(), bc, tmp_path / "b", scenes=[("straight", straight_road_scene())])
@@ -148,6 +158,7 @@ def test_a_scene_encoder_model_exports_with_poses_and_predicts_as_torch(tmp_path
     assert [i["name"] for i in doc["graphs"]["encoder"]["inputs"]][-1] == "poses"
     assert doc["graphs"]["goal_scorer"]["inputs"][3]["shape"] == ["B", "P", 20]
     assert doc["model"]["goal_radius_m"] == 25.0 and doc["vectoriser"]["frame"] == "polyline"
+    assert doc["model"]["goal_context"] == goal_context
     predictor = Predictor.load(out.path)
     assert predictor.models["vehicle"].goal_radius_m == 25.0
     (pred,) = predictor.predict(straight_road_scene())

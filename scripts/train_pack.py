@@ -1,7 +1,7 @@
 """Train, export and install the default model pack (one bundle per agent type) in one command.
 
     python scripts/train_pack.py [--scenes 3000,1500,1500] [--epochs 3,3,3] [--out runs/pack] [--goals sparse]
-                                 [--init-from PACK] [--real-repeat 4] [--encoder target|scene]
+                                 [--init-from PACK] [--real-repeat 4] [--encoder target|scene|shared]
 
 Steps, each with its own progress bar: generate synthetic train/validation scenes with the project's generator
 (`densetnt synth --target-type T`: every scene of type T's set holds a target of that type, so the rarer
@@ -35,7 +35,7 @@ from pathlib import Path
 
 from densetnt.realdata import TUNE_SET, read_real_set, real_data_root, with_moving_targets
 from densetnt.synth.config import TRAIN_SEED, VAL_SEED
-from densetnt.train.recipes import SCENE_ENCODER, recipe_args
+from densetnt.train.recipes import SCENE_ENCODER, SHARED_GOAL_CONTEXT, recipe_args
 from densetnt_rt.scene.io import save_scene
 from densetnt_rt.scene.model import PREDICTED_TYPES
 
@@ -103,9 +103,10 @@ def main() -> None:
     )
     ap.add_argument(
         "--encoder",
-        choices=("target", "scene"),
+        choices=("target", "scene", "shared"),
         default="target",
-        help="target: the paper's target-frame encoder; scene: one encoder pass per scene (densetnt/train/recipes.py)",
+        help="target: the paper's target-frame encoder; scene: one encoder pass per scene; shared: the scene encoder "
+        "with the goal context shared by a scene's targets (densetnt/train/recipes.py)",
     )
     args = ap.parse_args()
     train_types = tuple(t for t in TYPES if t in args.types.split(","))
@@ -114,7 +115,7 @@ def main() -> None:
     if len(train_types) < len(TYPES) and args.init_from is None:
         raise SystemExit("--types without every type needs --init-from (the pack the other bundles come from)")
     sets = [f"optim.lr_step_epochs={args.lr_step_epochs}", f"data.goals.mode={args.goals}"]
-    sets += list(SCENE_ENCODER) if args.encoder == "scene" else []
+    sets += {"target": [], "scene": list(SCENE_ENCODER), "shared": list(SHARED_GOAL_CONTEXT)}[args.encoder]
     start = time.perf_counter()
     exe = [sys.executable, "-m", "densetnt"]
     data = args.data or args.out / "data"

@@ -4,7 +4,8 @@
 It keeps the paper's optimiser (Adam, lr 1e-3 x 0.3) and shrinks the model (hidden 64, sub-graph depth 2) and
 the candidates scored per training target (1024, a sampled softmax; deployment scores all of them) so that a
 model trains in minutes on 2 cores. ``SCENE_ENCODER`` switches it to the scene-shared encoder
-(``model.encoder=scene``: one encoder pass serves every target of a scene) instead of the paper's target-frame one. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
+(``model.encoder=scene``: one encoder pass serves every target of a scene) instead of the paper's target-frame one;
+``SHARED_GOAL_CONTEXT`` adds the target-independent goal context on the scene lattice. The batch (32) and learning-rate step (every 3 epochs) are CLI options."""
 
 from __future__ import annotations
 
@@ -24,6 +25,13 @@ SCENE_ENCODER: tuple[str, ...] = (
     "data.vectoriser.frame=polyline",
     "model.global_radius_m=50",
     "model.goal_radius_m=25",
+)
+# the scene encoder with the shared goal context (docs/decisions.md, "Pricing the next architecture"): a goal
+# cell's map context no target enters, on one world-aligned goal lattice, so a scene's targets can share it
+SHARED_GOAL_CONTEXT: tuple[str, ...] = (
+    *SCENE_ENCODER,
+    "model.goal_context=shared",
+    "data.goals.lattice=scene",
 )
 CPU_BATCH_SIZE = 32
 

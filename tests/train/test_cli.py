@@ -133,3 +133,23 @@ def test_eval_refuses_a_type_the_model_lacks(tmp_path):
 def test_train_rejects_a_missing_agent_folder(tmp_path):
     res = CliRunner().invoke(train_command, ["--resume", "-o", str(tmp_path / "nothing")])
     assert res.exit_code != 0 and "no such checkpoint" in res.output
+
+
+def test_the_shared_goal_context_recipe_trains_and_validates(tmp_path):
+    """recipes.SHARED_GOAL_CONTEXT (scene encoder, shared goal context, scene lattice) through `densetnt train`:
+    one epoch, validation decoded by the runtime pipeline on the torch backend, the config stored."""
+    from densetnt.train.recipes import SHARED_GOAL_CONTEXT
+
+    write_scenes(tmp_path / "train", range(3))
+    write_scenes(tmp_path / "val", [20])
+    out = tmp_path / "run"
+    sets = [*SHARED_GOAL_CONTEXT, "model.hidden_size=16", "model.subgraph_depth=1", "max_val_scenes=1"]
+    sets += ["decode.goals_per_stage=3", "decode.k=3"]
+    args = ["--agent-type", "vehicle", "--train-dir", str(tmp_path / "train"), "--val-dir", str(tmp_path / "val")]
+    args += ["-o", str(out), "--epochs", "1", "--batch-size", "2", *[a for s in sets for a in ("--set", s)]]
+    res = CliRunner().invoke(train_command, args, catch_exceptions=False)
+    assert res.exit_code == 0, res.output
+    record = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()][-1]
+    assert record["val_targets_decoded"] == 1 and math.isfinite(record["val_minFDE@8s"])
+    config = (out / "config.yaml").read_text()
+    assert "goal_context: shared" in config and "lattice: scene" in config

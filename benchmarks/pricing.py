@@ -7,7 +7,8 @@ Speed does not depend on the weights, except how many 8 s prefixes the best-firs
 are settled (random weights score nearly all of them), so compare the encoder and the 3 s and 5 s scorers, which
 make a fixed number of calls. Each variant overrides keys of the shipped vehicle bundle's ``model`` section;
 ``encoder=scene`` also puts the polylines in their own frames (as ``recipes.SCENE_ENCODER``, with its 50 m / 25 m
-radii unless given). Cases: the Waymo fixture (../shared/data) with 1 and 8 targets, else the synthetic 50-lane
+radii unless given); ``goals.KEY=VALUE`` overrides the goal sampling (``goals.lattice=scene`` with
+``goal_context=shared``: the scene's targets share each goal cell's context). Cases: the Waymo fixture (../shared/data) with 1 and 8 targets, else the synthetic 50-lane
 scene. Reported: p50 over --runs timed runs (after 2 warm-ups, variants interleaved) end to end and per stage, for
 several targets summed over the two threads. Writes pricing.json and pricing.md to --out.
 """
@@ -42,6 +43,7 @@ DEFAULT_VARIANTS = (
     "scene-h64-d2:encoder=scene",
     "scene-h64-d1:encoder=scene,subgraph_depth=1",
     "scene-h32-d2:encoder=scene,hidden_size=32",
+    "shared-h64-d2:encoder=scene,goal_context=shared,goals.lattice=scene",
 )
 SMOKE_VARIANTS = ("target-h8:hidden_size=8,subgraph_depth=1", "scene-h8:encoder=scene,hidden_size=8,subgraph_depth=1")
 SCENE_RADII = {"global_radius_m": 50.0, "goal_radius_m": 25.0}
@@ -66,6 +68,8 @@ def model_section(base: dict, overrides: dict[str, str]) -> dict:
     if overrides.get("encoder") == "scene":
         raw.update(SCENE_RADII)
     for key, value in overrides.items():
+        if key.startswith("goals."):
+            continue  # goal sampling: export_variant
         if key not in defaults:
             sys.exit(f"pricing.py: unknown model key {key!r} (densetnt.model.ModelConfig)")
         kind = type(defaults[key])
@@ -80,6 +84,7 @@ def export_variant(name: str, overrides: dict[str, str], out_dir: Path, seed: in
     from densetnt.model import DenseTNT, ModelConfig
     from densetnt_export.bundle import export_bundle
     from densetnt_export.config import BundleConfig
+    from densetnt_rt.goals import GoalConfig
     from densetnt_rt.model.manifest import read_manifest
 
     manifest = read_manifest(PACK_MODEL)
@@ -87,9 +92,17 @@ def export_variant(name: str, overrides: dict[str, str], out_dir: Path, seed: in
     vectoriser = manifest.vectoriser
     if raw["encoder"] == "scene":
         vectoriser = replace(vectoriser, frame="polyline")
+    goals = manifest.goals.to_dict()
+    for key, value in overrides.items():
+        if key.startswith("goals."):
+            field = key.removeprefix("goals.")
+            if field not in goals:
+                sys.exit(f"pricing.py: unknown goals key {field!r} (densetnt_rt.goals.GoalConfig)")
+            kind = type(goals[field])
+            goals[field] = value if kind is str else (value.lower() == "true") if kind is bool else kind(float(value))
     torch.manual_seed(seed)
     model = DenseTNT(ModelConfig.from_dict(raw)).eval()
-    config = BundleConfig(manifest.agent_type, vectoriser, manifest.goals, manifest.decode)
+    config = BundleConfig(manifest.agent_type, vectoriser, GoalConfig.from_dict(goals), manifest.decode)
     return export_bundle(model, config, out_dir / name, overwrite=True).path
 
 

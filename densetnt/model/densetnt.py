@@ -85,10 +85,32 @@ class DenseTNT(nn.Module):
         """-> log_probs (B, M, G); element_features (B, P, E) and target_context (B, H) of branch ``stage``."""
         if self.goal_context is None:
             f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
-        else:
-            f = self.goal_encoder.features(stage, goals)
-            a = self.goal_context.select(stage, goals, element_features, polyline_mask)
-        return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
+            return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
+        context = self.goal_context_of(stage, goals, element_features, polyline_mask)
+        return self.score_context(stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
+
+    def goal_context_of(
+        self, stage: torch.Tensor, goals: torch.Tensor, element_features: torch.Tensor, polyline_mask: torch.Tensor
+    ) -> torch.Tensor:
+        """-> (B, G, H) the shared goal context (``goal_context: shared``) of goals (B, G, 2) in any frame, the
+        elements' poses (B, P, E) in the same one: no target enters it."""
+        if self.goal_context is None:
+            raise ValueError("goal_context_of needs model.goal_context: shared")
+        return self.goal_context.select(stage, goals, element_features, polyline_mask)
+
+    def score_context(
+        self,
+        stage: torch.Tensor,
+        goals: torch.Tensor,
+        goal_mask: torch.Tensor,
+        context: torch.Tensor,
+        target_context: torch.Tensor,
+        prefixes: torch.Tensor,
+        prefix_mask: torch.Tensor,
+    ) -> torch.Tensor:
+        """-> log_probs (B, M, G) from the goals in the target frame and their shared context (B, G, H)."""
+        f = self.goal_encoder.features(stage, goals)
+        return self.scorer(stage, f, context, goal_mask, target_context, prefixes, prefix_mask)
 
     def complete(
         self,

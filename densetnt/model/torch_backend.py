@@ -17,6 +17,7 @@ class TorchBackend:
     def __init__(self, model: DenseTNT, device: str | torch.device = "cpu") -> None:
         self.device = torch.device(device)
         self.model = model.to(self.device).eval()
+        self.has_shared_context = model.goal_context is not None
 
     def _t(self, x: np.ndarray) -> torch.Tensor:
         return torch.from_numpy(np.ascontiguousarray(x)).to(self.device)
@@ -57,6 +58,29 @@ class TorchBackend:
             self._t(prefix_mask),
         )
         return self._np(out)
+
+    @torch.no_grad()
+    def goal_context(
+        self, stage: np.ndarray, goals: np.ndarray, element_features: np.ndarray, polyline_mask: np.ndarray
+    ) -> np.ndarray:
+        st = self._t(np.asarray(stage, dtype=np.int64).reshape(1))
+        out = self.model.goal_context_of(st, self._t(goals), self._t(element_features), self._t(polyline_mask))
+        return self._np(out)
+
+    @torch.no_grad()
+    def score_context(
+        self,
+        stage: np.ndarray,
+        goals: np.ndarray,
+        goal_mask: np.ndarray,
+        context: np.ndarray,
+        target_context: np.ndarray,
+        prefixes: np.ndarray,
+        prefix_mask: np.ndarray,
+    ) -> np.ndarray:
+        st = self._t(np.asarray(stage, dtype=np.int64).reshape(1))
+        args = (self._t(goals), self._t(goal_mask), self._t(context), self._t(target_context))
+        return self._np(self.model.score_context(st, *args, self._t(prefixes), self._t(prefix_mask)))
 
     @torch.no_grad()
     def complete(

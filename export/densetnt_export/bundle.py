@@ -28,7 +28,7 @@ from densetnt_export.signature import graph_signatures
 from densetnt_export.weights import write_weights
 from densetnt_export.wrappers import graph_modules
 from densetnt_rt.atomic import atomic_write_bytes
-from densetnt_rt.model.manifest import GRAPHS, MANIFEST, read_manifest, sha256_file
+from densetnt_rt.model.manifest import MANIFEST, read_manifest, sha256_file
 from densetnt_rt.model.ort_backend import OrtBackend
 from densetnt_rt.scene import Scene
 
@@ -137,7 +137,7 @@ def _build(job: _Job, tmp: Path, exporter: str):
     start = time.perf_counter()
     job.mid, mods, sigs = model_id(job.model), graph_modules(job.model), graph_signatures(job.model.config)
     job.exported = {}
-    for name in GRAPHS:
+    for name in sigs:  # GRAPHS, then a shared-context model's SHARED_GRAPHS
         job.exported[name] = e = export_graph(mods[name], sigs[name], job.opset, exporter)
         timings[f"export_{name}"] = e.seconds
         job.log(f"exported {name} with the {e.exporter} exporter in {e.seconds:.1f} s")

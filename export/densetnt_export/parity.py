@@ -130,9 +130,10 @@ def synthetic_calls(reference: Backend, sigs: dict[str, GraphSignature], seed: i
     for sizes in PARITY_SIZES:
         tag = ",".join(f"{k}={v}" for k, v in sizes.items())
         for name, sig in sigs.items():
-            for stage in (0, 1, 2) if name == "goal_scorer" else (0,):
+            staged = "stage" in sig.input_names
+            for stage in (0, 1, 2) if staged else (0,):
                 x = tuple(synthetic_inputs(sig, sizes, rng, stage).values())
-                suffix = f" stage {stage}" if name == "goal_scorer" else ""
+                suffix = f" stage {stage}" if staged else ""
                 calls.append((f"synthetic {name}{suffix} [{tag}]", GraphCall(name, x, run_call(reference, name, x))))
     return calls
 

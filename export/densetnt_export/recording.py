@@ -8,7 +8,13 @@ import numpy as np
 
 from densetnt_rt.backend import Backend
 
-CALLS = {"encoder": "encode", "goal_scorer": "score_goals", "completer": "complete"}
+CALLS = {
+    "encoder": "encode",
+    "goal_scorer": "score_goals",
+    "completer": "complete",
+    "goal_context": "goal_context",
+    "context_scorer": "score_context",
+}
 """Graph name -> :class:`~densetnt_rt.backend.Backend` method name."""
 
 
@@ -47,6 +53,16 @@ class RecordingBackend:
 
     def complete(self, goal_sets, element_features, polyline_mask, target_context):
         return self._record("completer", (goal_sets, element_features, polyline_mask, target_context))
+
+    @property
+    def has_shared_context(self) -> bool:
+        return bool(getattr(self.inner, "has_shared_context", False))
+
+    def goal_context(self, stage, goals, element_features, polyline_mask):
+        return self._record("goal_context", (stage, goals, element_features, polyline_mask))
+
+    def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):
+        return self._record("context_scorer", (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask))
 
 
 def run_call(backend: Backend, graph: str, inputs: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:

@@ -58,7 +58,8 @@ class GraphSignature:
 
 def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     """The signature of the encoder, goal scorer and completer (the keys, in the order of
-    :data:`densetnt_rt.model.manifest.GRAPHS`) for a model of ``config``."""
+    :data:`densetnt_rt.model.manifest.GRAPHS`) for a model of ``config``; with the shared goal context also of
+    its two split graphs (:data:`~densetnt_rt.model.manifest.SHARED_GRAPHS`)."""
     s, c, h, f, t = NUM_STAGES, NUM_SLOTS, config.hidden_size, config.num_features, config.future_steps
     e = config.element_size
     ts = TensorSpec
@@ -99,4 +100,28 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
             (ts("trajectories", "float32", ("B", "Z", t, 2)),),
         ),
     }
+    if config.goal_context == "shared":
+        sigs["goal_context"] = GraphSignature(
+            "goal_context",
+            (
+                ts("stage", "int64", (1,)),
+                ts("goals", "float32", ("B", "G", 2)),
+                ts("element_features", "float32", ("B", "P", e)),
+                ts("polyline_mask", "bool", ("B", "P")),
+            ),
+            (ts("context", "float32", ("B", "G", h)),),
+        )
+        sigs["context_scorer"] = GraphSignature(
+            "context_scorer",
+            (
+                ts("stage", "int64", (1,)),
+                ts("goals", "float32", ("B", "G", 2)),
+                ts("goal_mask", "bool", ("B", "G")),
+                ts("context", "float32", ("B", "G", h)),
+                ts("target_context", "float32", ("B", h)),
+                ts("prefixes", "float32", ("B", "M", c, 2)),
+                ts("prefix_mask", "bool", ("B", "M", c)),
+            ),
+            (ts("log_probs", "float32", ("B", "M", "G")),),
+        )
     return sigs

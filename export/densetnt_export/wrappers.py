@@ -85,8 +85,46 @@ class CompleterGraph(nn.Module):
         return self.model.complete(goal_sets, element_features, polyline_mask, target_context)
 
 
+class GoalContextGraph(nn.Module):
+    """stage (1,), goals (B, G, 2), element_features (B, P, E), polyline_mask (B, P) -> context (B, G, H)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self, stage: torch.Tensor, goals: torch.Tensor, element_features: torch.Tensor, polyline_mask: torch.Tensor
+    ) -> torch.Tensor:
+        return self.model.goal_context_of(stage, goals, element_features, polyline_mask)
+
+
+class ContextScorerGraph(nn.Module):
+    """stage (1,), goals (B, G, 2), goal_mask (B, G), context (B, G, H), target_context (B, H),
+    prefixes (B, M, C, 2), prefix_mask (B, M, C) -> log_probs (B, M, G)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self,
+        stage: torch.Tensor,
+        goals: torch.Tensor,
+        goal_mask: torch.Tensor,
+        context: torch.Tensor,
+        target_context: torch.Tensor,
+        prefixes: torch.Tensor,
+        prefix_mask: torch.Tensor,
+    ) -> torch.Tensor:
+        return self.model.score_context(stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
+
+
 def graph_modules(model: DenseTNT) -> dict[str, nn.Module]:
-    """The three wrappers of ``model`` (in eval mode), keyed by graph name."""
+    """The wrappers of ``model`` (in eval mode), keyed by graph name: three, five with the shared goal context."""
     model.eval()
     encoder = SceneEncoderGraph(model) if model.config.encoder == "scene" else EncoderGraph(model)
-    return {"encoder": encoder, "goal_scorer": GoalScorerGraph(model), "completer": CompleterGraph(model)}
+    mods: dict[str, nn.Module] = {"encoder": encoder, "goal_scorer": GoalScorerGraph(model)}
+    mods["completer"] = CompleterGraph(model)
+    if model.goal_context is not None:
+        mods |= {"goal_context": GoalContextGraph(model), "context_scorer": ContextScorerGraph(model)}
+    return mods

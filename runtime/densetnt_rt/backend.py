@@ -21,6 +21,15 @@ score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, 
     slots 0 and 1 (3 s and 5 s goals). The goal features and goal-to-map attention are computed once per call
     and shared by all M prefixes.
 
+A model with the shared goal context (``model.goal_context: shared``) has two calls more, the scorer split in two,
+so a scene's targets can share the first (:class:`SharedContext`):
+
+goal_context(stage (1,), goals (B, G, 2), element_features (B, P, E) of that branch, polyline_mask (B, P))
+    -> context (B, G, H): the goals' map context, no target in it; goals and element poses in any one frame.
+score_context(stage (1,), goals (B, G, 2) in the target frame, goal_mask (B, G), context (B, G, H),
+              target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C))
+    -> log_probs (B, M, G), equal to score_goals on the same goals.
+
 complete(goal_sets (B, Z, S, 2), element_features (B, S, P, E), polyline_mask (B, P), target_context (B, S, H))
     -> trajectories (B, Z, T, 2) in the target frame, T future steps at the scene's dt starting one step after
     the current one.
@@ -62,3 +71,27 @@ class Backend(Protocol):
         polyline_mask: np.ndarray,
         target_context: np.ndarray,
     ) -> np.ndarray: ...
+
+
+class SharedContext(Protocol):
+    """The two more calls of a shared-goal-context model (see the module docstring)."""
+
+    def goal_context(
+        self, stage: np.ndarray, goals: np.ndarray, element_features: np.ndarray, polyline_mask: np.ndarray
+    ) -> np.ndarray: ...
+
+    def score_context(
+        self,
+        stage: np.ndarray,
+        goals: np.ndarray,
+        goal_mask: np.ndarray,
+        context: np.ndarray,
+        target_context: np.ndarray,
+        prefixes: np.ndarray,
+        prefix_mask: np.ndarray,
+    ) -> np.ndarray: ...
+
+
+def shares_context(backend: object) -> bool:
+    """Whether ``backend`` runs a shared-goal-context model's two extra calls."""
+    return bool(getattr(backend, "has_shared_context", False))

@@ -13,11 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend, shares_context
 from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.model.manifest import Manifest
 from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
+from densetnt_rt.pipeline.shared_context import world_cells
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
 from densetnt_rt.timing import NO_TIMER
@@ -25,6 +26,9 @@ from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_tar
 from densetnt_rt.vectorise.prepared import MapGeometry, map_geometry
 from densetnt_rt.vectorise.scene_row import scene_row
 
+# a shared-goal-context model shares the scene's cell contexts from this many targets on; a lone target has nothing
+# to share, and its own calls (each cut to the elements near its candidates) are cheaper than tiles
+SHARE_CONTEXT_FROM_TARGETS = 2
 DT_TOLERANCE = 0.02  # relative difference between a scene's step and the model's that is predicted as is
 FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
 # a unit of prediction work: run(lanes) -> its targets' predictions; lanes: it runs beside others on a lane backend
@@ -222,7 +226,12 @@ class Predictor:
         with timer.stage("goal sampling"):
             gb = sample_goals(prepared, ids, spec.goals)
         if shared:
-            encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m)
+            cells = None
+            many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS
+            if shares_context(spec.backend) and spec.goals.lattice == "scene" and many and not self.batched:
+                s = spec.goals.spacing_m
+                cells = [world_cells(gb.row(b), frames[b], s) for b in range(len(ids))]
+            encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m)
         else:
             encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)
         if self.batched:

@@ -41,7 +41,10 @@ def test_variants_parse_and_type_their_overrides(pricing) -> None:
 
 
 def test_an_exported_variant_is_what_was_asked(pricing, tmp_path) -> None:
-    path = pricing.export_variant("tiny", {"encoder": "scene", "hidden_size": "8", "subgraph_depth": "1"}, tmp_path, 0)
+    overrides = {"encoder": "scene", "hidden_size": "8", "subgraph_depth": "1", "goal_context": "shared"}
+    path = pricing.export_variant("tiny", {**overrides, "goals.lattice": "scene"}, tmp_path, 0)
+    assert path == tmp_path / "tiny"
     manifest = json.loads((path / "model.json").read_text())
     assert manifest["model"]["hidden_size"] == 8 and manifest["model"]["encoder"] == "scene"
-    assert manifest["vectoriser"]["frame"] == "polyline"
+    assert manifest["model"]["goal_context"] == "shared" and manifest["goals"]["lattice"] == "scene"
+    assert manifest["vectoriser"]["frame"] == "polyline" and "goal_context" in manifest["graphs"]

@@ -15,6 +15,7 @@ from densetnt_rt.vectorise import VectoriserConfig
 
 BUNDLE_SCHEMA: Final = "densetnt.bundle/1"
 GRAPHS: Final = ("encoder", "goal_scorer", "completer")
+SHARED_GRAPHS: Final = ("goal_context", "context_scorer")  # a shared-goal-context bundle has these two more
 MANIFEST: Final = "model.json"
 
 
@@ -71,7 +72,8 @@ def read_manifest(path: Path, verify_hashes: bool = True) -> Manifest:
         got = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
         raise ModelError(f"{where}: schema: unknown bundle schema {got!r} (this runtime reads {BUNDLE_SCHEMA!r})")
     try:
-        graphs = {name: _graph(name, doc["graphs"][name]) for name in GRAPHS}
+        names = [*GRAPHS, *(n for n in SHARED_GRAPHS if n in doc["graphs"])]
+        graphs = {name: _graph(name, doc["graphs"][name]) for name in names}
         m = Manifest(
             path=Path(path),
             agent_type=str(doc["agent_type"]),

@@ -56,7 +56,8 @@ def execution_providers(provider: str) -> list[str]:
 
 
 class OrtBackend:
-    """Three onnxruntime sessions whose signatures were checked against ``model.json``."""
+    """One onnxruntime session per graph of ``model.json`` (three, five with the shared goal context), each
+    signature checked against it."""
 
     def __init__(self, manifest: Manifest, threads: int = 2, provider: str = "cpu") -> None:
         import onnxruntime as ort
@@ -74,6 +75,7 @@ class OrtBackend:
             _check_signature(path, sess, spec)
             self.sessions[name] = sess
         self._names = {n: [i.name for i in s.get_inputs()] for n, s in self.sessions.items()}
+        self.has_shared_context = "goal_context" in self.sessions
 
     def _run(self, graph: str, *arrays: np.ndarray) -> list[np.ndarray]:
         """The graph on ``arrays`` in the contract's order; arrays past the graph's own inputs are not fed."""
@@ -101,6 +103,15 @@ class OrtBackend:
             prefixes,
             prefix_mask,
         )
+        return lp
+
+    def goal_context(self, stage, goals, element_features, polyline_mask):
+        (context,) = self._run("goal_context", stage, goals, np.ascontiguousarray(element_features), polyline_mask)
+        return context
+
+    def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):
+        args = (stage, goals, goal_mask, np.ascontiguousarray(context), np.ascontiguousarray(target_context))
+        (lp,) = self._run("context_scorer", *args, prefixes, prefix_mask)
         return lp
 
     def complete(self, goal_sets, element_features, polyline_mask, target_context):

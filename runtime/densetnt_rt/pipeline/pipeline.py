@@ -15,6 +15,7 @@ from densetnt_rt.pipeline.keys import cut_to_goals
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.pipeline.reach import interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
+from densetnt_rt.pipeline.shared_context import ContextCache
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
@@ -25,12 +26,15 @@ from densetnt_rt.vectorise.scene_row import SceneRow
 class Encoded:
     """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
     bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0: none), which lets each call take
-    only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`)."""
+    only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a shared goal context: the
+    scene's ``cache`` and the target's candidates as world lattice ``cells`` (G, 2) int64."""
 
     feats: np.ndarray
     pmask: np.ndarray
     ctx: np.ndarray
     radius_m: float = 0.0
+    cache: ContextCache | None = None
+    cells: np.ndarray | None = None
 
 
 def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
@@ -44,17 +48,29 @@ def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m
     return out
 
 
-def encode_scene(backend: Backend, row: SceneRow, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
+def encode_scene(
+    backend: Backend,
+    row: SceneRow,
+    timer=NO_TIMER,
+    radius_m: float = 0.0,
+    goal_cells: list[np.ndarray] | None = None,
+    spacing_m: float = 0.0,
+) -> list[Encoded]:
     """One encoder call for every target of a scene model's :class:`~densetnt_rt.vectorise.scene_row.SceneRow`;
-    each target reads its polylines out of it, with their poses in its own frame in the last 4 columns."""
+    each target reads its polylines out of it, with their poses in its own frame in the last 4 columns. With
+    ``goal_cells`` (per target, its candidates as world cells of the scene lattice of ``spacing_m``) the targets
+    share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model)."""
     with timer.stage("encoder"):
         feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
+    cache = None if goal_cells is None else ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m)
     h = feats.shape[-1] - 4
     out = []
-    for rows, poses in zip(row.rows, row.poses):
-        f = feats[:, :, rows]  # (1, S, P_b, E)
+    for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):
+        f = feats[:, :, rows]  # (1, S, P_b, E), a copy: feats keeps the row's poses
         f[..., h:] = poses[None, None]
-        out.append(Encoded(f, np.ones((1, len(rows)), bool), np.ascontiguousarray(f[:, :, 0, :h]), radius_m))
+        ctx = np.ascontiguousarray(f[:, :, 0, :h])
+        cells = None if goal_cells is None else goal_cells[b]
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, cells))
     return out
 
 
@@ -145,12 +161,25 @@ def _score_reachable(
     args = (enc.feats, enc.pmask, enc.ctx, prefixes, pmask_prefix, enc.radius_m)
     if cfg.reach_m <= 0:
         index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)
-        lp = _score(backend, stage, goals, *args)
+        lp = _score_shared(backend, stage, goals, index, enc, prefixes, pmask_prefix)
+        lp = _score(backend, stage, goals, *args) if lp is None else lp
         return _Stage(lp, np.broadcast_to(goals.mask[:, None], lp.shape), goals, index)
     radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
     sub, index, rows = reach_cut(goals, starts, radius)  # rows (B, M, G'): each row's own candidates
-    lp = renormalise_rows(_score(backend, stage, sub, *args), rows, PADDED_LOG_PROB)
-    return _Stage(lp, rows, sub, index)
+    lp = _score_shared(backend, stage, sub, index, enc, prefixes, pmask_prefix)
+    lp = _score(backend, stage, sub, *args) if lp is None else lp
+    return _Stage(renormalise_rows(lp, rows, PADDED_LOG_PROB), rows, sub, index)
+
+
+def _score_shared(backend, stage: int, goals: GoalBatch, index, enc: Encoded, prefixes, pmask_prefix):
+    """(1, M, G) log-probabilities of one target's candidates ``goals`` (``index`` into its full candidates) read
+    from the scene's shared goal contexts; None without a shared context (then :func:`_score`)."""
+    if enc.cache is None or enc.cells is None:
+        return None
+    context = enc.cache.lookup(backend, stage, enc.cells[index[0]])[None]  # (1, G, H)
+    stage_arr = np.array([stage], dtype=np.int64)
+    args = (goals.points, goals.mask, context, np.ascontiguousarray(enc.ctx[:, stage]))
+    return backend.score_context(stage_arr, *args, prefixes.astype(np.float32), pmask_prefix)
 
 
 def decode(

@@ -24,7 +24,7 @@ import json  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
-from dataclasses import replace  # noqa: E402
+from dataclasses import asdict, replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -92,7 +92,7 @@ def export_variant(name: str, overrides: dict[str, str], out_dir: Path, seed: in
     vectoriser = manifest.vectoriser
     if raw["encoder"] == "scene":
         vectoriser = replace(vectoriser, frame="polyline")
-    goals = manifest.goals.to_dict()
+    goals = asdict(manifest.goals)  # every field (to_dict leaves the paper's lattice out)
     for key, value in overrides.items():
         if key.startswith("goals."):
             field = key.removeprefix("goals.")

@@ -18,7 +18,8 @@ SOFTMAX_RANGE = 60.0  # logits more than this below their row's maximum are rais
 
 
 def floor_logits(scores: torch.Tensor) -> torch.Tensor:
-    """``scores`` with every logit at least its row's maximum - SOFTMAX_RANGE (last axis).
+    """``scores`` with every logit at least its row's maximum - SOFTMAX_RANGE (last axis): masked keys, keys
+    beyond a radius and any other logit that far below the maximum are raised to it.
 
     onnxruntime's Softmax takes a slow path on inputs far below the row maximum (exp of < -87 relative: 12-25x
     slower on rows where most keys are masked, measured on 939 x 470 scores), which masked and out-of-range keys
@@ -45,8 +46,8 @@ def masked_attention(
     (Nq, Nk) scores in the q k^T product; ``fold_mask`` instead appends it to every key as one more feature,
     matched by a 1 appended to every query, so q' k'^T is the biased scores with no separate pass over them.
     That costs a copy of q and k and pays where the scores are much larger than q and k (many keys: attention
-    over the polylines of a submap), not over a few keys (the vectors of one polyline). ``floor`` raises the
-    padded keys' logits to :func:`floor_logits` (where padding is common: the vectors of a polyline).
+    over the polylines of a submap), not over a few keys (the vectors of one polyline). ``floor`` applies
+    :func:`floor_logits` (where padding is common: the vectors of a polyline).
     """
     lead, nq, nk, d = q.shape[:-2], q.shape[-2], k.shape[-2], q.shape[-1]
     bias = torch.zeros(key_mask.shape, dtype=q.dtype, device=q.device).masked_fill(~key_mask, MASKED_LOGIT)

@@ -67,8 +67,8 @@ class ModelConfig:
             raise ConfigError("model: global_radius_m and goal_radius_m belong to encoder=scene")
         if self.goal_context not in ("target", "shared"):
             raise ConfigError(f"model: goal_context must be 'target' or 'shared', got {self.goal_context!r}")
-        if self.goal_context == "shared" and self.encoder != "scene":
-            raise ConfigError("model: goal_context=shared needs encoder=scene (relative poses)")
+        if self.goal_context == "shared" and (self.encoder != "scene" or self.goal_radius_m <= 0):
+            raise ConfigError("model: goal_context=shared needs encoder=scene (relative poses) and goal_radius_m > 0")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

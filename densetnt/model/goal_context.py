@@ -22,8 +22,7 @@ from densetnt.model.attention import MASKED_LOGIT, floor_logits, merge_heads
 from densetnt.model.branch import BranchLinear
 from densetnt.model.relative import D2_SCALE, SENTINEL_LOGIT, radius_bias
 
-POSE_SIZE = 4  # x, y, cos, sin, the last columns of a scene-encoder element
-BUMP_INIT = 10.0  # initial squared-distance weight: logit -1 at 10 m, -4 at 20 m
+BUMP_INIT = 10.0  # initial squared-distance weight: logit -1 at 10 m, -4 at 20 m (coord_scale 0.1)
 
 
 class SharedGoalContext(nn.Module):

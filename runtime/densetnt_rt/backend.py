@@ -74,7 +74,10 @@ class Backend(Protocol):
 
 
 class SharedContext(Protocol):
-    """The two more calls of a shared-goal-context model (see the module docstring)."""
+    """The two more calls of a shared-goal-context model (see the module docstring); a backend that has them says
+    so with ``has_shared_context`` (:func:`shares_context`)."""
+
+    has_shared_context: bool
 
     def goal_context(
         self, stage: np.ndarray, goals: np.ndarray, element_features: np.ndarray, polyline_mask: np.ndarray

@@ -90,7 +90,8 @@ class TargetPrediction:
 class Predictor:
     """``share_scene``: a scene model (polyline frames) encodes the union of its targets' submaps once (default);
     False encodes each target's own submap, as in training (slower; the two differ only through the context the
-    global graph gives polylines within its radius of a submap's edge). ``batched``: the targets of a model go
+    global graph gives polylines within its radius of a submap's edge, and, for a shared-goal-context model with two
+    or more targets, through the elements a goal cell near a submap's edge attends to). ``batched``: the targets of a model go
     through each graph call together, padded to the largest (else one call per target; same trajectories and
     probabilities; the 8 s heatmap covers the prefixes scored, which in one padded call are those all its targets
     needed).
@@ -228,9 +229,12 @@ class Predictor:
         if shared:
             cells = None
             many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS
-            if shares_context(spec.backend) and spec.goals.lattice == "scene" and many and not self.batched:
+            lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
+            if shares_context(spec.backend) and lattice and many and not self.batched:
                 s = spec.goals.spacing_m
-                cells = [world_cells(gb.row(b), frames[b], s) for b in range(len(ids))]
+                per_target = [world_cells(gb.row(b), frames[b], s) for b in range(len(ids))]
+                on_lattice = [c for c in per_target if c is not None]
+                cells = on_lattice if len(on_lattice) == len(per_target) else None
             encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m)
         else:
             encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)

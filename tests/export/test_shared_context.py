@@ -19,6 +19,7 @@ from densetnt_export.config import BundleConfig
 from densetnt_export.inputs import synthetic_inputs
 from densetnt_export.signature import graph_signatures
 from densetnt_rt.model.manifest import SHARED_GRAPHS
+from densetnt_rt.pipeline.shared_context import cell_keys
 from densetnt_rt.predictor import Predictor
 
 CFG = ModelConfig(
@@ -54,51 +55,79 @@ def test_five_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) -
     np.testing.assert_allclose(split, whole, atol=1e-5)
 
 
+def _counting_cache(monkeypatch, caches: list):
+    """ContextCache instances that record the keys each stage was asked for."""
+    import densetnt_rt.pipeline.pipeline as pipeline_module
+
+    class Counting(pipeline_module.ContextCache):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.asked: list[list[np.ndarray]] = [[], [], []]
+            caches.append(self)
+
+        def lookup(self, backend, stage, cells):
+            self.asked[stage].append(np.unique(cell_keys(cells)))
+            return super().lookup(backend, stage, cells)
+
+    monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
+
+
 def test_one_target_predicts_the_same_with_and_without_the_cache(shared_bundle, monkeypatch) -> None:
     """With one target the scene row is its own submap, so the cache (tiles, row frame) and the per-call context
     (the call's elements, the target frame) must agree."""
     scene = generate_scene(300001, target_type="vehicle")
     scene = replace(scene, targets=scene.targets[:1])
+    caches: list = []
+    _counting_cache(monkeypatch, caches)
     monkeypatch.setattr(predictor_module, "SHARE_CONTEXT_FROM_TARGETS", 1)
     with_cache = Predictor.load(shared_bundle).predict(scene)
+    assert len(caches) == 1 and all(caches[0].asked)  # the cache served every stage
     monkeypatch.setattr(predictor_module, "shares_context", lambda backend: False)
     per_call = Predictor.load(shared_bundle).predict(scene)
+    assert len(caches) == 1
     for a, b in zip(with_cache, per_call):
         np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-4)
         np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-3)
 
 
 def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(shared_bundle, monkeypatch) -> None:
-    """Several targets: every cell's cached context equals one goal_context call over all of the row's elements
-    (no tiles, no cut), and the targets' shared cells are computed once."""
-    import densetnt_rt.pipeline.pipeline as pipeline_module
+    """Several targets sharing cells: every cell asked at a stage is computed exactly once, and its cached context
+    equals one goal_context call over all of the row's elements (no tiles, no cut)."""
+    caches: list = []
+    _counting_cache(monkeypatch, caches)
+    per_target = []
+    real_world_cells = predictor_module.world_cells
 
-    caches = []
+    def recording(points, frame, spacing_m):
+        per_target.append(real_world_cells(points, frame, spacing_m))
+        return per_target[-1]
 
-    class Counting(pipeline_module.ContextCache):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            self.asked = [0, 0, 0]
-            caches.append(self)
-
-        def lookup(self, backend, stage, cells):
-            self.asked[stage] += len(np.unique(cells, axis=0))
-            return super().lookup(backend, stage, cells)
-
-    monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
+    monkeypatch.setattr(predictor_module, "world_cells", recording)
     scene = generate_scene(300001, target_type="vehicle")
-    assert len(scene.targets) >= 3
     predictor = Predictor.load(shared_bundle)
     predictor.predict(scene)
     (cache,) = caches
+    assert len(per_target) == len(scene.targets) >= 3
+    distinct = len(np.unique(np.concatenate([cell_keys(c) for c in per_target])))
+    assert distinct < sum(len(c) for c in per_target)  # the targets' candidates overlap on the scene lattice
+    for stage in range(3):
+        asked = np.unique(np.concatenate(cache.asked[stage]))
+        assert cache.computed[stage] == len(asked) == len(cache._keys[stage])  # each cell once, whoever asked
     backend = predictor.models["vehicle"].backend
     stage = 2
     keys, values = cache._keys[stage], cache._values[stage]
-    assert 0 < len(keys) == len(np.unique(keys))
-    assert sum(len(k) for k in cache._keys) == cache.computed < sum(cache.asked)  # shared cells computed once
-    rng = np.random.default_rng(0)
-    pick = rng.choice(len(keys), size=min(40, len(keys)), replace=False)
+    pick = np.random.default_rng(0).choice(len(keys), size=min(40, len(keys)), replace=False)
     cells = np.stack([keys[pick] >> 32, (keys[pick] << 32) >> 32], 1)  # back from the keys (sign-extended)
     pts = cache.frame.to_local(cells * cache.spacing_m).astype(np.float32)[None]
     direct = backend.goal_context(np.array([stage]), pts, cache.feats[:, stage], cache.pmask)[0]
     np.testing.assert_allclose(values[pick], direct, atol=2e-5)
+
+
+def test_candidates_off_the_lattice_keep_their_own_calls() -> None:
+    """A sparse anchor or the lone fallback point is no lattice cell: world_cells says so (no shared context)."""
+    from densetnt_rt.vectorise.frame import TargetFrame
+
+    frame = TargetFrame(origin=np.array([10.3, -4.7]), heading_rad=0.4)
+    on = frame.to_local(np.array([[12.0, -3.0], [11.0, -5.0]])).astype(np.float32)
+    np.testing.assert_array_equal(predictor_module.world_cells(on, frame, 1.0), [[12, -3], [11, -5]])
+    assert predictor_module.world_cells(np.zeros((1, 2), np.float32), frame, 1.0) is None  # the target's position

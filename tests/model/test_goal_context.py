@@ -120,5 +120,7 @@ def test_the_scorer_reads_the_shared_context() -> None:
 def test_config_guards() -> None:
     with pytest.raises(ConfigError, match="needs encoder=scene"):
         ModelConfig(goal_context="shared")
+    with pytest.raises(ConfigError, match="goal_radius_m > 0"):
+        ModelConfig(encoder="scene", goal_context="shared")
     with pytest.raises(ConfigError, match="goal_context must be"):
         ModelConfig(encoder="scene", goal_context="both")

@@ -79,7 +79,11 @@ class GoalConfig:
         return replace(base, **overrides)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """Every field; ``lattice`` only when it is not the paper's (so older bundles, caches and readers match)."""
+        d = asdict(self)
+        if d["lattice"] == "target":
+            del d["lattice"]
+        return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> GoalConfig:

@@ -72,7 +72,10 @@ def read_manifest(path: Path, verify_hashes: bool = True) -> Manifest:
         got = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
         raise ModelError(f"{where}: schema: unknown bundle schema {got!r} (this runtime reads {BUNDLE_SCHEMA!r})")
     try:
-        names = [*GRAPHS, *(n for n in SHARED_GRAPHS if n in doc["graphs"])]
+        shared = [n for n in SHARED_GRAPHS if n in doc["graphs"]]
+        if shared and len(shared) != len(SHARED_GRAPHS):
+            raise ModelError(f"{where}: graphs: {shared[0]} without {', '.join(set(SHARED_GRAPHS) - set(shared))}")
+        names = [*GRAPHS, *shared]
         graphs = {name: _graph(name, doc["graphs"][name]) for name in names}
         m = Manifest(
             path=Path(path),

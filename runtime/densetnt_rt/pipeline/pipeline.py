@@ -176,7 +176,9 @@ def _score_shared(backend, stage: int, goals: GoalBatch, index, enc: Encoded, pr
     from the scene's shared goal contexts; None without a shared context (then :func:`_score`)."""
     if enc.cache is None or enc.cells is None:
         return None
-    context = enc.cache.lookup(backend, stage, enc.cells[index[0]])[None]  # (1, G, H)
+    real = goals.mask[0]
+    context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
+    context[0, real] = enc.cache.lookup(backend, stage, enc.cells[index[0][real]])
     stage_arr = np.array([stage], dtype=np.int64)
     args = (goals.points, goals.mask, context, np.ascontiguousarray(enc.ctx[:, stage]))
     return backend.score_context(stage_arr, *args, prefixes.astype(np.float32), pmask_prefix)

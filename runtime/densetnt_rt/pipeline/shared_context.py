@@ -19,6 +19,8 @@ from densetnt_rt.backend import NUM_STAGES
 from densetnt_rt.vectorise.frame import TargetFrame
 
 TILE_M = 8.0  # side of the square tiles of cells computed in one padded row of a call
+CUT_MARGIN_M = 0.05  # a tile keeps the elements within the radius + this of its square; the graph's mask decides
+OFF_LATTICE_CELLS = 1e-3  # a candidate farther than this (in cells) from a lattice point is not on the lattice
 
 
 def cell_keys(cells: np.ndarray) -> np.ndarray:
@@ -26,9 +28,14 @@ def cell_keys(cells: np.ndarray) -> np.ndarray:
     return (cells[:, 0] << 32) + (cells[:, 1] & 0xFFFFFFFF)
 
 
-def world_cells(points: np.ndarray, frame: TargetFrame, spacing_m: float) -> np.ndarray:
-    """(N, 2) float32 candidates of the scene lattice in ``frame`` -> (N, 2) int64 world cells."""
-    return np.round(frame.to_world(points.astype(np.float64)) / spacing_m).astype(np.int64)
+def world_cells(points: np.ndarray, frame: TargetFrame, spacing_m: float) -> np.ndarray | None:
+    """(N, 2) float32 candidates in ``frame`` -> (N, 2) int64 world cells of the scene lattice, or None when one
+    is not a lattice point (a sparse anchor, the lone fallback point): such a target keeps its own calls."""
+    grid = frame.to_world(points.astype(np.float64)) / spacing_m
+    cells = np.round(grid)
+    if np.abs(grid - cells).max(initial=0.0) > OFF_LATTICE_CELLS:
+        return None
+    return cells.astype(np.int64)
 
 
 class ContextCache:
@@ -48,7 +55,7 @@ class ContextCache:
         self._keys = [np.zeros(0, np.int64) for _ in range(NUM_STAGES)]
         self._values = [np.zeros((0, self.hidden), np.float32) for _ in range(NUM_STAGES)]
         self._locks = [threading.Lock() for _ in range(NUM_STAGES)]
-        self.computed = 0  # cells computed, all stages (a cell asked twice is computed once)
+        self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
 
     def lookup(self, backend, stage: int, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells -> (N, H) float32 their context at ``stage``; ``backend`` (the caller's)
@@ -66,7 +73,7 @@ class ContextCache:
                 order = np.argsort(keys, kind="stable")
                 keys, values = keys[order], np.concatenate([values, new_values])[order]
                 self._keys[stage], self._values[stage] = keys, values
-                self.computed += len(new_keys)
+                self.computed[stage] += len(new_keys)
                 pos = np.searchsorted(keys, q)
             return values[pos]
 
@@ -78,7 +85,7 @@ class ContextCache:
         tile = tile.reshape(-1)
         order = np.argsort(tile, kind="stable")
         groups = np.split(order, np.flatnonzero(np.diff(tile[order])) + 1)
-        near = _near_squares(tiles * TILE_M, TILE_M, self.feats[0, stage, :, -4:-2], self.radius_m)
+        near = _near_squares(tiles * TILE_M, TILE_M, self.feats[0, stage, :, -4:-2], self.radius_m + CUT_MARGIN_M)
         near &= self.pmask[0][None]  # (T, P) bool
         out = np.empty((len(cells), self.hidden), np.float32)
         counts = near.sum(1)

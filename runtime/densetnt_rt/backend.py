@@ -1,5 +1,6 @@
 """The graph calls the pipeline makes (three; five for a model with the shared goal context). onnxruntime runs
-them in deployment; the training package implements the same calls with eager torch modules (the "torch backend") for evaluation and benchmarks.
+them in deployment; the training package implements the same calls with eager torch modules (the "torch
+backend") for evaluation and benchmarks.
 
 Shapes: B targets, P polylines, V vectors, F features, S = 3 stages (3 s, 5 s, 8 s branches), H hidden,
 G goal candidates, M prefixes, C = 2 conditioning slots, Z goal sets, T future steps. All float arrays are

@@ -59,22 +59,34 @@ def parse_variant(text: str) -> tuple[str, dict[str, str]]:
 
 
 def model_section(base: dict, overrides: dict[str, str]) -> dict:
-    """The pack's model section with ``overrides`` (typed like the base values); scene radii added for
-    ``encoder=scene``."""
+    """The pack's model section with ``overrides`` (parsed and typed as `densetnt train --set` does); scene radii
+    added for ``encoder=scene``."""
     from densetnt.model import ModelConfig
 
-    defaults = ModelConfig().to_dict()
-    raw = {**defaults, **base}
+    raw = {**ModelConfig().to_dict(), **base}
     if overrides.get("encoder") == "scene":
         raw.update(SCENE_RADII)
-    for key, value in overrides.items():
-        if key.startswith("goals."):
-            continue  # goal sampling: export_variant
-        if key not in defaults:
-            sys.exit(f"pricing.py: unknown model key {key!r} (densetnt.model.ModelConfig)")
-        kind = type(defaults[key])
-        raw[key] = value if kind is str else kind(float(value)) if kind is int else kind(value)
-    return raw
+    model = {k: v for k, v in overrides.items() if not k.startswith("goals.")}
+    return _typed(ModelConfig, raw, model, "model", "densetnt.model.ModelConfig").to_dict()
+
+
+def goals_section(base, overrides: dict[str, str]):
+    """The pack's GoalConfig with the ``goals.KEY`` overrides."""
+    from densetnt_rt.goals import GoalConfig
+
+    goals = {k.removeprefix("goals."): v for k, v in overrides.items() if k.startswith("goals.")}
+    return _typed(GoalConfig, asdict(base), goals, "goals", "densetnt_rt.goals.GoalConfig")
+
+
+def _typed(cls: type, base: dict, overrides: dict[str, str], section: str, where: str):
+    """``cls`` built from ``base`` with ``overrides`` applied by ``densetnt.train.config.apply_overrides``."""
+    from densetnt.train.config import apply_overrides
+    from densetnt.train.typed import build
+
+    for key in overrides:
+        if key not in base:
+            sys.exit(f"pricing.py: unknown {section} key {key!r} ({where})")
+    return build(cls, apply_overrides(base, [f"{k}={v}" for k, v in overrides.items()]), section)
 
 
 def export_variant(name: str, overrides: dict[str, str], out_dir: Path, seed: int) -> Path:
@@ -84,7 +96,6 @@ def export_variant(name: str, overrides: dict[str, str], out_dir: Path, seed: in
     from densetnt.model import DenseTNT, ModelConfig
     from densetnt_export.bundle import export_bundle
     from densetnt_export.config import BundleConfig
-    from densetnt_rt.goals import GoalConfig
     from densetnt_rt.model.manifest import read_manifest
 
     manifest = read_manifest(PACK_MODEL)
@@ -92,17 +103,9 @@ def export_variant(name: str, overrides: dict[str, str], out_dir: Path, seed: in
     vectoriser = manifest.vectoriser
     if raw["encoder"] == "scene":
         vectoriser = replace(vectoriser, frame="polyline")
-    goals = asdict(manifest.goals)  # every field (to_dict leaves the paper's lattice out)
-    for key, value in overrides.items():
-        if key.startswith("goals."):
-            field = key.removeprefix("goals.")
-            if field not in goals:
-                sys.exit(f"pricing.py: unknown goals key {field!r} (densetnt_rt.goals.GoalConfig)")
-            kind = type(goals[field])
-            goals[field] = value if kind is str else (value.lower() == "true") if kind is bool else kind(float(value))
     torch.manual_seed(seed)
     model = DenseTNT(ModelConfig.from_dict(raw)).eval()
-    config = BundleConfig(manifest.agent_type, vectoriser, GoalConfig.from_dict(goals), manifest.decode)
+    config = BundleConfig(manifest.agent_type, vectoriser, goals_section(manifest.goals, overrides), manifest.decode)
     return export_bundle(model, config, out_dir / name, overwrite=True).path
 
 

@@ -86,8 +86,12 @@ def lattice_frame(frame: TargetFrame, config: GoalConfig) -> TargetFrame:
 
 def _cell_points(cells: np.ndarray, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
     """(N, 2) int64 cells of ``lattice`` -> (N, 2) float64 points in the target frame."""
-    pts = cells * config.spacing_m
-    return pts if lattice is frame else frame.to_local(lattice.to_world(pts))
+    return _from_lattice(cells * config.spacing_m, lattice, frame)
+
+
+def _from_lattice(points: np.ndarray, lattice: TargetFrame, frame: TargetFrame) -> np.ndarray:
+    """(..., 2) lattice-frame points -> (..., 2) float64 points in the target frame (as given on its own grid)."""
+    return points if lattice is frame else frame.to_local(lattice.to_world(points))
 
 
 def _to_lattice(points: np.ndarray, lattice: TargetFrame, frame: TargetFrame) -> np.ndarray:
@@ -141,7 +145,7 @@ def _dense_cells(
         a, b = pts[:-1][same], pts[1:][same]
         half_width = np.minimum(0.5 * prepared.lane_width_m[owner[:-1][same]], MAX_HALF_WIDTH_M)
         reach = half_width + margin
-        mid = 0.5 * (a + b) if lattice is frame else frame.to_local(lattice.to_world(0.5 * (a + b)))
+        mid = _from_lattice(0.5 * (a + b), lattice, frame)
         near = submap_distance_m(mid, vcfg, frame.submap_extra_m) <= vcfg.radius_m + reach + s
         cells.append(grid_near_segments(a[near], b[near], reach[near], s))
     polygons = []

@@ -5,10 +5,11 @@ sets, complete the top K, back to the world."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend, SharedContext
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.keys import cut_to_goals
@@ -107,19 +108,23 @@ class Decoded:
 
 
 def _score(
-    backend: Backend, stage: int, goals: GoalBatch, feats, pmask, ctx, prefixes, pmask_prefix, radius_m: float
+    backend: Backend, stage: int, goals: GoalBatch, index: np.ndarray, enc: Encoded, prefixes, pmask_prefix
 ) -> np.ndarray:
-    """(B, M, G) log-probabilities of the targets' candidates under each of their M prefixes."""
-    feats, pmask = cut_to_goals(feats, pmask, goals.points, radius_m, goals.mask)
+    """(B, M, G) log-probabilities of the targets' candidates ``goals`` (``index`` (B, G) into their full
+    candidates) under each of their M prefixes: from the scene's shared goal contexts when the target has them
+    (:mod:`~densetnt_rt.pipeline.shared_context`, one target per call), else one scorer call over the elements
+    near the goals."""
+    stage_arr, prefixes = np.array([stage], dtype=np.int64), prefixes.astype(np.float32)
+    tctx = np.ascontiguousarray(enc.ctx[:, stage])
+    if enc.cache is not None and enc.cells is not None:
+        shared = cast(SharedContext, backend)
+        real = goals.mask[0]
+        context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
+        context[0, real] = enc.cache.lookup(shared, stage, enc.cells[index[0][real]])
+        return shared.score_context(stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
+    feats, pmask = cut_to_goals(enc.feats, enc.pmask, goals.points, enc.radius_m, goals.mask)
     return backend.score_goals(
-        np.array([stage], dtype=np.int64),
-        goals.points,
-        goals.mask,
-        feats[:, stage],
-        pmask,
-        ctx[:, stage],
-        prefixes.astype(np.float32),
-        pmask_prefix,
+        stage_arr, goals.points, goals.mask, feats[:, stage], pmask, tctx, prefixes, pmask_prefix
     )
 
 
@@ -158,30 +163,14 @@ def _score_reachable(
     over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them: one call over the union of the rows' disks,
     each row then normalised over its own disk. The rest count as zero probability and never enter NMS or
     ranking (which work on the scored candidates only)."""
-    args = (enc.feats, enc.pmask, enc.ctx, prefixes, pmask_prefix, enc.radius_m)
     if cfg.reach_m <= 0:
         index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)
-        lp = _score_shared(backend, stage, goals, index, enc, prefixes, pmask_prefix)
-        lp = _score(backend, stage, goals, *args) if lp is None else lp
+        lp = _score(backend, stage, goals, index, enc, prefixes, pmask_prefix)
         return _Stage(lp, np.broadcast_to(goals.mask[:, None], lp.shape), goals, index)
     radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
     sub, index, rows = reach_cut(goals, starts, radius)  # rows (B, M, G'): each row's own candidates
-    lp = _score_shared(backend, stage, sub, index, enc, prefixes, pmask_prefix)
-    lp = _score(backend, stage, sub, *args) if lp is None else lp
+    lp = _score(backend, stage, sub, index, enc, prefixes, pmask_prefix)
     return _Stage(renormalise_rows(lp, rows, PADDED_LOG_PROB), rows, sub, index)
-
-
-def _score_shared(backend, stage: int, goals: GoalBatch, index, enc: Encoded, prefixes, pmask_prefix):
-    """(1, M, G) log-probabilities of one target's candidates ``goals`` (``index`` into its full candidates) read
-    from the scene's shared goal contexts; None without a shared context (then :func:`_score`)."""
-    if enc.cache is None or enc.cells is None:
-        return None
-    real = goals.mask[0]
-    context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
-    context[0, real] = enc.cache.lookup(backend, stage, enc.cells[index[0][real]])
-    stage_arr = np.array([stage], dtype=np.int64)
-    args = (goals.points, goals.mask, context, np.ascontiguousarray(enc.ctx[:, stage]))
-    return backend.score_context(stage_arr, *args, prefixes.astype(np.float32), pmask_prefix)
 
 
 def decode(

@@ -5,8 +5,8 @@ A model with the shared context scores a target's candidates from their position
 context, which no target enters (:mod:`densetnt_rt.backend`); with goals on the scene lattice
 (``goals.lattice: scene``) neighbouring targets share most cells. The context of a cell depends only on the
 elements within the model's goal radius of it, so computing it in square tiles of cells, each cut to the elements
-within the radius of its square, gives every cell the same context whatever else is computed with it. Contexts are computed when a target first asks for a cell, per stage, in the scene
-encoder's row frame; several target threads may ask at once (one lock per stage).
+within the radius of its square, gives every cell the same context whatever else is computed with it.
+Contexts are computed when a target first asks for a cell, per stage, in the scene encoder's row frame; several target threads may ask at once (one lock per stage).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import threading
 
 import numpy as np
 
-from densetnt_rt.backend import NUM_STAGES
+from densetnt_rt.backend import NUM_STAGES, SharedContext
 from densetnt_rt.vectorise.frame import TargetFrame
 
 TILE_M = 8.0  # side of the square tiles of cells computed in one padded row of a call
@@ -57,7 +57,7 @@ class ContextCache:
         self._locks = [threading.Lock() for _ in range(NUM_STAGES)]
         self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
 
-    def lookup(self, backend, stage: int, cells: np.ndarray) -> np.ndarray:
+    def lookup(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells -> (N, H) float32 their context at ``stage``; ``backend`` (the caller's)
         computes the cells not asked for before."""
         q = cell_keys(cells)
@@ -77,7 +77,7 @@ class ContextCache:
                 pos = np.searchsorted(keys, q)
             return values[pos]
 
-    def _compute(self, backend, stage: int, cells: np.ndarray) -> np.ndarray:
+    def _compute(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 distinct cells -> (N, H): tiles of cells, each with the elements within the radius of its
         square, in a few padded calls of tiles with similar numbers of elements."""
         pts = self.frame.to_local(cells * self.spacing_m).astype(np.float32)  # the row's frame

@@ -9,6 +9,9 @@ from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, NUM_STAGES
 from densetnt_rt.errors import ConfigError
 from densetnt_rt.vectorise import features as F
 
+CONTEXT_POSE_TERMS = ("cos", "sin", "u", "w", "px", "py", "r2", "x_m", "y_m")
+"""An element's pose terms in its shared-goal-context keys, after the key numbers and the value features."""
+
 
 @dataclass(frozen=True)
 class ModelConfig:
@@ -81,6 +84,12 @@ class ModelConfig:
     def element_size(self) -> int:
         """E: columns of an element feature the scorer and completer read (H, plus the pose for "scene")."""
         return self.hidden_size + (4 if self.encoder == "scene" else 0)
+
+    @property
+    def context_key_size(self) -> int:
+        """K: columns of an element's shared-goal-context keys (``goal_context: shared``): per head a content
+        logit and three geometry weights, the value features, then CONTEXT_POSE_TERMS."""
+        return 4 * self.goal_heads + self.hidden_size + len(CONTEXT_POSE_TERMS)
 
     @property
     def num_stages(self) -> int:

@@ -94,9 +94,24 @@ class DenseTNT(nn.Module):
     ) -> torch.Tensor:
         """-> (B, G, H) the shared goal context (``goal_context: shared``) of goals (B, G, 2) in any frame, the
         elements' poses (B, P, E) in the same one: no target enters it."""
+        return self._shared().select(stage, goals, element_features, polyline_mask)
+
+    def context_keys(self, stage: torch.Tensor, element_features: torch.Tensor) -> torch.Tensor:
+        """-> (B, P, K) what each element gives the shared goal context (``goal_context: shared``), from its
+        feature and pose (B, P, E) alone: computed once per scene and stage, read by :meth:`context_of_keys`."""
+        return self._shared().keys(stage, element_features)
+
+    def context_of_keys(
+        self, stage: torch.Tensor, goals: torch.Tensor, keys: torch.Tensor, polyline_mask: torch.Tensor
+    ) -> torch.Tensor:
+        """-> (B, G, H) the shared goal context of goals (B, G, 2) from the elements' :meth:`context_keys`
+        (B, P, K) in the same frame; equal to :meth:`goal_context_of`."""
+        return self._shared().attend(stage, goals, keys, polyline_mask)
+
+    def _shared(self) -> SharedGoalContext:
         if self.goal_context is None:
-            raise ValueError("goal_context_of needs model.goal_context: shared")
-        return self.goal_context.select(stage, goals, element_features, polyline_mask)
+            raise ValueError("the shared goal context needs model.goal_context: shared")
+        return self.goal_context
 
     def score_context(
         self,

@@ -20,6 +20,7 @@ from torch import nn
 
 from densetnt.model.attention import MASKED_LOGIT, floor_logits, merge_heads
 from densetnt.model.branch import BranchLinear
+from densetnt.model.config import CONTEXT_POSE_TERMS as POSE_TERMS
 from densetnt.model.relative import D2_SCALE, SENTINEL_LOGIT, radius_bias
 
 BUMP_INIT = 10.0  # initial squared-distance weight: logit -1 at 10 m, -4 at 20 m (coord_scale 0.1)
@@ -39,42 +40,61 @@ class SharedGoalContext(nn.Module):
             assert self.key.bias is not None
             self.key.bias[:, 3::4] = BUMP_INIT
 
+    def key_width(self) -> int:
+        """K, the columns of :meth:`keys` per element: nh x 4 key numbers, H value features, 9 pose terms."""
+        return self.heads * 4 + self.hidden_size + len(POSE_TERMS)
+
     def select(
         self, stage: torch.Tensor, goals: torch.Tensor, elements: torch.Tensor, polyline_mask: torch.Tensor
     ) -> torch.Tensor:
-        b_, p_ = elements.shape[:2]
-        nh, cs, d2 = self.heads, self.coord_scale, D2_SCALE
+        """The context in one pass: :meth:`attend` on :meth:`keys`."""
+        return self.attend(stage, goals, self.keys(stage, elements), polyline_mask)
+
+    def keys(self, stage: torch.Tensor, elements: torch.Tensor) -> torch.Tensor:
+        """Everything an element contributes, from its own feature and pose alone: elements (B, P, H + 4) ->
+        (B, P, K) = [key numbers (nh x 4) | value features (H) | POSE_TERMS]. Computed once per scene and stage,
+        then gathered per tile of goals (the runtime's cache), so no element is projected twice."""
+        nh, cs = self.heads, self.coord_scale
         e, pose = elements[..., : self.hidden_size], elements[..., self.hidden_size :]
-        px, py = pose[..., 0:1] * cs, pose[..., 1:2] * cs  # (B, P, 1): broadcast over the heads
+        x, y = pose[..., 0:1], pose[..., 1:2]
+        px, py = x * cs, y * cs  # (B, P, 1): broadcast over the heads
         c, s = pose[..., 2:3], pose[..., 3:4]
         bias, af, al, ad = self.key.select(e, stage).unflatten(-1, (nh, 4)).unbind(-1)  # (B, P, nh)
-        ad = -torch.nn.functional.softplus(ad) * d2
-        pad = torch.zeros_like(polyline_mask, dtype=e.dtype).masked_fill(~polyline_mask, 2 * MASKED_LOGIT)
+        ad = -torch.nn.functional.softplus(ad) * D2_SCALE
         u, w = c * px + s * py, c * py - s * px  # p's own forward and left coordinates of the origin, negated
-        keys = torch.stack(
-            [
-                af * c - al * s - 2.0 * ad * px,
-                af * s + al * c - 2.0 * ad * py,
-                bias - af * u - al * w + ad * (px * px + py * py) + pad.unsqueeze(-1),
-                ad,
-            ],
+        r2 = px * px + py * py
+        k4 = torch.stack(
+            [af * c - al * s - 2.0 * ad * px, af * s + al * c - 2.0 * ad * py, bias - af * u - al * w + ad * r2, ad],
             -1,
-        ).permute(0, 2, 3, 1)  # (B, nh, 4, P)
-        sentinel = torch.zeros_like(keys[..., :1])
-        sentinel[:, :, 2] = SENTINEL_LOGIT
-        keys = torch.cat([keys, sentinel], -1)  # (B, nh, 4, P + 1)
+        )  # (B, P, nh, 4)
+        value = self.value.select(e, stage)  # (B, P, H)
+        return torch.cat([k4.flatten(-2), value, c, s, u, w, px, py, r2, x, y], -1)
+
+    def attend(
+        self, stage: torch.Tensor, goals: torch.Tensor, keys: torch.Tensor, polyline_mask: torch.Tensor
+    ) -> torch.Tensor:
+        """goals (B, G, 2) and the elements' :meth:`keys` (B, P, K), both in one frame, polyline_mask (B, P) ->
+        context (B, G, H)."""
+        b_, p_ = keys.shape[:2]
+        nh, cs, d2, hs = self.heads, self.coord_scale, D2_SCALE, self.hidden_size // self.heads
+        k4, v, terms = keys.split([nh * 4, self.hidden_size, len(POSE_TERMS)], -1)
+        real = polyline_mask.to(keys.dtype).unsqueeze(-1)  # (B, P, 1)
+        pad = (1.0 - real) * (2 * MASKED_LOGIT)
+        k4 = k4.unflatten(-1, (nh, 4))
+        k4 = torch.cat([k4[..., :2], k4[..., 2:3] + pad.unsqueeze(-1), k4[..., 3:]], -1)
+        sentinel = torch.zeros_like(k4[:, :1])
+        sentinel[..., 2] = SENTINEL_LOGIT
+        k4 = torch.cat([k4, sentinel], 1).permute(0, 2, 3, 1)  # (B, nh, 4, P + 1)
         gs = goals * cs
         gx, gy = gs[..., 0:1], gs[..., 1:2]  # (B, G, 1)
         query = torch.cat([gx, gy, torch.ones_like(gx), gx * gx + gy * gy], -1).unsqueeze(1)  # (B, 1, G, 4)
-        scores = torch.matmul(query, keys)  # (B, nh, G, P + 1)
-        radius = radius_bias(goals, pose[..., :2], self.radius_m)
+        scores = torch.matmul(query, k4)  # (B, nh, G, P + 1)
+        radius = radius_bias(goals, terms[..., 7:9], self.radius_m)
         if radius is not None:
             scores = scores + radius.unsqueeze(1)
         scores = floor_logits(scores)  # masked, far and sentinel keys: off onnxruntime's slow softmax path
-        real = polyline_mask.to(e.dtype).unsqueeze(-1)
-        hs = self.hidden_size // nh
-        v = self.value.select(e, stage).unflatten(-1, (nh, hs)).transpose(1, 2)  # (B, nh, P, hs)
-        extra = torch.cat([c, s, u, w, px, py, px * px + py * py, real], -1)  # (B, P, 8)
+        v = v.unflatten(-1, (nh, hs)).transpose(1, 2)  # (B, nh, P, hs)
+        extra = torch.cat([terms[..., :7], real], -1)  # c, s, u, w, px, py, r2, real: (B, P, 8)
         vals = torch.cat([v, extra.unsqueeze(1).expand(b_, nh, p_, 8)], -1)
         vals = torch.cat([vals, torch.zeros_like(vals[:, :, :1])], 2)  # the sentinel's value: zero
         out = torch.matmul(torch.softmax(scores, -1), vals)  # (B, nh, G, hs + 8)

@@ -60,11 +60,16 @@ class TorchBackend:
         return self._np(out)
 
     @torch.no_grad()
+    def context_keys(self, stage: np.ndarray, element_features: np.ndarray) -> np.ndarray:
+        st = self._t(np.asarray(stage, dtype=np.int64).reshape(1))
+        return self._np(self.model.context_keys(st, self._t(element_features)))
+
+    @torch.no_grad()
     def goal_context(
-        self, stage: np.ndarray, goals: np.ndarray, element_features: np.ndarray, polyline_mask: np.ndarray
+        self, stage: np.ndarray, goals: np.ndarray, keys: np.ndarray, polyline_mask: np.ndarray
     ) -> np.ndarray:
         st = self._t(np.asarray(stage, dtype=np.int64).reshape(1))
-        out = self.model.goal_context_of(st, self._t(goals), self._t(element_features), self._t(polyline_mask))
+        out = self.model.context_of_keys(st, self._t(goals), self._t(keys), self._t(polyline_mask))
         return self._np(out)
 
     @torch.no_grad()

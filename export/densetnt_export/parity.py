@@ -8,6 +8,7 @@ end to end on both backends and the world trajectories compared.
 
 from __future__ import annotations
 
+import zlib
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -124,14 +125,16 @@ def _merge(a: dict[str, float], b: dict[str, float]) -> dict[str, float]:
 
 
 def synthetic_calls(reference: Backend, sigs: dict[str, GraphSignature], seed: int = 0) -> list[tuple[str, GraphCall]]:
-    """Every graph (the scorer at each stage) at every size of PARITY_SIZES, outputs from ``reference``."""
-    rng = np.random.default_rng(seed)
+    """Every graph (the scorer at each stage) at every size of PARITY_SIZES, outputs from ``reference``. Each
+    call's inputs come from its own seed (size, graph, stage), so a bundle with more graphs keeps the same cases
+    for the ones it shares with another."""
     calls = []
-    for sizes in PARITY_SIZES:
+    for i, sizes in enumerate(PARITY_SIZES):
         tag = ",".join(f"{k}={v}" for k, v in sizes.items())
         for name, sig in sigs.items():
             staged = "stage" in sig.input_names
             for stage in (0, 1, 2) if staged else (0,):
+                rng = np.random.default_rng([seed, i, zlib.crc32(name.encode()), stage])
                 x = tuple(synthetic_inputs(sig, sizes, rng, stage).values())
                 suffix = f" stage {stage}" if staged else ""
                 calls.append((f"synthetic {name}{suffix} [{tag}]", GraphCall(name, x, run_call(reference, name, x))))

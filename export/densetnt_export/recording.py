@@ -12,6 +12,7 @@ CALLS = {
     "encoder": "encode",
     "goal_scorer": "score_goals",
     "completer": "complete",
+    "context_keys": "context_keys",
     "goal_context": "goal_context",
     "context_scorer": "score_context",
 }
@@ -58,8 +59,11 @@ class RecordingBackend:
     def has_shared_context(self) -> bool:
         return bool(getattr(self.inner, "has_shared_context", False))
 
-    def goal_context(self, stage, goals, element_features, polyline_mask):
-        return self._record("goal_context", (stage, goals, element_features, polyline_mask))
+    def context_keys(self, stage, element_features):
+        return self._record("context_keys", (stage, element_features))
+
+    def goal_context(self, stage, goals, keys, polyline_mask):
+        return self._record("goal_context", (stage, goals, keys, polyline_mask))
 
     def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):
         return self._record("context_scorer", (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask))

@@ -59,7 +59,7 @@ class GraphSignature:
 def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     """The signature of the encoder, goal scorer and completer (the keys, in the order of
     :data:`densetnt_rt.model.manifest.GRAPHS`) for a model of ``config``; with the shared goal context also of
-    its two split graphs (:data:`~densetnt_rt.model.manifest.SHARED_GRAPHS`)."""
+    its three split graphs (:data:`~densetnt_rt.model.manifest.SHARED_GRAPHS`)."""
     s, c, h, f, t = NUM_STAGES, NUM_SLOTS, config.hidden_size, config.num_features, config.future_steps
     e = config.element_size
     ts = TensorSpec
@@ -101,12 +101,18 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
         ),
     }
     if config.goal_context == "shared":
+        k = config.context_key_size
+        sigs["context_keys"] = GraphSignature(
+            "context_keys",
+            (ts("stage", "int64", (1,)), ts("element_features", "float32", ("B", "P", e))),
+            (ts("keys", "float32", ("B", "P", k)),),
+        )
         sigs["goal_context"] = GraphSignature(
             "goal_context",
             (
                 ts("stage", "int64", (1,)),
                 ts("goals", "float32", ("B", "G", 2)),
-                ts("element_features", "float32", ("B", "P", e)),
+                ts("keys", "float32", ("B", "P", k)),
                 ts("polyline_mask", "bool", ("B", "P")),
             ),
             (ts("context", "float32", ("B", "G", h)),),

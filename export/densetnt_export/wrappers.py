@@ -85,17 +85,28 @@ class CompleterGraph(nn.Module):
         return self.model.complete(goal_sets, element_features, polyline_mask, target_context)
 
 
+class ContextKeysGraph(nn.Module):
+    """stage (1,), element_features (B, P, E) -> keys (B, P, K)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, stage: torch.Tensor, element_features: torch.Tensor) -> torch.Tensor:
+        return self.model.context_keys(stage, element_features)
+
+
 class GoalContextGraph(nn.Module):
-    """stage (1,), goals (B, G, 2), element_features (B, P, E), polyline_mask (B, P) -> context (B, G, H)."""
+    """stage (1,), goals (B, G, 2), keys (B, P, K), polyline_mask (B, P) -> context (B, G, H)."""
 
     def __init__(self, model: DenseTNT) -> None:
         super().__init__()
         self.model = model
 
     def forward(
-        self, stage: torch.Tensor, goals: torch.Tensor, element_features: torch.Tensor, polyline_mask: torch.Tensor
+        self, stage: torch.Tensor, goals: torch.Tensor, keys: torch.Tensor, polyline_mask: torch.Tensor
     ) -> torch.Tensor:
-        return self.model.goal_context_of(stage, goals, element_features, polyline_mask)
+        return self.model.context_of_keys(stage, goals, keys, polyline_mask)
 
 
 class ContextScorerGraph(nn.Module):
@@ -120,11 +131,12 @@ class ContextScorerGraph(nn.Module):
 
 
 def graph_modules(model: DenseTNT) -> dict[str, nn.Module]:
-    """The wrappers of ``model`` (in eval mode), keyed by graph name: three, five with the shared goal context."""
+    """The wrappers of ``model`` (in eval mode), keyed by graph name: three, six with the shared goal context."""
     model.eval()
     encoder = SceneEncoderGraph(model) if model.config.encoder == "scene" else EncoderGraph(model)
     mods: dict[str, nn.Module] = {"encoder": encoder, "goal_scorer": GoalScorerGraph(model)}
     mods["completer"] = CompleterGraph(model)
     if model.goal_context is not None:
-        mods |= {"goal_context": GoalContextGraph(model), "context_scorer": ContextScorerGraph(model)}
+        mods |= {"context_keys": ContextKeysGraph(model), "goal_context": GoalContextGraph(model)}
+        mods["context_scorer"] = ContextScorerGraph(model)
     return mods

@@ -1,4 +1,4 @@
-"""The graph calls the pipeline makes (three; five for a model with the shared goal context). onnxruntime runs
+"""The graph calls the pipeline makes (three; six for a model with the shared goal context). onnxruntime runs
 them in deployment; the training package implements the same calls with eager torch modules (the "torch
 backend") for evaluation and benchmarks.
 
@@ -22,10 +22,12 @@ score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, 
     slots 0 and 1 (3 s and 5 s goals). The goal features and goal-to-map attention are computed once per call
     and shared by all M prefixes.
 
-A model with the shared goal context (``model.goal_context: shared``) has two calls more, the scorer split in two,
-so a scene's targets can share the first (:class:`SharedContext`):
+A model with the shared goal context (``model.goal_context: shared``) has three calls more, the scorer split so
+a scene's targets can share the first two (:class:`SharedContext`):
 
-goal_context(stage (1,), goals (B, G, 2), element_features (B, P, E) of that branch, polyline_mask (B, P))
+context_keys(stage (1,), element_features (B, P, E) of that branch)
+    -> keys (B, P, K): what each element gives a goal's context, from its own feature and pose alone.
+goal_context(stage (1,), goals (B, G, 2), keys (B, P, K), polyline_mask (B, P))
     -> context (B, G, H): the goals' map context, no target in it; goals and element poses in any one frame.
 score_context(stage (1,), goals (B, G, 2) in the target frame, goal_mask (B, G), context (B, G, H),
               target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C))
@@ -75,13 +77,15 @@ class Backend(Protocol):
 
 
 class SharedContext(Protocol):
-    """The two more calls of a shared-goal-context model (see the module docstring); a backend that has them says
+    """The three more calls of a shared-goal-context model (see the module docstring); a backend that has them says
     so with ``has_shared_context`` (:func:`shares_context`)."""
 
     has_shared_context: bool
 
+    def context_keys(self, stage: np.ndarray, element_features: np.ndarray) -> np.ndarray: ...
+
     def goal_context(
-        self, stage: np.ndarray, goals: np.ndarray, element_features: np.ndarray, polyline_mask: np.ndarray
+        self, stage: np.ndarray, goals: np.ndarray, keys: np.ndarray, polyline_mask: np.ndarray
     ) -> np.ndarray: ...
 
     def score_context(
@@ -97,5 +101,5 @@ class SharedContext(Protocol):
 
 
 def shares_context(backend: object) -> bool:
-    """Whether ``backend`` runs a shared-goal-context model's two extra calls."""
+    """Whether ``backend`` runs a shared-goal-context model's three extra calls."""
     return bool(getattr(backend, "has_shared_context", False))

@@ -1,4 +1,4 @@
-"""A shared-goal-context bundle end to end: five graphs, the split calls equal the whole scorer, and the runtime's
+"""A shared-goal-context bundle end to end: six graphs, the split calls equal the whole scorer, and the runtime's
 scene cache (each cell's context computed once for all targets, in tiles) predicts what scoring every target's
 call on its own does, while computing far fewer cells than the targets hold."""
 
@@ -40,7 +40,7 @@ def shared_bundle(tmp_path_factory):
     return export_bundle(DenseTNT(CFG).eval(), bc, tmp_path_factory.mktemp("shared") / "b").path
 
 
-def test_five_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) -> None:
+def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) -> None:
     doc = json.loads((shared_bundle / "model.json").read_text())
     assert set(doc["graphs"]) == {"encoder", "goal_scorer", "completer", *SHARED_GRAPHS}
     backend = Predictor.load(shared_bundle).models["vehicle"].backend
@@ -48,7 +48,8 @@ def test_five_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) -
     sizes = {"B": 2, "P": 9, "V": 4, "G": 13, "M": 3, "Z": 2}
     x = synthetic_inputs(graph_signatures(CFG)["goal_scorer"], sizes, np.random.default_rng(0), stage=2)
     whole = backend.score_goals(*x.values())
-    context = backend.goal_context(x["stage"], x["goals"], x["element_features"], x["polyline_mask"])
+    keys = backend.context_keys(x["stage"], x["element_features"])
+    context = backend.goal_context(x["stage"], x["goals"], keys, x["polyline_mask"])
     split = backend.score_context(
         x["stage"], x["goals"], x["goal_mask"], context, x["target_context"], x["prefixes"], x["prefix_mask"]
     )
@@ -59,15 +60,27 @@ def _counting_cache(monkeypatch, caches: list):
     """ContextCache instances that record the keys each stage was asked for."""
     import densetnt_rt.pipeline.pipeline as pipeline_module
 
+    class Keys:  # the caller's backend, counting the element-key calls
+        def __init__(self, inner, calls: list[int]) -> None:
+            self.inner, self.calls = inner, calls
+
+        def context_keys(self, stage, element_features):
+            self.calls[int(stage[0])] += 1
+            return self.inner.context_keys(stage, element_features)
+
+        def goal_context(self, *args):
+            return self.inner.goal_context(*args)
+
     class Counting(pipeline_module.ContextCache):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             self.asked: list[list[np.ndarray]] = [[], [], []]
+            self.key_calls = [0, 0, 0]
             caches.append(self)
 
         def lookup(self, backend, stage, cells):
             self.asked[stage].append(np.unique(cell_keys(cells)))
-            return super().lookup(backend, stage, cells)
+            return super().lookup(Keys(backend, self.key_calls), stage, cells)
 
     monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
 
@@ -113,13 +126,15 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     for stage in range(3):
         asked = np.unique(np.concatenate(cache.asked[stage]))
         assert cache.computed[stage] == len(asked) == len(cache._keys[stage])  # each cell once, whoever asked
+    assert cache.key_calls == [1, 1, 1]  # each element's keys once per stage, however many tiles it reaches
     backend = predictor.models["vehicle"].backend
     stage = 2
     keys, values = cache._keys[stage], cache._values[stage]
     pick = np.random.default_rng(0).choice(len(keys), size=min(40, len(keys)), replace=False)
     cells = np.stack([keys[pick] >> 32, (keys[pick] << 32) >> 32], 1)  # back from the keys (sign-extended)
     pts = cache.frame.to_local(cells * cache.spacing_m).astype(np.float32)[None]
-    direct = backend.goal_context(np.array([stage]), pts, cache.feats[:, stage], cache.pmask)[0]
+    keys = backend.context_keys(np.array([stage]), cache.feats[:, stage])
+    direct = backend.goal_context(np.array([stage]), pts, keys, cache.pmask)[0]
     np.testing.assert_allclose(values[pick], direct, atol=2e-5)
 
 
@@ -131,3 +146,18 @@ def test_candidates_off_the_lattice_keep_their_own_calls() -> None:
     on = frame.to_local(np.array([[12.0, -3.0], [11.0, -5.0]])).astype(np.float32)
     np.testing.assert_array_equal(predictor_module.world_cells(on, frame, 1.0), [[12, -3], [11, -5]])
     assert predictor_module.world_cells(np.zeros((1, 2), np.float32), frame, 1.0) is None  # the target's position
+
+
+def test_a_bundle_with_part_of_the_shared_graphs_is_refused(shared_bundle, tmp_path) -> None:
+    import shutil
+
+    from densetnt_rt.errors import ModelError
+    from densetnt_rt.model.manifest import read_manifest
+
+    folder = tmp_path / "b"
+    shutil.copytree(shared_bundle, folder)
+    doc = json.loads((folder / "model.json").read_text())
+    del doc["graphs"]["context_keys"]
+    (folder / "model.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelError, match="graphs: goal_context without context_keys"):
+        read_manifest(folder / "model.json")

@@ -15,7 +15,7 @@ from densetnt_rt.vectorise import VectoriserConfig
 
 BUNDLE_SCHEMA: Final = "densetnt.bundle/1"
 GRAPHS: Final = ("encoder", "goal_scorer", "completer")
-SHARED_GRAPHS: Final = ("goal_context", "context_scorer")  # a shared-goal-context bundle has these two more
+SHARED_GRAPHS: Final = ("context_keys", "goal_context", "context_scorer")  # a shared-context bundle has these too
 MANIFEST: Final = "model.json"
 
 
@@ -74,7 +74,8 @@ def read_manifest(path: Path, verify_hashes: bool = True) -> Manifest:
     try:
         shared = [n for n in SHARED_GRAPHS if n in doc["graphs"]]
         if shared and len(shared) != len(SHARED_GRAPHS):
-            raise ModelError(f"{where}: graphs: {shared[0]} without {', '.join(set(SHARED_GRAPHS) - set(shared))}")
+            missing = ", ".join(n for n in SHARED_GRAPHS if n not in shared)
+            raise ModelError(f"{where}: graphs: {shared[0]} without {missing}")
         names = [*GRAPHS, *shared]
         graphs = {name: _graph(name, doc["graphs"][name]) for name in names}
         m = Manifest(

@@ -56,7 +56,7 @@ def execution_providers(provider: str) -> list[str]:
 
 
 class OrtBackend:
-    """One onnxruntime session per graph of ``model.json`` (three, five with the shared goal context), each
+    """One onnxruntime session per graph of ``model.json`` (three, six with the shared goal context), each
     signature checked against it."""
 
     def __init__(self, manifest: Manifest, threads: int = 2, provider: str = "cpu") -> None:
@@ -105,8 +105,12 @@ class OrtBackend:
         )
         return lp
 
-    def goal_context(self, stage, goals, element_features, polyline_mask):
-        (context,) = self._run("goal_context", stage, goals, np.ascontiguousarray(element_features), polyline_mask)
+    def context_keys(self, stage, element_features):
+        (keys,) = self._run("context_keys", stage, np.ascontiguousarray(element_features))
+        return keys
+
+    def goal_context(self, stage, goals, keys, polyline_mask):
+        (context,) = self._run("goal_context", stage, goals, np.ascontiguousarray(keys), polyline_mask)
         return context
 
     def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):

@@ -5,8 +5,10 @@ A model with the shared context scores a target's candidates from their position
 context, which no target enters (:mod:`densetnt_rt.backend`); with goals on the scene lattice
 (``goals.lattice: scene``) neighbouring targets share most cells. The context of a cell depends only on the
 elements within the model's goal radius of it, so computing it in square tiles of cells, each cut to the elements
-within the radius of its square, gives every cell the same context whatever else is computed with it.
-Contexts are computed when a target first asks for a cell, per stage, in the scene encoder's row frame; several target threads may ask at once (one lock per stage).
+within the radius of its square, gives every cell the same context whatever else is computed with it. What an
+element gives a context (its keys: projections of its feature and pose) is computed once per stage and gathered
+into every tile it reaches (about 50 at a 25 m radius). Contexts are computed when a target first asks for a
+cell, per stage, in the scene encoder's row frame; several target threads may ask at once (one lock per stage).
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ class ContextCache:
         self.feats, self.pmask, self.frame = feats, pmask, frame
         self.spacing_m, self.radius_m = spacing_m, radius_m
         self.hidden = feats.shape[-1] - 4
+        self._element_keys: list[np.ndarray | None] = [None] * NUM_STAGES  # (P, K) per stage, on first use
         self._keys = [np.zeros(0, np.int64) for _ in range(NUM_STAGES)]
         self._values = [np.zeros((0, self.hidden), np.float32) for _ in range(NUM_STAGES)]
         self._locks = [threading.Lock() for _ in range(NUM_STAGES)]
@@ -78,8 +81,9 @@ class ContextCache:
             return values[pos]
 
     def _compute(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
-        """(N, 2) int64 distinct cells -> (N, H): tiles of cells, each with the elements within the radius of its
-        square, in a few padded calls of tiles with similar numbers of elements."""
+        """(N, 2) int64 distinct cells -> (N, H): tiles of cells, each with the keys of the elements within the
+        radius of its square, in a few padded calls of tiles with similar numbers of elements. Every element's
+        keys come from one context_keys call per stage, however many tiles it reaches."""
         pts = self.frame.to_local(cells * self.spacing_m).astype(np.float32)  # the row's frame
         tiles, tile = np.unique(np.floor(pts / TILE_M).astype(np.int64), axis=0, return_inverse=True)
         tile = tile.reshape(-1)
@@ -87,6 +91,10 @@ class ContextCache:
         groups = np.split(order, np.flatnonzero(np.diff(tile[order])) + 1)
         near = _near_squares(tiles * TILE_M, TILE_M, self.feats[0, stage, :, -4:-2], self.radius_m + CUT_MARGIN_M)
         near &= self.pmask[0][None]  # (T, P) bool
+        element_keys = self._element_keys[stage]
+        if element_keys is None:  # each element's part, once per stage (the caller holds the stage's lock)
+            element_keys = backend.context_keys(np.array([stage], np.int64), self.feats[:, stage])[0]
+            self._element_keys[stage] = element_keys
         out = np.empty((len(cells), self.hidden), np.float32)
         counts = near.sum(1)
         by_size = np.argsort(counts, kind="stable")
@@ -94,14 +102,14 @@ class ContextCache:
             rows = by_size[chunk]
             g_max, p_max = max(len(groups[r]) for r in rows), max(1, int(counts[rows].max()))
             goals = np.zeros((len(rows), g_max, 2), np.float32)
-            feats = np.zeros((len(rows), p_max, self.feats.shape[-1]), np.float32)
+            keys = np.zeros((len(rows), p_max, element_keys.shape[-1]), np.float32)
             mask = np.zeros((len(rows), p_max), bool)
             for i, r in enumerate(rows):
                 g, e = groups[r], np.flatnonzero(near[r])
                 goals[i, : len(g)] = pts[g]
-                feats[i, : len(e)] = self.feats[0, stage, e]
+                keys[i, : len(e)] = element_keys[e]
                 mask[i, : len(e)] = True
-            context = backend.goal_context(np.array([stage], np.int64), goals, feats, mask)  # (T', G', H)
+            context = backend.goal_context(np.array([stage], np.int64), goals, keys, mask)  # (T', G', H)
             for i, r in enumerate(rows):
                 out[groups[r]] = context[i, : len(groups[r])]
         return out

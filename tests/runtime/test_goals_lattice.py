@@ -1,6 +1,7 @@
 """The scene lattice (goals.lattice = "scene"): every target's candidates are cells of one world-aligned grid, so
 targets of a scene share cells; the lane surface stays covered whatever the target's heading; the envelope, the
-free-space disk and the fallback land on the same grid; the paper's target lattice is untouched by the option."""
+free-space disk and the fallback land on the same grid; the targets of a scene share one pass over the map and get
+what each would get alone; the paper's target lattice is untouched by the option."""
 
 from __future__ import annotations
 
@@ -101,6 +102,25 @@ def test_whole_cell_shifts_give_the_same_candidates() -> None:
     _, _, b = _world(moved, SCENE)
     for r in range(2):
         np.testing.assert_allclose(a.row(r), b.row(r), atol=1e-3)
+
+
+@pytest.mark.parametrize("agent_type", ["vehicle", "pedestrian", "cyclist"])
+def test_targets_sampled_together_get_what_each_gets_alone(agent_type: str) -> None:
+    """The scene's map cells computed once (around the first target's anchor) and shifted to each target's
+    lattice give the same candidates, bit for bit, as sampling that target alone; scenes with driveways and
+    crosswalks, targets far apart."""
+    from densetnt.synth import generate_scene
+
+    cfg = GoalConfig.for_agent_type(agent_type, lattice="scene", include_crosswalks=True)
+    for seed in (300001, 300004, 300007):
+        scene = generate_scene(seed, target_type=agent_type)
+        prepared = prepare_scene(scene, VectoriserConfig())
+        assert len(scene.targets) >= 2 and (scene.map.driveways or scene.map.crosswalks)
+        together = sample_goals(prepared, scene.targets, cfg)
+        for b, t in enumerate(scene.targets):
+            alone = sample_goals(prepared, [t], cfg)
+            np.testing.assert_array_equal(together.row(b), alone.row(0))
+            assert together.fallback[b] == alone.fallback[0]
 
 
 def test_unknown_lattice_is_refused() -> None:

@@ -36,11 +36,29 @@ class GoalBatch:
         return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1])
 
 
+@dataclass(frozen=True)
+class SceneMapCells:
+    """The scene lattice's map cells (lanes, driveways, crosswalks) near any of a scene's targets, computed once
+    for all of them: cells (N, 2) int64 unique, of the lattice whose cell (0, 0) is the world point anchor (2,)."""
+
+    anchor: np.ndarray
+    cells: np.ndarray
+
+    def for_target(self, lattice: TargetFrame, config: GoalConfig) -> np.ndarray:
+        """(N, 2) int64 the same cells in a target's scene-lattice frame (:func:`lattice_frame`)."""
+        shift = np.round((self.anchor - lattice.origin) / config.spacing_m).astype(np.int64)
+        return self.cells + shift
+
+
 def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: GoalConfig) -> GoalBatch:
-    """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch."""
+    """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch. On the
+    scene lattice several targets share one pass over the map (:class:`SceneMapCells`)."""
     rows, fallback = [], []
-    for tid in target_ids:
-        pts, used_fallback = _target_candidates(prepared, tid, target_frame(prepared, tid), config)
+    frames = [target_frame(prepared, tid) for tid in target_ids]
+    shared = config.lattice == "scene" and config.mode == "dense" and len(target_ids) > 1
+    scene_cells = scene_map_cells(prepared, frames, config) if shared else None
+    for tid, frame in zip(target_ids, frames):
+        pts, used_fallback = _target_candidates(prepared, tid, frame, config, scene_cells)
         rows.append(pts)
         fallback.append(used_fallback)
     g = max(1, max(len(r) for r in rows))
@@ -53,7 +71,11 @@ def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: Goa
 
 
 def _target_candidates(
-    prepared: PreparedScene, target_id: str, frame: TargetFrame, config: GoalConfig
+    prepared: PreparedScene,
+    target_id: str,
+    frame: TargetFrame,
+    config: GoalConfig,
+    scene_cells: SceneMapCells | None = None,
 ) -> tuple[np.ndarray, bool]:
     """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's, the free-space
     disk's and the kinematic envelope's cells deduplicated and clipped in one pass; the fallback's, the disk's
@@ -65,7 +87,10 @@ def _target_candidates(
         if len(pts):
             return pts, False
     else:
-        map_cells = _dense_cells(prepared, lat, frame, config)
+        if scene_cells is None:
+            map_cells = _dense_cells(prepared, lat, frame, config)
+        else:
+            map_cells = [scene_cells.for_target(lat, config)]
         if any(
             in_submap(_cell_points(c, lat, frame, config), prepared.config, frame.submap_extra_m).any()
             for c in map_cells
@@ -132,11 +157,32 @@ def _envelope_cells(
 
 
 def _dense_cells(
-    prepared: PreparedScene, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig
+    prepared: PreparedScene,
+    lattice: TargetFrame,
+    frame: TargetFrame,
+    config: GoalConfig,
+    near_any: Sequence[TargetFrame] | None = None,
 ) -> list[np.ndarray]:
-    """(N_i, 2) int64 lattice cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks."""
+    """(N_i, 2) int64 lattice cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks
+    near the submap of ``frame``'s target, or (``near_any``) of any of those targets."""
     vcfg, s = prepared.config, config.spacing_m
     margin = s * np.sqrt(2.0) / 2.0
+    frames = [frame] if near_any is None else list(near_any)
+
+    def near(points: np.ndarray, slack_m: np.ndarray) -> np.ndarray:  # (N, 2) lattice points -> (N,) bool
+        out = np.zeros(len(points), bool)
+        for f in frames:
+            local = _from_lattice(points, lattice, f)
+            out |= submap_distance_m(local, vcfg, f.submap_extra_m) <= vcfg.radius_m + slack_m
+        return out
+
+    def near_polygon(poly: np.ndarray) -> bool:  # (E, 2) world
+        for f in frames:
+            local = f.to_local(poly)
+            if submap_distance_m(local, vcfg, f.submap_extra_m).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
+                return True
+        return False
+
     cells = []
     if len(prepared.lane_points):
         pts = lattice.to_local(prepared.lane_points)
@@ -145,19 +191,26 @@ def _dense_cells(
         a, b = pts[:-1][same], pts[1:][same]
         half_width = np.minimum(0.5 * prepared.lane_width_m[owner[:-1][same]], MAX_HALF_WIDTH_M)
         reach = half_width + margin
-        mid = _from_lattice(0.5 * (a + b), lattice, frame)
-        near = submap_distance_m(mid, vcfg, frame.submap_extra_m) <= vcfg.radius_m + reach + s
-        cells.append(grid_near_segments(a[near], b[near], reach[near], s))
+        keep = near(0.5 * (a + b), reach + s)
+        cells.append(grid_near_segments(a[keep], b[keep], reach[keep], s))
     polygons = []
     if config.include_driveways:
         polygons += [p.points for p in prepared.scene.map.driveways]
     if config.include_crosswalks:
         polygons += [p.points for p in prepared.scene.map.crosswalks]
     for poly in polygons:
-        local = frame.to_local(poly)
-        if submap_distance_m(local, vcfg, frame.submap_extra_m).min() <= vcfg.radius_m + np.ptp(local, axis=0).max():
-            cells.append(grid_in_polygon(local if lattice is frame else lattice.to_local(poly), s))
+        if near_polygon(poly):
+            cells.append(grid_in_polygon(frame.to_local(poly) if lattice is frame else lattice.to_local(poly), s))
     return cells
+
+
+def scene_map_cells(prepared: PreparedScene, frames: Sequence[TargetFrame], config: GoalConfig) -> SceneMapCells:
+    """The map cells of the scene lattice for the targets of ``frames`` at once: what :func:`_dense_cells` gives
+    each of them, before its submap clip, for all of them. Laid out around the first target's lattice anchor
+    (small coordinates); a polygon is rasterised when it comes near any target's submap."""
+    lat = lattice_frame(frames[0], config)
+    cells = _dense_cells(prepared, lat, lat, config, frames)
+    return SceneMapCells(lat.origin, unique_cells(np.concatenate(cells)) if cells else np.zeros((0, 2), np.int64))
 
 
 def _sparse(prepared: PreparedScene, frame: TargetFrame, config: GoalConfig) -> np.ndarray:

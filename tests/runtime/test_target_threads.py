@@ -19,16 +19,36 @@ from tests.runtime.test_pipeline import GaussianBackend
 from tests.scenes import straight_road_scene, straight_track
 
 
+class Rendezvous:
+    """Holds each thread's first call until ``parties`` threads have made one (at most 10 s, then the barrier
+    breaks and the test fails): the fake backend is so fast that one pool thread could otherwise take every task
+    before the other starts, and side by side would go unchecked."""
+
+    def __init__(self, parties: int) -> None:
+        self.barrier, self.seen, self.lock = threading.Barrier(parties, timeout=10.0), set(), threading.Lock()
+
+    def arrive(self) -> None:
+        name = threading.current_thread().name
+        with self.lock:
+            first = name not in self.seen
+            self.seen.add(name)
+        if first:
+            self.barrier.wait()
+
+
 class ThreadRecordingBackend(GaussianBackend):
     """The fake backend, remembering which threads called it."""
 
-    def __init__(self):
+    def __init__(self, rendezvous: Rendezvous | None = None):
         super().__init__()
         self.threads: set[str] = set()  # threads that encoded
         self.scored: set[str] = set()  # threads that scored goals
+        self.rendezvous = rendezvous
 
     def encode(self, *args):
         self.threads.add(threading.current_thread().name)
+        if self.rendezvous is not None:
+            self.rendezvous.arrive()
         return super().encode(*args)
 
     def score_goals(self, *args):
@@ -61,9 +81,9 @@ def _scene(n_vehicles: int, pedestrian: bool) -> Scene:
     return replace(base, tracks=tuple(tracks), targets=targets)
 
 
-def _predictors(frame: str = "target", batched: bool = False):
+def _predictors(frame: str = "target", batched: bool = False, rendezvous: Rendezvous | None = None):
     main = {t: ThreadRecordingBackend() for t in ("vehicle", "pedestrian")}
-    lanes = {t: ThreadRecordingBackend() for t in ("vehicle", "pedestrian")}
+    lanes = {t: ThreadRecordingBackend(rendezvous) for t in ("vehicle", "pedestrian")}
     models = {t: _spec(t, main[t], lanes[t], frame) for t in main}
     one_by_one = {t: _spec(t, ThreadRecordingBackend(), None, frame) for t in main}
     side = Predictor(models, target_threads=2, batched=batched)
@@ -73,7 +93,7 @@ def _predictors(frame: str = "target", batched: bool = False):
 @pytest.mark.parametrize("n_vehicles, pedestrian", [(4, True), (3, False), (1, True)])
 def test_side_by_side_equals_one_after_another(n_vehicles, pedestrian):
     scene = _scene(n_vehicles, pedestrian)
-    side, alone, main, lanes = _predictors()
+    side, alone, main, lanes = _predictors(rendezvous=Rendezvous(2))  # every case has 2 targets or more
     got, want = side.predict(scene), alone.predict(scene)
     assert [p.track_id for p in got] == list(scene.targets)
     for a, b in zip(got, want):

@@ -40,10 +40,6 @@ class SharedGoalContext(nn.Module):
             assert self.key.bias is not None
             self.key.bias[:, 3::4] = BUMP_INIT
 
-    def key_width(self) -> int:
-        """K, the columns of :meth:`keys` per element: nh x 4 key numbers, H value features, 9 pose terms."""
-        return self.heads * 4 + self.hidden_size + len(POSE_TERMS)
-
     def select(
         self, stage: torch.Tensor, goals: torch.Tensor, elements: torch.Tensor, polyline_mask: torch.Tensor
     ) -> torch.Tensor:
@@ -78,6 +74,7 @@ class SharedGoalContext(nn.Module):
         b_, p_ = keys.shape[:2]
         nh, cs, d2, hs = self.heads, self.coord_scale, D2_SCALE, self.hidden_size // self.heads
         k4, v, terms = keys.split([nh * 4, self.hidden_size, len(POSE_TERMS)], -1)
+        n_extra = POSE_TERMS.index("x_m")  # cos ... r2: attended like the values; x_m, y_m: for the radius
         real = polyline_mask.to(keys.dtype).unsqueeze(-1)  # (B, P, 1)
         pad = (1.0 - real) * (2 * MASKED_LOGIT)
         k4 = k4.unflatten(-1, (nh, 4))
@@ -89,12 +86,12 @@ class SharedGoalContext(nn.Module):
         gx, gy = gs[..., 0:1], gs[..., 1:2]  # (B, G, 1)
         query = torch.cat([gx, gy, torch.ones_like(gx), gx * gx + gy * gy], -1).unsqueeze(1)  # (B, 1, G, 4)
         scores = torch.matmul(query, k4)  # (B, nh, G, P + 1)
-        radius = radius_bias(goals, terms[..., 7:9], self.radius_m)
+        radius = radius_bias(goals, terms[..., n_extra : n_extra + 2], self.radius_m)
         if radius is not None:
             scores = scores + radius.unsqueeze(1)
         scores = floor_logits(scores)  # masked, far and sentinel keys: off onnxruntime's slow softmax path
         v = v.unflatten(-1, (nh, hs)).transpose(1, 2)  # (B, nh, P, hs)
-        extra = torch.cat([terms[..., :7], real], -1)  # c, s, u, w, px, py, r2, real: (B, P, 8)
+        extra = torch.cat([terms[..., :n_extra], real], -1)  # c, s, u, w, px, py, r2, real: (B, P, 8)
         vals = torch.cat([v, extra.unsqueeze(1).expand(b_, nh, p_, 8)], -1)
         vals = torch.cat([vals, torch.zeros_like(vals[:, :, :1])], 2)  # the sentinel's value: zero
         out = torch.matmul(torch.softmax(scores, -1), vals)  # (B, nh, G, hs + 8)

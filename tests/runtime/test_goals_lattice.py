@@ -107,8 +107,8 @@ def test_whole_cell_shifts_give_the_same_candidates() -> None:
 @pytest.mark.parametrize("agent_type", ["vehicle", "pedestrian", "cyclist"])
 def test_targets_sampled_together_get_what_each_gets_alone(agent_type: str) -> None:
     """The scene's map cells computed once (around the first target's anchor) and shifted to each target's
-    lattice give the same candidates, bit for bit, as sampling that target alone; scenes with driveways and
-    crosswalks, targets far apart."""
+    lattice give the same candidates, bit for bit, as sampling that target alone; scenes with driveways or
+    crosswalks."""
     from densetnt.synth import generate_scene
 
     cfg = GoalConfig.for_agent_type(agent_type, lattice="scene", include_crosswalks=True)

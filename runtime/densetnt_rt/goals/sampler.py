@@ -169,11 +169,10 @@ def _dense_cells(
     margin = s * np.sqrt(2.0) / 2.0
     frames = [frame] if near_any is None else list(near_any)
 
-    def near(points: np.ndarray, slack_m: np.ndarray) -> np.ndarray:  # (N, 2) lattice points -> (N,) bool
+    def near(points: np.ndarray, limit_m: np.ndarray) -> np.ndarray:  # (N, 2) lattice points -> (N,) bool
         out = np.zeros(len(points), bool)
         for f in frames:
-            local = _from_lattice(points, lattice, f)
-            out |= submap_distance_m(local, vcfg, f.submap_extra_m) <= vcfg.radius_m + slack_m
+            out |= submap_distance_m(_from_lattice(points, lattice, f), vcfg, f.submap_extra_m) <= limit_m
         return out
 
     def near_polygon(poly: np.ndarray) -> bool:  # (E, 2) world
@@ -191,7 +190,7 @@ def _dense_cells(
         a, b = pts[:-1][same], pts[1:][same]
         half_width = np.minimum(0.5 * prepared.lane_width_m[owner[:-1][same]], MAX_HALF_WIDTH_M)
         reach = half_width + margin
-        keep = near(0.5 * (a + b), reach + s)
+        keep = near(0.5 * (a + b), vcfg.radius_m + reach + s)  # half a segment (<= 0.5 point spacing) <= s
         cells.append(grid_near_segments(a[keep], b[keep], reach[keep], s))
     polygons = []
     if config.include_driveways:
@@ -200,7 +199,7 @@ def _dense_cells(
         polygons += [p.points for p in prepared.scene.map.crosswalks]
     for poly in polygons:
         if near_polygon(poly):
-            cells.append(grid_in_polygon(frame.to_local(poly) if lattice is frame else lattice.to_local(poly), s))
+            cells.append(grid_in_polygon(lattice.to_local(poly), s))
     return cells
 
 

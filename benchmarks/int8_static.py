@@ -28,9 +28,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import ROOT  # noqa: E402
 
 from densetnt.synth import VAL_SEED, generate_scene  # noqa: E402
+from densetnt_rt.model.pack import DEFAULT_PACK  # noqa: E402
 from densetnt_rt.predictor import Predictor  # noqa: E402
 
-DEFAULT_BUNDLE = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle"
+DEFAULT_BUNDLE = DEFAULT_PACK / "vehicle"
 
 
 def record_feeds(bundle: Path, scenes: int) -> dict[str, list[dict[str, np.ndarray]]]:

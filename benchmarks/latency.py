@@ -43,8 +43,10 @@ from latency_cases import Case, make_cases  # noqa: E402
 from latency_report import plot_curve, render  # noqa: E402
 
 from densetnt.realdata import real_data_root  # noqa: E402
+from densetnt_rt.model.manifest import MANIFEST  # noqa: E402
+from densetnt_rt.model.pack import DEFAULT_PACK  # noqa: E402
 
-PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
+PACK_MODEL = DEFAULT_PACK / "vehicle" / MANIFEST
 STAGES = (
     "vectorise",
     "goal sampling",
@@ -91,7 +93,7 @@ def build_backends(
         bcfg = BundleConfig.from_train_config(cfg, list(decode_sets))
         mcfg = model.config.to_dict()
     else:
-        pack = read_manifest((bundle or PACK_MODEL.parent) / "model.json")
+        pack = read_manifest((bundle or PACK_MODEL.parent) / MANIFEST)
         if smoke:
             mcfg = dict(pack.raw["model"], hidden_size=16, subgraph_depth=1)
             torch.manual_seed(0)

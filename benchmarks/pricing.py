@@ -32,8 +32,10 @@ from common import ROOT, cpu_name  # noqa: E402
 from latency_cases import make_cases  # noqa: E402
 
 from densetnt.realdata import real_data_root  # noqa: E402
+from densetnt_rt.model.manifest import MANIFEST  # noqa: E402
+from densetnt_rt.model.pack import DEFAULT_PACK  # noqa: E402
 
-PACK_MODEL = ROOT / "runtime" / "densetnt_rt" / "models" / "default" / "vehicle" / "model.json"
+PACK_MODEL = DEFAULT_PACK / "vehicle" / MANIFEST  # the shipped vehicle bundle: the variants' base
 DEFAULT_VARIANTS = (
     "target-h64-d2:",
     "target-h64-d1:subgraph_depth=1",

@@ -52,11 +52,11 @@ class SceneMapCells:
 
 def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: GoalConfig) -> GoalBatch:
     """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch. On the
-    scene lattice several targets share one pass over the map (:class:`SceneMapCells`)."""
+    scene lattice the targets share one pass over the map (:class:`SceneMapCells`)."""
     rows, fallback = [], []
     frames = [target_frame(prepared, tid) for tid in target_ids]
-    shared = config.lattice == "scene" and config.mode == "dense" and len(target_ids) > 1
-    scene_cells = scene_map_cells(prepared, frames, config) if shared else None
+    on_scene_lattice = config.lattice == "scene" and config.mode == "dense" and len(frames) > 0
+    scene_cells = scene_map_cells(prepared, frames, config) if on_scene_lattice else None
     for tid, frame in zip(target_ids, frames):
         pts, used_fallback = _target_candidates(prepared, tid, frame, config, scene_cells)
         rows.append(pts)
@@ -88,7 +88,7 @@ def _target_candidates(
             return pts, False
     else:
         if scene_cells is None:
-            map_cells = _dense_cells(prepared, lat, frame, config)
+            map_cells = _dense_cells(prepared, lat, [frame], config)
         else:
             map_cells = [scene_cells.for_target(lat, config)]
         if any(
@@ -130,7 +130,7 @@ def sample_target_goals(prepared: PreparedScene, frame: TargetFrame, config: Goa
     if config.mode == "sparse":
         return _sparse(prepared, frame, config)
     lat = lattice_frame(frame, config)
-    return _finish(_dense_cells(prepared, lat, frame, config), lat, prepared, frame, config)
+    return _finish(_dense_cells(prepared, lat, [frame], config), lat, prepared, frame, config)
 
 
 def _free_space_cells(lattice: TargetFrame, frame: TargetFrame, config: GoalConfig) -> np.ndarray:
@@ -157,17 +157,12 @@ def _envelope_cells(
 
 
 def _dense_cells(
-    prepared: PreparedScene,
-    lattice: TargetFrame,
-    frame: TargetFrame,
-    config: GoalConfig,
-    near_any: Sequence[TargetFrame] | None = None,
+    prepared: PreparedScene, lattice: TargetFrame, frames: Sequence[TargetFrame], config: GoalConfig
 ) -> list[np.ndarray]:
     """(N_i, 2) int64 lattice cells (not unique, not clipped to the submap) on lanes, driveways and crosswalks
-    near the submap of ``frame``'s target, or (``near_any``) of any of those targets."""
+    near the submap of any target of ``frames`` (one target's, or a scene's on the scene lattice)."""
     vcfg, s = prepared.config, config.spacing_m
     margin = s * np.sqrt(2.0) / 2.0
-    frames = [frame] if near_any is None else list(near_any)
 
     def near(points: np.ndarray, limit_m: np.ndarray) -> np.ndarray:  # (N, 2) lattice points -> (N,) bool
         out = np.zeros(len(points), bool)
@@ -208,7 +203,7 @@ def scene_map_cells(prepared: PreparedScene, frames: Sequence[TargetFrame], conf
     each of them, before its submap clip, for all of them. Laid out around the first target's lattice anchor
     (small coordinates); a polygon is rasterised when it comes near any target's submap."""
     lat = lattice_frame(frames[0], config)
-    cells = _dense_cells(prepared, lat, lat, config, frames)
+    cells = _dense_cells(prepared, lat, frames, config)
     return SceneMapCells(lat.origin, unique_cells(np.concatenate(cells)) if cells else np.zeros((0, 2), np.int64))
 
 

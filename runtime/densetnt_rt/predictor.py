@@ -18,7 +18,6 @@ from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalConfig, sample_goals
 from densetnt_rt.model.manifest import Manifest
 from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
-from densetnt_rt.pipeline.shared_context import world_cells
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
 from densetnt_rt.timing import NO_TIMER
@@ -230,11 +229,8 @@ class Predictor:
             cells = None
             many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS
             lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
-            if shares_context(spec.backend) and lattice and many and not self.batched:
-                s = spec.goals.spacing_m
-                per_target = [world_cells(gb.row(b), frames[b], s) for b in range(len(ids))]
-                on_lattice = [c for c in per_target if c is not None]
-                cells = on_lattice if len(on_lattice) == len(per_target) else None
+            if shares_context(spec.backend) and lattice and many and not self.batched and gb.cells is not None:
+                cells = [gb.cells[b, gb.mask[b]] for b in range(len(ids))]  # world cells of the scene lattice
             encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m)
         else:
             encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)

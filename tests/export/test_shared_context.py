@@ -18,9 +18,11 @@ from densetnt_export.bundle import export_bundle
 from densetnt_export.config import BundleConfig
 from densetnt_export.inputs import synthetic_inputs
 from densetnt_export.signature import graph_signatures
+from densetnt_rt.goals import sample_goals
 from densetnt_rt.model.manifest import SHARED_GRAPHS
 from densetnt_rt.pipeline.shared_context import cell_keys
 from densetnt_rt.predictor import Predictor
+from densetnt_rt.vectorise import prepare_scene
 
 CFG = ModelConfig(
     hidden_size=16,
@@ -108,44 +110,42 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     equals one goal_context call over all of the row's elements (no tiles, no cut)."""
     caches: list = []
     _counting_cache(monkeypatch, caches)
-    per_target = []
-    real_world_cells = predictor_module.world_cells
-
-    def recording(points, frame, spacing_m):
-        per_target.append(real_world_cells(points, frame, spacing_m))
-        return per_target[-1]
-
-    monkeypatch.setattr(predictor_module, "world_cells", recording)
     scene = generate_scene(300001, target_type="vehicle")
     predictor = Predictor.load(shared_bundle)
     predictor.predict(scene)
+    spec = predictor.models["vehicle"]
+    gb = sample_goals(prepare_scene(scene, spec.vectoriser, list(scene.targets), None), list(scene.targets), spec.goals)
+    assert gb.cells is not None
+    per_target = [gb.cells[b, gb.mask[b]] for b in range(len(scene.targets))]
     (cache,) = caches
     assert len(per_target) == len(scene.targets) >= 3
     distinct = len(np.unique(np.concatenate([cell_keys(c) for c in per_target])))
     assert distinct < sum(len(c) for c in per_target)  # the targets' candidates overlap on the scene lattice
     for stage in range(3):
         asked = np.unique(np.concatenate(cache.asked[stage]))
-        assert cache.computed[stage] == len(asked) == len(cache._keys[stage])  # each cell once, whoever asked
+        assert cache.computed[stage] == len(asked) == cache._done[stage].sum()  # each cell once, whoever asked
+        np.testing.assert_array_equal(cache.keys[cache._done[stage]], asked)
     assert cache.key_calls == [1, 1, 1]  # each element's keys once per stage, however many tiles it reaches
     backend = predictor.models["vehicle"].backend
     stage = 2
-    keys, values = cache._keys[stage], cache._values[stage]
-    pick = np.random.default_rng(0).choice(len(keys), size=min(40, len(keys)), replace=False)
-    cells = np.stack([keys[pick] >> 32, (keys[pick] << 32) >> 32], 1)  # back from the keys (sign-extended)
+    done = np.flatnonzero(cache._done[stage])
+    pick = np.random.default_rng(0).choice(done, size=min(40, len(done)), replace=False)
+    cells, values = cache.cells[pick], cache._values[stage][pick]
+    np.testing.assert_array_equal(cell_keys(cells), cache.keys[pick])  # the cells back from the keys
     pts = cache.frame.to_local(cells * cache.spacing_m).astype(np.float32)[None]
     keys = backend.context_keys(np.array([stage]), cache.feats[:, stage])
     direct = backend.goal_context(np.array([stage]), pts, keys, cache.pmask)[0]
-    np.testing.assert_allclose(values[pick], direct, atol=2e-5)
+    np.testing.assert_allclose(values, direct, atol=2e-5)
 
 
 def test_candidates_off_the_lattice_keep_their_own_calls() -> None:
-    """A sparse anchor or the lone fallback point is no lattice cell: world_cells says so (no shared context)."""
-    from densetnt_rt.vectorise.frame import TargetFrame
-
-    frame = TargetFrame(origin=np.array([10.3, -4.7]), heading_rad=0.4)
-    on = frame.to_local(np.array([[12.0, -3.0], [11.0, -5.0]])).astype(np.float32)
-    np.testing.assert_array_equal(predictor_module.world_cells(on, frame, 1.0), [[12, -3], [11, -5]])
-    assert predictor_module.world_cells(np.zeros((1, 2), np.float32), frame, 1.0) is None  # the target's position
+    """Sparse anchors are no lattice cells: the goal batch carries none, so no target shares contexts."""
+    scene = generate_scene(300001, target_type="vehicle")
+    predictor = Predictor.load()
+    spec = predictor.models["vehicle"]
+    ids = list(scene.targets)
+    prepared = prepare_scene(scene, spec.vectoriser, ids, None)
+    assert sample_goals(prepared, ids, replace(spec.goals, mode="sparse")).cells is None
 
 
 def test_a_bundle_with_part_of_the_shared_graphs_is_refused(shared_bundle, tmp_path) -> None:

@@ -20,11 +20,15 @@ MAX_HALF_WIDTH_M = 10.0  # wider "lanes" are map errors; the vectoriser's region
 
 @dataclass(frozen=True)
 class GoalBatch:
-    """points: (B, G, 2) float32 local candidates, mask: (B, G) bool, fallback: (B,) bool (no map goals)."""
+    """points: (B, G, 2) float32 local candidates, mask: (B, G) bool, fallback: (B,) bool (no map goals); cells:
+    (B, G, 2) int64 each candidate's lattice cell (dense goals: the scene lattice's world cells, which every target
+    shares, or the target lattice's own), None when a candidate is on no lattice (sparse anchors, the lone
+    fallback point of a target on the scene lattice)."""
 
     points: np.ndarray
     mask: np.ndarray
     fallback: np.ndarray
+    cells: np.ndarray | None = None
 
     def row(self, b: int) -> np.ndarray:
         """(G_b, 2) float32 real candidates of target ``b``."""
@@ -33,7 +37,8 @@ class GoalBatch:
     def take(self, b: int) -> GoalBatch:
         """Target ``b`` alone, trimmed to its own candidates (real ones come first): (1, G_b, 2)."""
         g = max(1, int(self.mask[b].sum()))
-        return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1])
+        cells = None if self.cells is None else self.cells[b : b + 1, :g]
+        return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1], cells)
 
 
 @dataclass(frozen=True)
@@ -53,21 +58,27 @@ class SceneMapCells:
 def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: GoalConfig) -> GoalBatch:
     """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch. On the
     scene lattice the targets share one pass over the map (:class:`SceneMapCells`)."""
-    rows, fallback = [], []
+    rows, row_cells, fallback = [], [], []
     frames = [target_frame(prepared, tid) for tid in target_ids]
     on_scene_lattice = config.lattice == "scene" and config.mode == "dense" and len(frames) > 0
     scene_cells = scene_map_cells(prepared, frames, config) if on_scene_lattice else None
     for tid, frame in zip(target_ids, frames):
-        pts, used_fallback = _target_candidates(prepared, tid, frame, config, scene_cells)
+        pts, cells, used_fallback = _target_candidates(prepared, tid, frame, config, scene_cells)
         rows.append(pts)
+        row_cells.append(cells)
         fallback.append(used_fallback)
     g = max(1, max(len(r) for r in rows))
     points = np.zeros((len(rows), g, 2), dtype=np.float32)
     mask = np.zeros((len(rows), g), dtype=bool)
-    for b, r in enumerate(rows):
+    lattice_cells: np.ndarray | None = np.zeros((len(rows), g, 2), dtype=np.int64)
+    for b, (r, c) in enumerate(zip(rows, row_cells)):
         points[b, : len(r)] = r
         mask[b, : len(r)] = True
-    return GoalBatch(points, mask, np.array(fallback))
+        if c is None:
+            lattice_cells = None  # one target off the lattice: the batch has no cells
+        elif lattice_cells is not None:
+            lattice_cells[b, : len(r)] = c
+    return GoalBatch(points, mask, np.array(fallback), lattice_cells)
 
 
 def _target_candidates(
@@ -76,8 +87,9 @@ def _target_candidates(
     frame: TargetFrame,
     config: GoalConfig,
     scene_cells: SceneMapCells | None = None,
-) -> tuple[np.ndarray, bool]:
-    """(G, 2) float32 candidates of one target and whether they are the fallback's: the map's, the free-space
+) -> tuple[np.ndarray, np.ndarray | None, bool]:
+    """(G, 2) float32 candidates of one target, their (G, 2) int64 cells (:attr:`GoalBatch.cells`; None for
+    sparse anchors and the lone fallback point) and whether they are the fallback's: the map's, the free-space
     disk's and the kinematic envelope's cells deduplicated and clipped in one pass; the fallback's, the disk's
     and the envelope's when the map has none."""
     lat = lattice_frame(frame, config)
@@ -85,7 +97,7 @@ def _target_candidates(
     if config.mode == "sparse":
         pts = _sparse(prepared, frame, config)
         if len(pts):
-            return pts, False
+            return pts, None, False
     else:
         if scene_cells is None:
             map_cells = _dense_cells(prepared, lat, [frame], config)
@@ -95,9 +107,13 @@ def _target_candidates(
             in_submap(_cell_points(c, lat, frame, config), prepared.config, frame.submap_extra_m).any()
             for c in map_cells
         ):
-            return _finish([*map_cells, *free], lat, prepared, frame, config), False
-    pts = _finish([_fallback_cells(prepared, target_id, lat, frame, config), *free], lat, prepared, frame, config)
-    return (pts if len(pts) else np.zeros((1, 2), dtype=np.float32)), True
+            return (*_finish_cells([*map_cells, *free], lat, prepared, frame, config), False)
+    cells = [_fallback_cells(prepared, target_id, lat, frame, config), *free]
+    pts, world = _finish_cells(cells, lat, prepared, frame, config)
+    if len(pts) == 0:
+        origin = np.zeros((1, 2), dtype=np.int64) if lat is frame else None  # the target's own cell, or none
+        return np.zeros((1, 2), dtype=np.float32), origin, True
+    return pts, world, True
 
 
 def lattice_frame(frame: TargetFrame, config: GoalConfig) -> TargetFrame:
@@ -241,7 +257,18 @@ def _finish(
     cells: list[np.ndarray], lattice: TargetFrame, prepared: PreparedScene, frame: TargetFrame, config: GoalConfig
 ) -> np.ndarray:
     """(G, 2) float32 target-frame points of the unique lattice ``cells`` inside the target's submap."""
+    return _finish_cells(cells, lattice, prepared, frame, config)[0]
+
+
+def _finish_cells(
+    cells: list[np.ndarray], lattice: TargetFrame, prepared: PreparedScene, frame: TargetFrame, config: GoalConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_finish` and the (G, 2) int64 cells of its points: the scene lattice's world cells (its cell (0, 0)
+    at the world origin), or the target lattice's own."""
     if not cells:
-        return np.zeros((0, 2), dtype=np.float32)
-    pts = _cell_points(unique_cells(np.concatenate(cells)), lattice, frame, config)
-    return pts[in_submap(pts, prepared.config, frame.submap_extra_m)].astype(np.float32)
+        return np.zeros((0, 2), dtype=np.float32), np.zeros((0, 2), dtype=np.int64)
+    unique = unique_cells(np.concatenate(cells))
+    pts = _cell_points(unique, lattice, frame, config)
+    inside = in_submap(pts, prepared.config, frame.submap_extra_m)
+    shift = 0 if lattice is frame else np.round(lattice.origin / config.spacing_m).astype(np.int64)
+    return pts[inside].astype(np.float32), unique[inside] + shift

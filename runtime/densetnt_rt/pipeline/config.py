@@ -26,6 +26,9 @@ class DecodeConfig:
     scores every candidate. Without the acceleration term a standing target cannot get past ``reach_m`` in 3 s.
     ``smooth_degree`` > 0 projects each completed trajectory onto polynomials of that degree in time through the
     current position and (weighted) its goal set (:mod:`~densetnt_rt.pipeline.smooth`); 0 keeps the completer's.
+    ``coarse_stride`` > 1 scores, at each stage, only every ``coarse_stride``-th lattice cell along both axes (each
+    standing for the cells around it), then moves each goal of the K chosen sets to the best cell of its window
+    (:mod:`~densetnt_rt.pipeline.coarse`); 1 scores every candidate, as the paper does.
     How the defaults and each pack's values were chosen: docs/decisions.md.
     """
 
@@ -42,6 +45,7 @@ class DecodeConfig:
     reach_speed_factor: float = 1.5
     reach_accel_mps2: float = 0.0
     smooth_degree: int = 0
+    coarse_stride: int = 1
 
     def __post_init__(self) -> None:
         if self.goals_per_stage < 1 or self.k < 1:
@@ -58,6 +62,10 @@ class DecodeConfig:
             raise ConfigError("decode: reach_m must exceed refine_radius_m (or be 0: no reach pruning)")
         if not 0 <= self.smooth_degree <= 12:
             raise ConfigError("decode: smooth_degree must be within 0-12 (0: off)")
+        if not 1 <= self.coarse_stride <= 4:
+            raise ConfigError(
+                f"decode: coarse_stride must be within 1-4 (1: every candidate), got {self.coarse_stride}"
+            )
         if self.goal_score not in ("mass", "point"):
             raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
         object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))

@@ -4,18 +4,19 @@ sets, complete the top K, back to the world."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import cast
 
 import numpy as np
 
 from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend, SharedContext
 from densetnt_rt.goals import GoalBatch
+from densetnt_rt.pipeline.coarse import CoarseLattice, coarse_lattice
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.keys import cut_to_goals
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
-from densetnt_rt.pipeline.reach import interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
+from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
 from densetnt_rt.pipeline.shared_context import ContextCache
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
@@ -63,7 +64,9 @@ def encode_scene(
     share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model)."""
     with timer.stage("encoder"):
         feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
-    cache = None if goal_cells is None else ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m)
+    cache = None
+    if goal_cells is not None:
+        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, goal_cells)
     h = feats.shape[-1] - 4
     out = []
     for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):
@@ -232,10 +235,14 @@ def _decode_target(
     h0, h1, _ = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
+    coarse = None
+    if cfg.coarse_stride > 1 and goals.cells is not None:
+        coarse = coarse_lattice(goals.cells, goals.mask, cfg.coarse_stride)
+    scoring = goals if coarse is None else replace(goals, mask=goals.mask & coarse.scored)
 
     prefixes, slot = np.zeros((b, 1, NUM_SLOTS, 2)), np.zeros((b, 1, NUM_SLOTS), bool)
     with timer.stage("scorer 3s"):
-        st0 = _score_reachable(backend, 0, goals, enc, prefixes, slot, np.zeros((b, 1, 2)), v0[:, None], h0, cfg)
+        st0 = _score_reachable(backend, 0, scoring, enc, prefixes, slot, np.zeros((b, 1, 2)), v0[:, None], h0, cfg)
     with timer.stage("nms + ranking"):
         sel0, s0, g0 = _select(st0, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N), (B, 1, N), (B, 1, N, 2)
     sel0, s0, g0 = sel0[:, 0], s0[:, 0], g0[:, 0]  # (B, N), (B, N), (B, N, 2)
@@ -246,12 +253,15 @@ def _decode_target(
     slot[:, :, 0] = True
     v1 = interval_speed_mps(v0[:, None], 0.0, g0, h0)  # (B, N)
     with timer.stage("scorer 5s"):
-        st1 = _score_reachable(backend, 1, goals, enc, prefixes, slot, g0, v1, h1 - h0, cfg)
+        st1 = _score_reachable(backend, 1, scoring, enc, prefixes, slot, g0, v1, h1 - h0, cfg)
     with timer.stage("nms + ranking"):
         sel1, s1, g1 = _select(st1, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N), (B, N, N, 2)
 
-    last = _last_stage(backend, goals, enc, g0, g1, s0, s1, v0, cfg, scale, horizons_s, timer)
-    sets, chosen_scores = last.sets, last.log_scores
+    last = _last_stage(backend, scoring, enc, g0, g1, s0, s1, v0, cfg, scale, horizons_s, timer)
+    sets, chosen_scores, heatmap = last.sets, last.log_scores, last.heatmap
+    if coarse is not None:
+        sets = _refine_sets(backend, goals, enc, coarse, (sel0, sel1, last.sel), last.chosen, sets, cfg, timer)
+        heatmap = coarse.spread(heatmap)
     with timer.stage("completer"):
         f_sets, m_sets = cut_to_goals(enc.feats, enc.pmask, sets.reshape(b, -1, 2), enc.radius_m)
         traj = backend.complete(sets.astype(np.float32), f_sets, m_sets, enc.ctx)  # (B, K, T, 2)
@@ -262,17 +272,56 @@ def _decode_target(
     if cfg.snap_final_to_goal:
         traj = traj.copy()
         traj[:, :, -1] = sets[:, :, 2]
-    return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, last.heatmap, (sel0, sel1, last.sel))
+    return Decoded(traj, mode_probabilities(chosen_scores), sets, chosen_scores, heatmap, (sel0, sel1, last.sel))
+
+
+def _refine_sets(backend, goals: GoalBatch, enc: Encoded, coarse: CoarseLattice, sel, chosen, sets, cfg, timer):
+    """The K chosen goal sets (B, K, 3, 2) of a coarse decode with each goal moved to the best candidate of its
+    window (:class:`~densetnt_rt.pipeline.coarse.CoarseLattice`) under its own prefix, the set's goals before it
+    as refined (then, with ``cfg.refine_radius_m`` > 0, to the probability-weighted mean around it among the
+    windows' candidates, as :func:`_goal_points` does): one scorer call per stage over the union of the windows. sel: the stages' picks (B, N), (B, N, N),
+    (B, N^2, N) into the grid; chosen (B, K) the sets among the N^3. The sets keep their coarse scores."""
+    b, k = chosen.shape
+    n = sel[0].shape[1]
+    bi = np.arange(b)[:, None]
+    i, j = chosen // (n * n), (chosen // n) % n
+    picks = (sel[0][bi, i], sel[1].reshape(b, n * n)[bi, i * n + j], sel[2].reshape(b, n**3)[bi, chosen])
+    out = sets.copy()
+    for stage, name in enumerate(("scorer 3s", "scorer 5s", "scorer 8s")):
+        win = coarse.window(picks[stage])  # (B, K, W); all -1 for a padding pick
+        valid = win >= 0
+        keep = np.zeros(goals.mask.shape, bool)
+        keep[np.broadcast_to(bi[:, :, None], win.shape)[valid], win[valid]] = True
+        sub, index = compact(goals, keep)
+        m = 1 if stage == 0 else k  # the 3 s goals share the empty prefix
+        prefixes, slot = np.zeros((b, m, NUM_SLOTS, 2)), np.zeros((b, m, NUM_SLOTS), bool)
+        if stage:
+            prefixes[:, :, :stage], slot[:, :, :stage] = out[:, :, :stage], True
+        with timer.stage(name):
+            lp = _score(backend, stage, sub, index, enc, prefixes, slot)  # (B, m, G')
+        where = np.zeros(goals.mask.shape, np.int64)  # grid index -> position among the scored
+        rb, rg = np.nonzero(sub.mask)
+        where[rb, index[rb, rg]] = rg
+        rows = np.broadcast_to(lp, (b, k, lp.shape[2])) if m == 1 else lp
+        vals = np.where(valid, np.take_along_axis(rows, where[bi[:, :, None], np.maximum(win, 0)], axis=2), -np.inf)
+        best = np.take_along_axis(win, np.argmax(vals, axis=2)[:, :, None], axis=2)[:, :, 0]  # (B, K) grid
+        real = valid[:, :, 0] & (picks[stage] >= 0)
+        at = where[bi, np.maximum(best, 0)]  # (B, K) among the scored
+        moved = _goal_points(lp, sub.points.astype(np.float64), sub.mask, at[:, None] if m == 1 else at[..., None], cfg)
+        out[:, :, stage] = np.where(real[..., None], moved.reshape(b, k, 2), out[:, :, stage])
+    return out
 
 
 @dataclass
 class _LastStage:
     """The 8 s stage over the prefixes it scored: sel (B, N^2, N) candidate indices (-1 for prefixes never
-    scored), the ranked goal sets (B, K, 3, 2) and their log-scores (B, K), and the 8 s heatmap (B, G)."""
+    scored), the ranked goal sets (B, K, 3, 2), their log-scores (B, K) and indices (B, K) among the N^3, and the
+    8 s heatmap (B, G)."""
 
     sel: np.ndarray
     sets: np.ndarray
     log_scores: np.ndarray
+    chosen: np.ndarray
     heatmap: np.ndarray
 
 
@@ -305,14 +354,14 @@ def _last_stage(backend, goals: GoalBatch, enc: Encoded, g0, g1, s0, s1, v0, cfg
             sel[bi, rows], s2[bi, rows], g2[bi, rows] = _select(st, n, cfg.nms_radius_m[2] * scale[:, None], cfg)
             heat.add(st, rows)
             done += rows.shape[1]
-            sets, log_scores, kept = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
+            sets, log_scores, kept, chosen = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
             if done >= n * n:
                 break
             next_bound = np.take_along_axis(bound, order[:, done : done + 1], axis=1)[:, 0]  # (B,)
             if _settled(kept, log_scores, next_bound).all():
                 break
         size *= 2
-    return _LastStage(sel, sets, log_scores, heat.result())
+    return _LastStage(sel, sets, log_scores, chosen, heat.result())
 
 
 def _score_prefixes(backend, goals: GoalBatch, enc: Encoded, prefixes, v0, cfg, horizons_s, timer) -> _Stage:
@@ -366,8 +415,9 @@ def _select(st: _Stage, n: int, radius: np.ndarray, cfg: DecodeConfig):
 
 
 def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
-    """The best K of the N^3 goal sets: (B, K, 3, 2) goal sets and (B, K) joint log-scores. g0 (B, N, 2),
-    g1 (B, N, N, 2), g2 (B, N^3, 2): the goals of each stage."""
+    """The best K of the N^3 goal sets: (B, K, 3, 2) goal sets, (B, K) joint log-scores, (B,) the sets kept before
+    any was filled in and (B, K) their indices among the N^3. g0 (B, N, 2), g1 (B, N, N, 2), g2 (B, N^3, 2): the
+    goals of each stage."""
     b, n = g0.shape[:2]
     joint = joint_log_scores(s0, s1, s2.reshape(b, n, n, n)).reshape(b, n**3)
     chosen, log_scores, kept = top_k_sets(joint, g2, cfg.k, cfg.set_nms_radius_m * scale, with_kept=True)
@@ -380,7 +430,7 @@ def _rank(g0, g1, g2, s0, s1, s2, cfg: DecodeConfig, scale):
         ],
         axis=2,
     )  # (B, K, 3, 2)
-    return sets, log_scores, kept
+    return sets, log_scores, kept, chosen
 
 
 def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius: np.ndarray, cfg: DecodeConfig):

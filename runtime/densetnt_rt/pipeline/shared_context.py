@@ -22,7 +22,6 @@ from densetnt_rt.vectorise.frame import TargetFrame
 
 TILE_M = 8.0  # side of the square tiles of cells computed in one padded row of a call
 CUT_MARGIN_M = 0.05  # a tile keeps the elements within the radius + this of its square; the graph's mask decides
-OFF_LATTICE_CELLS = 1e-3  # a candidate farther than this (in cells) from a lattice point is not on the lattice
 
 
 def cell_keys(cells: np.ndarray) -> np.ndarray:
@@ -30,96 +29,119 @@ def cell_keys(cells: np.ndarray) -> np.ndarray:
     return (cells[:, 0] << 32) + (cells[:, 1] & 0xFFFFFFFF)
 
 
-def world_cells(points: np.ndarray, frame: TargetFrame, spacing_m: float) -> np.ndarray | None:
-    """(N, 2) float32 candidates in ``frame`` -> (N, 2) int64 world cells of the scene lattice, or None when one
-    is not a lattice point (a sparse anchor, the lone fallback point): such a target keeps its own calls."""
-    grid = frame.to_world(points.astype(np.float64)) / spacing_m
-    cells = np.round(grid)
-    if np.abs(grid - cells).max(initial=0.0) > OFF_LATTICE_CELLS:
-        return None
-    return cells.astype(np.int64)
-
-
 class ContextCache:
     """Goal contexts of one scene's cells, per stage.
 
-    feats (1, S, P, E) float32 the scene row's encoded elements with their poses
-    in ``frame`` (the row's frame) in the last 4 columns; pmask (1, P) bool; spacing_m: the goal lattice's;
-    radius_m: the model's goal radius (> 0).
+    feats (1, S, P, E) float32 the scene row's encoded elements with their poses in ``frame`` (the row's frame) in
+    the last 4 columns; pmask (1, P) bool; cells: per target its candidates' world cells (G_b, 2) int64 of the
+    scene lattice of ``spacing_m`` (the cells the cache can be asked for); radius_m: the model's goal radius (> 0).
     """
 
-    def __init__(self, feats: np.ndarray, pmask: np.ndarray, frame: TargetFrame, spacing_m: float, radius_m: float):
+    def __init__(
+        self,
+        feats: np.ndarray,
+        pmask: np.ndarray,
+        frame: TargetFrame,
+        spacing_m: float,
+        radius_m: float,
+        cells: list[np.ndarray],
+    ):
         if radius_m <= 0:
             raise ValueError("a shared goal context needs the model's goal radius (> 0)")
         self.feats, self.pmask, self.frame = feats, pmask, frame
         self.spacing_m, self.radius_m = spacing_m, radius_m
         self.hidden = feats.shape[-1] - 4
+        self.keys = np.unique(cell_keys(np.concatenate(cells))) if cells else np.zeros(0, np.int64)  # (U,) sorted
+        self.cells = np.stack([self.keys >> 32, (self.keys << 32) >> 32], 1)  # (U, 2), back from the keys
+        self._points = self.frame.to_local(self.cells * spacing_m).astype(np.float32)  # (U, 2) the row's frame
+        tile_keys, tile = np.unique(cell_keys(np.floor(self._points / TILE_M).astype(np.int64)), return_inverse=True)
+        self._tiles = np.stack([tile_keys >> 32, (tile_keys << 32) >> 32], 1)  # (T, 2) the cells' distinct tiles
+        self._tile = tile.reshape(-1)  # (U,) each cell's tile
+        self._near: list[np.ndarray | None] = [None] * NUM_STAGES  # (T, P) bool per stage, on first use
         self._element_keys: list[np.ndarray | None] = [None] * NUM_STAGES  # (P, K) per stage, on first use
-        self._keys = [np.zeros(0, np.int64) for _ in range(NUM_STAGES)]
-        self._values = [np.zeros((0, self.hidden), np.float32) for _ in range(NUM_STAGES)]
+        self._values = [np.zeros((len(self.keys), self.hidden), np.float32) for _ in range(NUM_STAGES)]
+        self._done = [np.zeros(len(self.keys), bool) for _ in range(NUM_STAGES)]
         self._locks = [threading.Lock() for _ in range(NUM_STAGES)]
         self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
+
+    def slots(self, cells: np.ndarray) -> np.ndarray:
+        """(N, 2) int64 world cells (each one the cache was built for) -> (N,) int64 their rows in the cache."""
+        q = cell_keys(cells)
+        pos = np.minimum(np.searchsorted(self.keys, q), max(len(self.keys) - 1, 0))
+        if len(q) and (len(self.keys) == 0 or (self.keys[pos] != q).any()):
+            raise ValueError("a goal cell outside the cells the shared goal context was built for")
+        return pos
 
     def lookup(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells -> (N, H) float32 their context at ``stage``; ``backend`` (the caller's)
         computes the cells not asked for before."""
-        q = cell_keys(cells)
+        slots = self.slots(cells)
         with self._locks[stage]:
-            keys, values = self._keys[stage], self._values[stage]
-            pos = np.searchsorted(keys, q)
-            found = pos < len(keys)
-            found[found] = keys[pos[found]] == q[found]
-            if not found.all():
-                new_keys, first = np.unique(q[~found], return_index=True)
-                new_values = self._compute(backend, stage, cells[~found][first])
-                keys = np.concatenate([keys, new_keys])
-                order = np.argsort(keys, kind="stable")
-                keys, values = keys[order], np.concatenate([values, new_values])[order]
-                self._keys[stage], self._values[stage] = keys, values
-                self.computed[stage] += len(new_keys)
-                pos = np.searchsorted(keys, q)
-            return values[pos]
+            done = self._done[stage]
+            new = np.unique(slots[~done[slots]])
+            if len(new):
+                self._values[stage][new] = self._compute(backend, stage, new)
+                done[new] = True
+                self.computed[stage] += len(new)
+            return self._values[stage][slots]
 
-    def _compute(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
-        """(N, 2) int64 distinct cells -> (N, H): tiles of cells, each with the keys of the elements within the
+    def _compute(self, backend: SharedContext, stage: int, slots: np.ndarray) -> np.ndarray:
+        """(N,) distinct cache rows -> (N, H): tiles of cells, each with the keys of the elements within the
         radius of its square, in a few padded calls of tiles with similar numbers of elements. Every element's
-        keys come from one context_keys call per stage, however many tiles it reaches."""
-        pts = self.frame.to_local(cells * self.spacing_m).astype(np.float32)  # the row's frame
-        tiles, tile = np.unique(np.floor(pts / TILE_M).astype(np.int64), axis=0, return_inverse=True)
-        tile = tile.reshape(-1)
-        order = np.argsort(tile, kind="stable")
-        groups = np.split(order, np.flatnonzero(np.diff(tile[order])) + 1)
-        near = _near_squares(tiles * TILE_M, TILE_M, self.feats[0, stage, :, -4:-2], self.radius_m + CUT_MARGIN_M)
-        near &= self.pmask[0][None]  # (T, P) bool
-        element_keys = self._element_keys[stage]
-        if element_keys is None:  # each element's part, once per stage (the caller holds the stage's lock)
+        keys come from one context_keys call per stage, however many tiles it reaches (the caller holds the
+        stage's lock)."""
+        element_keys, near = self._element_keys[stage], self._near[stage]
+        if element_keys is None or near is None:  # each element's part and reach, once per stage
             element_keys = backend.context_keys(np.array([stage], np.int64), self.feats[:, stage])[0]
-            self._element_keys[stage] = element_keys
-        out = np.empty((len(cells), self.hidden), np.float32)
-        counts = near.sum(1)
+            xy = self.feats[0, stage, :, -4:-2]
+            near = _near_tiles(self._tiles, TILE_M, xy, self.radius_m + CUT_MARGIN_M) & self.pmask[0][None]
+            self._element_keys[stage], self._near[stage] = element_keys, near
+        tiles, tile = np.unique(self._tile[slots], return_inverse=True)  # the tiles of these cells
+        order = np.argsort(tile, kind="stable")
+        starts = np.searchsorted(tile[order], np.arange(len(tiles)))
+        rank = np.empty(len(slots), np.int64)
+        rank[order] = np.arange(len(slots)) - starts[tile[order]]  # each cell's place in its tile
+        sizes = np.bincount(tile, minlength=len(tiles))
+        counts = near[tiles].sum(1)
+        out = np.empty((len(slots), self.hidden), np.float32)
         by_size = np.argsort(counts, kind="stable")
         for chunk in _chunks(counts[by_size]):
-            rows = by_size[chunk]
-            g_max, p_max = max(len(groups[r]) for r in rows), max(1, int(counts[rows].max()))
-            goals = np.zeros((len(rows), g_max, 2), np.float32)
-            keys = np.zeros((len(rows), p_max, element_keys.shape[-1]), np.float32)
-            mask = np.zeros((len(rows), p_max), bool)
-            for i, r in enumerate(rows):
-                g, e = groups[r], np.flatnonzero(near[r])
-                goals[i, : len(g)] = pts[g]
-                keys[i, : len(e)] = element_keys[e]
-                mask[i, : len(e)] = True
+            rows = by_size[chunk]  # tiles (into ``tiles``) of this call
+            at = np.full(len(tiles), -1, np.int64)
+            at[rows] = np.arange(len(rows))
+            mine = at[tile] >= 0  # the cells of these tiles
+            goals = np.zeros((len(rows), int(sizes[rows].max()), 2), np.float32)
+            goals[at[tile[mine]], rank[mine]] = self._points[slots[mine]]
+            t_i, e_i = np.nonzero(near[tiles[rows]])  # row-major: each tile's elements in order
+            e_rank = np.arange(len(t_i)) - np.searchsorted(t_i, t_i)
+            keys = np.zeros((len(rows), max(1, int(counts[rows].max())), element_keys.shape[-1]), np.float32)
+            mask = np.zeros(keys.shape[:2], bool)
+            keys[t_i, e_rank], mask[t_i, e_rank] = element_keys[e_i], True
             context = backend.goal_context(np.array([stage], np.int64), goals, keys, mask)  # (T', G', H)
-            for i, r in enumerate(rows):
-                out[groups[r]] = context[i, : len(groups[r])]
+            out[mine] = context[at[tile[mine]], rank[mine]]
         return out
 
 
-def _near_squares(corner: np.ndarray, side_m: float, xy: np.ndarray, radius_m: float) -> np.ndarray:
-    """(T, P) bool: points ``xy`` (P, 2) within ``radius_m`` of the squares [corner, corner + side_m] (T, 2)."""
-    lo = corner[:, None, :]
-    d = np.maximum(np.maximum(lo - xy[None], xy[None] - (lo + side_m)), 0.0)  # (T, P, 2)
-    return (d * d).sum(-1) <= radius_m * radius_m
+def _near_tiles(tiles: np.ndarray, side_m: float, xy: np.ndarray, radius_m: float) -> np.ndarray:
+    """(T, P) bool: points ``xy`` (P, 2) within ``radius_m`` of the squares [tile, tile + 1] * side_m of the
+    distinct ``tiles`` (T, 2) int64; only the tiles around each point are measured, per axis and then summed."""
+    near = np.zeros((len(tiles), len(xy)), bool)
+    if len(tiles) == 0 or len(xy) == 0:
+        return near
+    lo = tiles.min(axis=0)
+    ids = np.full(tuple(tiles.max(axis=0) - lo + 1), -1, np.int64)
+    ids[tiles[:, 0] - lo[0], tiles[:, 1] - lo[1]] = np.arange(len(tiles))
+    reach = int(np.ceil(radius_m / side_m))
+    xy64 = xy.astype(np.float64)[:, :, None]  # (P, 2, 1)
+    axis = np.floor(xy / side_m).astype(np.int64)[:, :, None] + np.arange(-reach, reach + 1)  # (P, 2, W) tiles
+    start = axis * side_m
+    gap = np.maximum(np.maximum(start - xy64, xy64 - (start + side_m)), 0.0)  # (P, 2, W) per axis
+    p_i, a_i, b_i = np.nonzero(gap[:, 0, :, None] ** 2 + gap[:, 1, None, :] ** 2 <= radius_m * radius_m)
+    tx, ty = axis[p_i, 0, a_i] - lo[0], axis[p_i, 1, b_i] - lo[1]
+    inside = (tx >= 0) & (tx < ids.shape[0]) & (ty >= 0) & (ty < ids.shape[1])
+    t_i = ids[tx[inside], ty[inside]]
+    near[t_i[t_i >= 0], p_i[inside][t_i >= 0]] = True
+    return near
 
 
 def _chunks(sorted_counts: np.ndarray, waste: float = 1.5) -> list[slice]:

@@ -1,0 +1,102 @@
+"""Coarse-to-fine goal scoring (``decode.coarse_stride`` > 1): each stage scores a sub-lattice of a target's
+candidates, every ``stride``-th cell along both axes, and the chosen goals are then moved to the best 1-lattice
+cell around them (:func:`~densetnt_rt.pipeline.pipeline.decode`).
+
+The paper scores every 1 m cell; most of the scorer's and the goal context's work goes to cells far from any
+chosen goal. A coarse cell stands for the fine cells within ``stride // 2`` cells of it (Chebyshev), so every fine
+candidate is represented: a fine cell with no coarse candidate around it (a lane's one-cell fringe, the edge of
+the submap) is scored itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CoarseLattice:
+    """The coarse sub-lattice of B targets' candidates: scored (B, G) bool the candidates each stage scores;
+    parent (B, G) int64 the scored candidate each candidate is represented by (itself when scored), the nearest
+    of its window; and per target a dense index of its cells, for :meth:`window`. Padded candidates are their
+    own parents and never scored."""
+
+    stride: int
+    scored: np.ndarray
+    parent: np.ndarray
+    grids: tuple[_CellGrid, ...]
+
+    def window(self, picks: np.ndarray) -> np.ndarray:
+        """picks (B, K) int64 candidates -> (B, K, W) int64 the candidates within ``stride // 2`` cells of each
+        (Chebyshev), the pick itself first, then by distance; -1 where there is none (W = (2 * (stride // 2) +
+        1)^2; all -1 for a pick that is no real candidate)."""
+        offsets = _offsets(self.stride)
+        out = np.full(picks.shape + (len(offsets),), -1, np.int64)
+        for b, grid in enumerate(self.grids):
+            real = (picks[b] >= 0) & (picks[b] < len(grid.cells))
+            out[b, real] = grid.find(grid.cells[picks[b, real]][:, None, :] + offsets[None])
+        return out
+
+    def spread(self, values: np.ndarray) -> np.ndarray:
+        """(B, G) values of the scored candidates (a probability mass each) -> (B, G), each shared evenly by the
+        candidates it stands for (the sum of a row is kept)."""
+        out = np.zeros_like(values)
+        for b in range(len(values)):
+            counts = np.bincount(self.parent[b], minlength=values.shape[1])
+            out[b] = values[b, self.parent[b]] / counts[self.parent[b]]
+        return out
+
+
+@dataclass(frozen=True)
+class _CellGrid:
+    """A dense index of one target's real candidates' cells (G_b, 2) int64: index (X, Y) int32 of the cell at
+    origin + (x, y), -1 where no candidate is."""
+
+    cells: np.ndarray
+    origin: np.ndarray
+    index: np.ndarray
+
+    @staticmethod
+    def of(cells: np.ndarray, pad: int) -> _CellGrid:
+        lo = cells.min(axis=0) - pad if len(cells) else np.zeros(2, np.int64)
+        hi = cells.max(axis=0) + pad if len(cells) else np.zeros(2, np.int64)
+        index = np.full(tuple(hi - lo + 1), -1, np.int32)
+        index[cells[:, 0] - lo[0], cells[:, 1] - lo[1]] = np.arange(len(cells), dtype=np.int32)
+        return _CellGrid(cells, lo, index)
+
+    def find(self, queries: np.ndarray) -> np.ndarray:
+        """(..., 2) int64 cells within ``pad`` of the candidates -> (...) int64 candidate index, -1 if none."""
+        q = queries - self.origin
+        return self.index[q[..., 0], q[..., 1]].astype(np.int64)
+
+
+def _offsets(stride: int) -> np.ndarray:
+    """(W, 2) int64 the cell offsets of a window, (0, 0) first, then by distance."""
+    span = range(-(stride // 2), stride // 2 + 1)
+    return np.array(sorted(((dx, dy) for dx in span for dy in span), key=lambda o: o[0] ** 2 + o[1] ** 2))
+
+
+def coarse_lattice(cells: np.ndarray, mask: np.ndarray, stride: int) -> CoarseLattice:
+    """cells (B, G, 2) int64 the lattice cells of B targets' candidates (:attr:`~densetnt_rt.goals.GoalBatch.cells`:
+    a lattice whose cell (0, 0) neighbouring targets share, so they pick the same coarse cells), mask (B, G) bool
+    (real candidates first) -> their :class:`CoarseLattice`."""
+    b_count, g = mask.shape
+    offsets = _offsets(stride)
+    scored = np.zeros((b_count, g), bool)
+    parent = np.broadcast_to(np.arange(g), (b_count, g)).copy()
+    grids = []
+    for b in range(b_count):
+        c = cells[b, : int(mask[b].sum())]
+        grid = _CellGrid.of(c, stride // 2)
+        grids.append(grid)
+        on_sub = ((c % stride) == 0).all(axis=1)
+        own = np.full(len(c), -1, np.int64)  # the nearest scored cell of each window
+        for off in offsets[::-1]:  # nearest last, so it wins
+            near = grid.find(c + off)
+            hit = near >= 0
+            hit[hit] = on_sub[near[hit]]
+            own[hit] = near[hit]
+        scored[b, : len(c)] = on_sub | (own < 0)
+        parent[b, : len(c)] = np.where(own >= 0, own, np.arange(len(c)))
+    return CoarseLattice(stride, scored, parent, tuple(grids))

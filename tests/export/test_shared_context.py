@@ -20,7 +20,7 @@ from densetnt_export.inputs import synthetic_inputs
 from densetnt_export.signature import graph_signatures
 from densetnt_rt.goals import sample_goals
 from densetnt_rt.model.manifest import SHARED_GRAPHS
-from densetnt_rt.pipeline.shared_context import cell_keys
+from densetnt_rt.pipeline.shared_context import DONE, cell_keys
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.vectorise import prepare_scene
 
@@ -123,12 +123,14 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     assert distinct < sum(len(c) for c in per_target)  # the targets' candidates overlap on the scene lattice
     for stage in range(3):
         asked = np.unique(np.concatenate(cache.asked[stage]))
-        assert cache.computed[stage] == len(asked) == cache._done[stage].sum()  # each cell once, whoever asked
-        np.testing.assert_array_equal(cache.keys[cache._done[stage]], asked)
+        assert (
+            cache.computed[stage] == len(asked) == (cache._state[stage] == DONE).sum()
+        )  # each cell once, whoever asked
+        np.testing.assert_array_equal(cache.keys[cache._state[stage] == DONE], asked)
     assert cache.key_calls == [1, 1, 1]  # each element's keys once per stage, however many tiles it reaches
     backend = predictor.models["vehicle"].backend
     stage = 2
-    done = np.flatnonzero(cache._done[stage])
+    done = np.flatnonzero(cache._state[stage] == DONE)
     pick = np.random.default_rng(0).choice(done, size=min(40, len(done)), replace=False)
     cells, values = cache.cells[pick], cache._values[stage][pick]
     np.testing.assert_array_equal(cell_keys(cells), cache.keys[pick])  # the cells back from the keys

@@ -8,7 +8,8 @@ elements within the model's goal radius of it, so computing it in square tiles o
 within the radius of its square, gives every cell the same context whatever else is computed with it. What an
 element gives a context (its keys: projections of its feature and pose) is computed once per stage and gathered
 into every tile it reaches (about 50 at a 25 m radius). Contexts are computed when a target first asks for a
-cell, per stage, in the scene encoder's row frame; several target threads may ask at once (one lock per stage).
+cell, per stage, in the scene encoder's row frame; several target threads may ask at once, each computing the
+cells it claims first, side by side.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 from densetnt_rt.backend import NUM_STAGES, SharedContext
 from densetnt_rt.vectorise.frame import TargetFrame
 
+NEW, CLAIMED, DONE = 0, 1, 2  # a cell's state at a stage
 TILE_M = 8.0  # side of the square tiles of cells computed in one padded row of a call
 CUT_MARGIN_M = 0.05  # a tile keeps the elements within the radius + this of its square; the graph's mask decides
 
@@ -60,8 +62,8 @@ class ContextCache:
         self._near: list[np.ndarray | None] = [None] * NUM_STAGES  # (T, P) bool per stage, on first use
         self._element_keys: list[np.ndarray | None] = [None] * NUM_STAGES  # (P, K) per stage, on first use
         self._values = [np.zeros((len(self.keys), self.hidden), np.float32) for _ in range(NUM_STAGES)]
-        self._done = [np.zeros(len(self.keys), bool) for _ in range(NUM_STAGES)]
-        self._locks = [threading.Lock() for _ in range(NUM_STAGES)]
+        self._state = [np.full(len(self.keys), NEW, np.int8) for _ in range(NUM_STAGES)]  # NEW, CLAIMED or DONE
+        self._changed = [threading.Condition() for _ in range(NUM_STAGES)]
         self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
 
     def slots(self, cells: np.ndarray) -> np.ndarray:
@@ -74,28 +76,49 @@ class ContextCache:
 
     def lookup(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells -> (N, H) float32 their context at ``stage``; ``backend`` (the caller's)
-        computes the cells not asked for before."""
+        computes the cells nobody has asked for before. Target threads asking at once each claim the cells no
+        other has and compute them side by side, outside the stage's lock; a cell another thread claimed is
+        waited for (and claimed again should that thread fail)."""
         slots = self.slots(cells)
-        with self._locks[stage]:
-            done = self._done[stage]
-            new = np.unique(slots[~done[slots]])
-            if len(new):
-                self._values[stage][new] = self._compute(backend, stage, new)
-                done[new] = True
+        state, changed = self._state[stage], self._changed[stage]
+        while True:
+            with changed:
+                pending = slots[state[slots] != DONE]
+                if len(pending) == 0:
+                    return self._values[stage][slots]
+                new = np.unique(pending[state[pending] == NEW])
+                if len(new) == 0:
+                    changed.wait()
+                    continue
+                state[new] = CLAIMED
+                self._prepare(backend, stage)
+            try:
+                values = self._compute(backend, stage, new)
+            except BaseException:
+                with changed:
+                    state[new] = NEW
+                    changed.notify_all()
+                raise
+            with changed:
+                self._values[stage][new] = values
+                state[new] = DONE
                 self.computed[stage] += len(new)
-            return self._values[stage][slots]
+                changed.notify_all()
+
+    def _prepare(self, backend: SharedContext, stage: int) -> None:
+        """Each element's keys and the elements each tile keeps, once per stage (under the stage's lock)."""
+        if self._element_keys[stage] is None or self._near[stage] is None:
+            xy = self.feats[0, stage, :, -4:-2]
+            near = _near_tiles(self._tiles, TILE_M, xy, self.radius_m + CUT_MARGIN_M) & self.pmask[0][None]
+            self._element_keys[stage] = backend.context_keys(np.array([stage], np.int64), self.feats[:, stage])[0]
+            self._near[stage] = near
 
     def _compute(self, backend: SharedContext, stage: int, slots: np.ndarray) -> np.ndarray:
         """(N,) distinct cache rows -> (N, H): tiles of cells, each with the keys of the elements within the
         radius of its square, in a few padded calls of tiles with similar numbers of elements. Every element's
-        keys come from one context_keys call per stage, however many tiles it reaches (the caller holds the
-        stage's lock)."""
+        keys come from one context_keys call per stage (:meth:`_prepare`), however many tiles it reaches."""
         element_keys, near = self._element_keys[stage], self._near[stage]
-        if element_keys is None or near is None:  # each element's part and reach, once per stage
-            element_keys = backend.context_keys(np.array([stage], np.int64), self.feats[:, stage])[0]
-            xy = self.feats[0, stage, :, -4:-2]
-            near = _near_tiles(self._tiles, TILE_M, xy, self.radius_m + CUT_MARGIN_M) & self.pmask[0][None]
-            self._element_keys[stage], self._near[stage] = element_keys, near
+        assert element_keys is not None and near is not None  # _prepare ran
         tiles, tile = np.unique(self._tile[slots], return_inverse=True)  # the tiles of these cells
         order = np.argsort(tile, kind="stable")
         starts = np.searchsorted(tile[order], np.arange(len(tiles)))

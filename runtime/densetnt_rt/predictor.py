@@ -15,9 +15,10 @@ import numpy as np
 
 from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend, shares_context
 from densetnt_rt.errors import InputError, ModelError
-from densetnt_rt.goals import GoalConfig, sample_goals
+from densetnt_rt.goals import GoalBatch, GoalConfig, sample_goals
 from densetnt_rt.model.manifest import Manifest
 from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
+from densetnt_rt.pipeline.shared_context import TargetCells
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
 from densetnt_rt.timing import NO_TIMER
@@ -229,8 +230,8 @@ class Predictor:
             cells = None
             many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS
             lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
-            if shares_context(spec.backend) and lattice and many and not self.batched and gb.cells is not None:
-                cells = [gb.cells[b, gb.mask[b]] for b in range(len(ids))]  # world cells of the scene lattice
+            if shares_context(spec.backend) and lattice and many and not self.batched:
+                cells = _target_cells(gb, frames)
             encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m)
         else:
             encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)
@@ -320,3 +321,15 @@ def _check_time_layout(scene: Scene, spec: ModelSpec, name: str) -> None:
             f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s "
             f"(+-{DT_TOLERANCE:.0%}); resample the scene to the model's rate",
         )
+
+
+def _target_cells(gb: GoalBatch, frames) -> list[TargetCells] | None:
+    """Each target's candidates as the shared goal context reads them (None without lattice cells)."""
+    if gb.cells is None or gb.on_lattice is None:
+        return None
+    out = []
+    for b, frame in enumerate(frames):
+        real = gb.mask[b]
+        world = frame.to_world(gb.points[b, real].astype(np.float64))
+        out.append(TargetCells(gb.cells[b, real], gb.on_lattice[b, real], world))
+    return out

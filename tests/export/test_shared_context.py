@@ -23,6 +23,7 @@ from densetnt_rt.model.manifest import SHARED_GRAPHS
 from densetnt_rt.pipeline.shared_context import DONE, cell_keys
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.vectorise import prepare_scene
+from densetnt_rt.vectorise.vectoriser import target_frame
 
 CFG = ModelConfig(
     hidden_size=16,
@@ -138,6 +139,15 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     keys = backend.context_keys(np.array([stage]), cache.feats[:, stage])
     direct = backend.goal_context(np.array([stage]), pts, keys, cache.pmask)[0]
     np.testing.assert_allclose(values, direct, atol=2e-5)
+    own = np.stack(
+        [
+            target_frame(prepare_scene(scene, spec.vectoriser, list(scene.targets), None), t).origin
+            for t in scene.targets
+        ]
+    )
+    at_own = cache.context_at(backend, stage, own)  # each target's own position, off the lattice
+    pts = cache.frame.to_local(own).astype(np.float32)[None]
+    np.testing.assert_allclose(at_own, backend.goal_context(np.array([stage]), pts, keys, cache.pmask)[0], atol=2e-5)
 
 
 def test_candidates_off_the_lattice_keep_their_own_calls() -> None:

@@ -105,3 +105,20 @@ def test_without_lattice_cells_a_coarse_config_decodes_every_candidate():
             decode(OddPeakBackend(), vb, goals, np.array([10.0]), DecodeConfig(reach_m=0.0, coarse_stride=stride))
         )
     np.testing.assert_array_equal(out[0].goal_sets, out[1].goal_sets)
+
+
+def test_a_candidate_off_the_lattice_stands_for_itself():
+    cells = _cells(0)
+    g = len(cells)
+    padded = np.zeros((1, g + 1, 2), np.int64)
+    padded[0, :g] = cells
+    padded[0, g] = cells[0]  # a target's own position: its "cell" collides with a real one and is never read
+    mask = np.ones((1, g + 1), bool)
+    on = mask.copy()
+    on[0, g] = False
+    cl = coarse_lattice(padded, mask, 2, on)
+    assert cl.scored[0, g] and cl.parent[0, g] == g
+    assert (cl.parent[0, :g] != g).all()  # no lattice cell is stood for by it
+    window = cl.window(np.array([[g, 0]]))[0]
+    assert window[0, 0] == g and (window[0, 1:] == -1).all()
+    assert g not in window[1]  # nor is it in a lattice cell's window

@@ -39,6 +39,13 @@ def _two_targets(heading_rad: float = 0.37) -> Scene:
 def test_candidates_of_every_target_are_cells_of_one_world_grid() -> None:
     scene = _two_targets()
     world, prepared, batch = _world(scene, SCENE)
+    assert batch.on_lattice is not None and batch.cells is not None
+    for b, t in enumerate(scene.targets):  # each target's own position, off the lattice, and nothing else
+        on = batch.on_lattice[b, batch.mask[b]]
+        assert (~on).sum() == 1
+        np.testing.assert_allclose(world[t][~on][0], target_frame(prepared, t).origin, atol=1e-9)
+        np.testing.assert_array_equal(batch.cells[b, batch.mask[b]][on], np.round(world[t][on]))
+        world[t] = world[t][on]
     cells = {t: np.round(w) for t, w in world.items()}
     for t, w in world.items():
         np.testing.assert_allclose(w, cells[t], atol=2e-4)  # world multiples of 1 m (float32 local points)
@@ -89,8 +96,10 @@ def test_envelope_disk_and_fallback_land_on_the_world_grid() -> None:
     empty = Scene("e", 0.1, 10, (target,), ("t",), MapData(lanes=()))
     world, _, batch = _world(empty, SCENE)
     assert batch.fallback.tolist() == [True]
-    np.testing.assert_allclose(world["t"], np.round(world["t"]), atol=2e-4)
-    assert len(np.unique(np.round(world["t"]), axis=0)) == len(world["t"])
+    assert batch.on_lattice is not None and (~batch.on_lattice[0, batch.mask[0]]).sum() == 1  # its own position
+    grid = world["t"][batch.on_lattice[0, batch.mask[0]]]
+    np.testing.assert_allclose(grid, np.round(grid), atol=2e-4)
+    assert len(np.unique(np.round(grid), axis=0)) == len(grid)
     paper, _, _ = _world(empty, replace(SCENE, lattice="target"))
     assert abs(len(world["t"]) - len(paper["t"])) < 0.1 * len(paper["t"])  # same area, another grid
 
@@ -126,3 +135,24 @@ def test_targets_sampled_together_get_what_each_gets_alone(agent_type: str) -> N
 def test_unknown_lattice_is_refused() -> None:
     with pytest.raises(ConfigError, match="lattice must be"):
         GoalConfig(lattice="polar")  # type: ignore[arg-type]
+
+
+def test_a_target_s_own_position_is_a_candidate_on_either_lattice() -> None:
+    """On the scene lattice the target's position joins off the lattice (no cell is there); on the target
+    lattice it is cell (0, 0), which the vehicle's free-space disk already holds: nothing changes there."""
+    scene = _two_targets()
+    _, _, without = _world(scene, replace(SCENE, own_position=False))
+    _, _, with_own = _world(scene, SCENE)
+    assert without.on_lattice is not None and with_own.on_lattice is not None
+    assert without.on_lattice[without.mask].all()
+    for b in range(2):
+        np.testing.assert_array_equal(with_own.row(b)[:-1], without.row(b))  # the same cells, then its position
+        np.testing.assert_array_equal(with_own.row(b)[-1], [0.0, 0.0])
+        assert not with_own.on_lattice[b, int(with_own.mask[b].sum()) - 1]
+    target = replace(SCENE, lattice="target")
+    _, _, a = _world(scene, target)
+    _, _, b = _world(scene, replace(target, own_position=False))
+    assert a.on_lattice is not None and a.on_lattice[a.mask].all()
+    for r in range(2):
+        np.testing.assert_array_equal(a.row(r), b.row(r))
+        assert (np.abs(a.row(r)).max(axis=1) == 0).sum() == 1  # cell (0, 0), once

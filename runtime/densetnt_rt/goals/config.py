@@ -29,6 +29,10 @@ class GoalConfig:
     (``envelope_accel_mps2``), widened by ``envelope_margin_m`` + ``envelope_margin_per_m`` per metre travelled.
     It covers the futures the map does not hold: map tiles that end, parking lots, lanes the map omits. On the
     scene lattice its cells (laid out in the target frame) are snapped to the nearest scene cell.
+    ``own_position``: the target's current position is a candidate too: on the target lattice it is cell (0, 0)
+    (which the free-space disk already holds), on the scene lattice no cell is there (the nearest is up to
+    ``spacing_m / sqrt(2)`` away) and it joins the candidates off the lattice, so a target that stays put can be
+    predicted where it stands. A target with no candidate at all gets this one alone.
     """
 
     mode: Literal["dense", "sparse"] = "dense"
@@ -47,6 +51,7 @@ class GoalConfig:
     envelope_min_turn_radius_m: float = 5.0
     envelope_margin_m: float = 1.0
     envelope_margin_per_m: float = 0.03
+    own_position: bool = True
 
     def __post_init__(self) -> None:
         if self.mode not in ("dense", "sparse"):

@@ -20,15 +20,17 @@ MAX_HALF_WIDTH_M = 10.0  # wider "lanes" are map errors; the vectoriser's region
 
 @dataclass(frozen=True)
 class GoalBatch:
-    """points: (B, G, 2) float32 local candidates, mask: (B, G) bool, fallback: (B,) bool (no map goals); cells:
-    (B, G, 2) int64 each candidate's lattice cell (dense goals: the scene lattice's world cells, which every target
-    shares, or the target lattice's own), None when a candidate is on no lattice (sparse anchors, the lone
-    fallback point of a target on the scene lattice)."""
+    """points: (B, G, 2) float32 local candidates, mask: (B, G) bool, fallback: (B,) bool (no map goals); dense
+    goals also have cells (B, G, 2) int64 each candidate's lattice cell (the scene lattice's world cells, which
+    every target shares, or the target lattice's own) and on_lattice (B, G) bool whether the candidate is its
+    cell's point (not so for a target's own position on the scene lattice, whose cell is then meaningless);
+    both None for sparse anchors."""
 
     points: np.ndarray
     mask: np.ndarray
     fallback: np.ndarray
     cells: np.ndarray | None = None
+    on_lattice: np.ndarray | None = None
 
     def row(self, b: int) -> np.ndarray:
         """(G_b, 2) float32 real candidates of target ``b``."""
@@ -38,7 +40,8 @@ class GoalBatch:
         """Target ``b`` alone, trimmed to its own candidates (real ones come first): (1, G_b, 2)."""
         g = max(1, int(self.mask[b].sum()))
         cells = None if self.cells is None else self.cells[b : b + 1, :g]
-        return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1], cells)
+        on = None if self.on_lattice is None else self.on_lattice[b : b + 1, :g]
+        return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1], cells, on)
 
 
 @dataclass(frozen=True)
@@ -58,27 +61,28 @@ class SceneMapCells:
 def sample_goals(prepared: PreparedScene, target_ids: Sequence[str], config: GoalConfig) -> GoalBatch:
     """Candidates for every target of ``target_ids`` (see :class:`GoalConfig`), padded into one batch. On the
     scene lattice the targets share one pass over the map (:class:`SceneMapCells`)."""
-    rows, row_cells, fallback = [], [], []
+    rows, row_cells, row_on, fallback = [], [], [], []
     frames = [target_frame(prepared, tid) for tid in target_ids]
     on_scene_lattice = config.lattice == "scene" and config.mode == "dense" and len(frames) > 0
     scene_cells = scene_map_cells(prepared, frames, config) if on_scene_lattice else None
     for tid, frame in zip(target_ids, frames):
-        pts, cells, used_fallback = _target_candidates(prepared, tid, frame, config, scene_cells)
+        pts, cells, on, used_fallback = _target_candidates(prepared, tid, frame, config, scene_cells)
         rows.append(pts)
         row_cells.append(cells)
+        row_on.append(on)
         fallback.append(used_fallback)
     g = max(1, max(len(r) for r in rows))
     points = np.zeros((len(rows), g, 2), dtype=np.float32)
     mask = np.zeros((len(rows), g), dtype=bool)
-    lattice_cells: np.ndarray | None = np.zeros((len(rows), g, 2), dtype=np.int64)
-    for b, (r, c) in enumerate(zip(rows, row_cells)):
+    dense = config.mode == "dense"
+    lattice_cells = np.zeros((len(rows), g, 2), dtype=np.int64) if dense else None
+    on_lattice = np.zeros((len(rows), g), dtype=bool) if dense else None
+    for b, (r, c, on) in enumerate(zip(rows, row_cells, row_on)):
         points[b, : len(r)] = r
         mask[b, : len(r)] = True
-        if c is None:
-            lattice_cells = None  # one target off the lattice: the batch has no cells
-        elif lattice_cells is not None:
-            lattice_cells[b, : len(r)] = c
-    return GoalBatch(points, mask, np.array(fallback), lattice_cells)
+        if lattice_cells is not None and on_lattice is not None and c is not None and on is not None:
+            lattice_cells[b, : len(r)], on_lattice[b, : len(r)] = c, on
+    return GoalBatch(points, mask, np.array(fallback), lattice_cells, on_lattice)
 
 
 def _target_candidates(
@@ -87,17 +91,19 @@ def _target_candidates(
     frame: TargetFrame,
     config: GoalConfig,
     scene_cells: SceneMapCells | None = None,
-) -> tuple[np.ndarray, np.ndarray | None, bool]:
-    """(G, 2) float32 candidates of one target, their (G, 2) int64 cells (:attr:`GoalBatch.cells`; None for
-    sparse anchors and the lone fallback point) and whether they are the fallback's: the map's, the free-space
-    disk's and the kinematic envelope's cells deduplicated and clipped in one pass; the fallback's, the disk's
-    and the envelope's when the map has none."""
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, bool]:
+    """(G, 2) float32 candidates of one target, their (G, 2) int64 cells and (G,) bool on_lattice
+    (:class:`GoalBatch`; None for sparse anchors) and whether they are the fallback's: the map's, the free-space
+    disk's, the kinematic envelope's and the target's own cells deduplicated and clipped in one pass (then its
+    own position on the scene lattice); the fallback's, the disk's and the envelope's when the map has none."""
     lat = lattice_frame(frame, config)
     free = [_free_space_cells(lat, frame, config), _envelope_cells(prepared, target_id, lat, frame, config)]
+    if config.own_position and lat is frame:
+        free.append(np.zeros((1, 2), dtype=np.int64))  # cell (0, 0) of the target lattice: where it stands
     if config.mode == "sparse":
         pts = _sparse(prepared, frame, config)
         if len(pts):
-            return pts, None, False
+            return pts, None, None, False
     else:
         if scene_cells is None:
             map_cells = _dense_cells(prepared, lat, [frame], config)
@@ -107,13 +113,29 @@ def _target_candidates(
             in_submap(_cell_points(c, lat, frame, config), prepared.config, frame.submap_extra_m).any()
             for c in map_cells
         ):
-            return (*_finish_cells([*map_cells, *free], lat, prepared, frame, config), False)
-    cells = [_fallback_cells(prepared, target_id, lat, frame, config), *free]
-    pts, world = _finish_cells(cells, lat, prepared, frame, config)
-    if len(pts) == 0:
-        origin = np.zeros((1, 2), dtype=np.int64) if lat is frame else None  # the target's own cell, or none
-        return np.zeros((1, 2), dtype=np.float32), origin, True
-    return pts, world, True
+            pts, cells = _finish_cells([*map_cells, *free], lat, prepared, frame, config)
+            return (*_with_own_position(pts, cells, lat is frame, config), False)
+    pts, cells = _finish_cells(
+        [_fallback_cells(prepared, target_id, lat, frame, config), *free], lat, prepared, frame, config
+    )
+    return (*_with_own_position(pts, cells, lat is frame, config), True)
+
+
+def _with_own_position(
+    pts: np.ndarray, cells: np.ndarray, target_lattice: bool, config: GoalConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(G, 2) target-frame candidates and their cells -> the same with on_lattice (G,) bool, and the target's
+    own position (0, 0) appended when ``config.own_position`` wants it and no candidate is there (on the scene
+    lattice: off the lattice), or when there is no candidate at all."""
+    on = np.ones(len(pts), dtype=bool)
+    there = len(pts) > 0 and bool((np.abs(pts).max(axis=1) < 1e-6).any())
+    if there or (len(pts) and not config.own_position):
+        return pts, cells, on
+    return (
+        np.concatenate([pts, np.zeros((1, 2), np.float32)]),
+        np.concatenate([cells, np.zeros((1, 2), np.int64)]),  # the target lattice's cell (0, 0); else never read
+        np.concatenate([on, [target_lattice]]),
+    )
 
 
 def lattice_frame(frame: TargetFrame, config: GoalConfig) -> TargetFrame:

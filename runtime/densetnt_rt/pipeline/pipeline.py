@@ -17,7 +17,7 @@ from densetnt_rt.pipeline.keys import cut_to_goals
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
-from densetnt_rt.pipeline.shared_context import ContextCache
+from densetnt_rt.pipeline.shared_context import ContextCache, TargetCells
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
@@ -29,14 +29,14 @@ class Encoded:
     """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
     bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0: none), which lets each call take
     only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a shared goal context: the
-    scene's ``cache`` and the target's candidates as world lattice ``cells`` (G, 2) int64."""
+    scene's ``cache`` and the target's candidates as it reads them (``cells``)."""
 
     feats: np.ndarray
     pmask: np.ndarray
     ctx: np.ndarray
     radius_m: float = 0.0
     cache: ContextCache | None = None
-    cells: np.ndarray | None = None
+    cells: TargetCells | None = None
 
 
 def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
@@ -55,18 +55,19 @@ def encode_scene(
     row: SceneRow,
     timer=NO_TIMER,
     radius_m: float = 0.0,
-    goal_cells: list[np.ndarray] | None = None,
+    goal_cells: list[TargetCells] | None = None,
     spacing_m: float = 0.0,
 ) -> list[Encoded]:
     """One encoder call for every target of a scene model's :class:`~densetnt_rt.vectorise.scene_row.SceneRow`;
     each target reads its polylines out of it, with their poses in its own frame in the last 4 columns. With
-    ``goal_cells`` (per target, its candidates as world cells of the scene lattice of ``spacing_m``) the targets
+    ``goal_cells`` (per target, its candidates on the scene lattice of ``spacing_m`` and off it) the targets
     share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model)."""
     with timer.stage("encoder"):
         feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
     cache = None
     if goal_cells is not None:
-        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, goal_cells)
+        on_lattice = [c.cells[c.on_lattice] for c in goal_cells]
+        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, on_lattice)
     h = feats.shape[-1] - 4
     out = []
     for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):
@@ -123,7 +124,13 @@ def _score(
         shared = cast(SharedContext, backend)
         real = goals.mask[0]
         context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
-        context[0, real] = enc.cache.lookup(shared, stage, enc.cells[index[0][real]])
+        at = index[0][real]
+        on = enc.cells.on_lattice[at]
+        values = np.empty((len(at), enc.cache.hidden), np.float32)
+        values[on] = enc.cache.lookup(shared, stage, enc.cells.cells[at[on]])
+        if not on.all():  # the target's own position
+            values[~on] = enc.cache.context_at(shared, stage, enc.cells.world[at[~on]])
+        context[0, real] = values
         return shared.score_context(stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
     feats, pmask = cut_to_goals(enc.feats, enc.pmask, goals.points, enc.radius_m, goals.mask)
     return backend.score_goals(
@@ -237,7 +244,7 @@ def _decode_target(
     v0 = np.asarray(speed_mps, dtype=np.float64)
     coarse = None
     if cfg.coarse_stride > 1 and goals.cells is not None:
-        coarse = coarse_lattice(goals.cells, goals.mask, cfg.coarse_stride)
+        coarse = coarse_lattice(goals.cells, goals.mask, cfg.coarse_stride, goals.on_lattice)
     scoring = goals if coarse is None else replace(goals, mask=goals.mask & coarse.scored)
 
     prefixes, slot = np.zeros((b, 1, NUM_SLOTS, 2)), np.zeros((b, 1, NUM_SLOTS), bool)

@@ -15,6 +15,7 @@ cells it claims first, side by side.
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,6 +25,16 @@ from densetnt_rt.vectorise.frame import TargetFrame
 NEW, CLAIMED, DONE = 0, 1, 2  # a cell's state at a stage
 TILE_M = 8.0  # side of the square tiles of cells computed in one padded row of a call
 CUT_MARGIN_M = 0.05  # a tile keeps the elements within the radius + this of its square; the graph's mask decides
+
+
+@dataclass(frozen=True)
+class TargetCells:
+    """One target's candidates as the shared context reads them: cells (G, 2) int64 world cells of the scene
+    lattice, on_lattice (G,) bool (its own position is off it), world (G, 2) float64 world positions."""
+
+    cells: np.ndarray
+    on_lattice: np.ndarray
+    world: np.ndarray
 
 
 def cell_keys(cells: np.ndarray) -> np.ndarray:
@@ -37,6 +48,7 @@ class ContextCache:
     feats (1, S, P, E) float32 the scene row's encoded elements with their poses in ``frame`` (the row's frame) in
     the last 4 columns; pmask (1, P) bool; cells: per target its candidates' world cells (G_b, 2) int64 of the
     scene lattice of ``spacing_m`` (the cells the cache can be asked for); radius_m: the model's goal radius (> 0).
+    A point off the lattice (a target's own position) is computed when asked (:meth:`context_at`), not cached.
     """
 
     def __init__(
@@ -105,6 +117,18 @@ class ContextCache:
                 self.computed[stage] += len(new)
                 changed.notify_all()
 
+    def context_at(self, backend: SharedContext, stage: int, world: np.ndarray) -> np.ndarray:
+        """(N, 2) float64 world points off the lattice (a target's own position) -> (N, H) float32 their
+        context at ``stage``, computed now (one small call; no other target shares such a point)."""
+        with self._changed[stage]:
+            self._prepare(backend, stage)
+        pts = self.frame.to_local(world).astype(np.float32)
+        tile_keys, tile = np.unique(cell_keys(np.floor(pts / TILE_M).astype(np.int64)), return_inverse=True)
+        tiles = np.stack([tile_keys >> 32, (tile_keys << 32) >> 32], 1)
+        xy = self.feats[0, stage, :, -4:-2]
+        near = _near_tiles(tiles, TILE_M, xy, self.radius_m + CUT_MARGIN_M) & self.pmask[0][None]
+        return self._contexts(backend, stage, pts, tile.reshape(-1), near)
+
     def _prepare(self, backend: SharedContext, stage: int) -> None:
         """Each element's keys and the elements each tile keeps, once per stage (under the stage's lock)."""
         if self._element_keys[stage] is None or self._near[stage] is None:
@@ -114,27 +138,36 @@ class ContextCache:
             self._near[stage] = near
 
     def _compute(self, backend: SharedContext, stage: int, slots: np.ndarray) -> np.ndarray:
-        """(N,) distinct cache rows -> (N, H): tiles of cells, each with the keys of the elements within the
+        """(N,) distinct cache rows -> (N, H) their contexts (:meth:`_contexts` of their points and tiles)."""
+        near = self._near[stage]
+        assert near is not None  # _prepare ran
+        return self._contexts(backend, stage, self._points[slots], self._tile[slots], near)
+
+    def _contexts(
+        self, backend: SharedContext, stage: int, points: np.ndarray, tile_of: np.ndarray, near: np.ndarray
+    ) -> np.ndarray:
+        """points (N, 2) float32 in the row's frame, tile_of (N,) each one's row of near (T, P) bool (the
+        elements each tile keeps) -> (N, H): tiles of points, each with the keys of the elements within the
         radius of its square, in a few padded calls of tiles with similar numbers of elements. Every element's
         keys come from one context_keys call per stage (:meth:`_prepare`), however many tiles it reaches."""
-        element_keys, near = self._element_keys[stage], self._near[stage]
-        assert element_keys is not None and near is not None  # _prepare ran
-        tiles, tile = np.unique(self._tile[slots], return_inverse=True)  # the tiles of these cells
+        element_keys = self._element_keys[stage]
+        assert element_keys is not None  # _prepare ran
+        tiles, tile = np.unique(tile_of, return_inverse=True)  # the tiles of these points
         order = np.argsort(tile, kind="stable")
         starts = np.searchsorted(tile[order], np.arange(len(tiles)))
-        rank = np.empty(len(slots), np.int64)
-        rank[order] = np.arange(len(slots)) - starts[tile[order]]  # each cell's place in its tile
+        rank = np.empty(len(points), np.int64)
+        rank[order] = np.arange(len(points)) - starts[tile[order]]  # each point's place in its tile
         sizes = np.bincount(tile, minlength=len(tiles))
         counts = near[tiles].sum(1)
-        out = np.empty((len(slots), self.hidden), np.float32)
+        out = np.empty((len(points), self.hidden), np.float32)
         by_size = np.argsort(counts, kind="stable")
         for chunk in _chunks(counts[by_size]):
             rows = by_size[chunk]  # tiles (into ``tiles``) of this call
             at = np.full(len(tiles), -1, np.int64)
             at[rows] = np.arange(len(rows))
-            mine = at[tile] >= 0  # the cells of these tiles
+            mine = at[tile] >= 0  # the points of these tiles
             goals = np.zeros((len(rows), int(sizes[rows].max()), 2), np.float32)
-            goals[at[tile[mine]], rank[mine]] = self._points[slots[mine]]
+            goals[at[tile[mine]], rank[mine]] = points[mine]
             t_i, e_i = np.nonzero(near[tiles[rows]])  # row-major: each tile's elements in order
             e_rank = np.arange(len(t_i)) - np.searchsorted(t_i, t_i)
             keys = np.zeros((len(rows), max(1, int(counts[rows].max())), element_keys.shape[-1]), np.float32)

@@ -60,7 +60,7 @@ def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) ->
 
 
 def _counting_cache(monkeypatch, caches: list):
-    """ContextCache instances that record the keys each stage was asked for."""
+    """ContextCache instances that record the rows each stage was asked for."""
     import densetnt_rt.pipeline.pipeline as pipeline_module
 
     class Keys:  # the caller's backend, counting the element-key calls
@@ -81,9 +81,9 @@ def _counting_cache(monkeypatch, caches: list):
             self.key_calls = [0, 0, 0]
             caches.append(self)
 
-        def lookup(self, backend, stage, cells):
-            self.asked[stage].append(np.unique(cell_keys(cells)))
-            return super().lookup(Keys(backend, self.key_calls), stage, cells)
+        def lookup(self, backend, stage, slots):
+            self.asked[stage].append(np.unique(slots))
+            return super().lookup(Keys(backend, self.key_calls), stage, slots)
 
     monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
 
@@ -127,11 +127,12 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
         assert (
             cache.computed[stage] == len(asked) == (cache._state[stage] == DONE).sum()
         )  # each cell once, whoever asked
-        np.testing.assert_array_equal(cache.keys[cache._state[stage] == DONE], asked)
+        np.testing.assert_array_equal(np.flatnonzero(cache._state[stage] == DONE), asked)
     assert cache.key_calls == [1, 1, 1]  # each element's keys once per stage, however many tiles it reaches
     backend = predictor.models["vehicle"].backend
     stage = 2
-    done = np.flatnonzero(cache._state[stage] == DONE)
+    lattice = len(cache.keys)  # the rows after these: the targets' own positions
+    done = np.flatnonzero(cache._state[stage][:lattice] == DONE)
     pick = np.random.default_rng(0).choice(done, size=min(40, len(done)), replace=False)
     cells, values = cache.cells[pick], cache._values[stage][pick]
     np.testing.assert_array_equal(cell_keys(cells), cache.keys[pick])  # the cells back from the keys
@@ -139,15 +140,14 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     keys = backend.context_keys(np.array([stage]), cache.feats[:, stage])
     direct = backend.goal_context(np.array([stage]), pts, keys, cache.pmask)[0]
     np.testing.assert_allclose(values, direct, atol=2e-5)
-    own = np.stack(
-        [
-            target_frame(prepare_scene(scene, spec.vectoriser, list(scene.targets), None), t).origin
-            for t in scene.targets
-        ]
-    )
-    at_own = cache.context_at(backend, stage, own)  # each target's own position, off the lattice
+    prepared = prepare_scene(scene, spec.vectoriser, list(scene.targets), None)
+    own = np.stack([target_frame(prepared, t).origin for t in scene.targets])
+    extra = np.arange(lattice, lattice + len(own))  # each target's own position, off the lattice, in order
+    assert (cache._state[0][extra] == DONE).all()  # in every target's 3 s reach: asked and cached
     pts = cache.frame.to_local(own).astype(np.float32)[None]
-    np.testing.assert_allclose(at_own, backend.goal_context(np.array([stage]), pts, keys, cache.pmask)[0], atol=2e-5)
+    keys = backend.context_keys(np.array([0]), cache.feats[:, 0])
+    direct = backend.goal_context(np.array([0]), pts, keys, cache.pmask)[0]
+    np.testing.assert_allclose(cache._values[0][extra], direct, atol=2e-5)
 
 
 def test_candidates_off_the_lattice_keep_their_own_calls() -> None:

@@ -69,7 +69,7 @@ def _ask(cache: ContextCache, backend, cells: dict, fail: str = "") -> tuple[dic
 
     def run(name: str) -> None:
         try:
-            out[name] = cache.lookup(backend, 1, cells[name])
+            out[name] = cache.lookup(backend, 1, cache.slots(cells[name]))
         except RuntimeError as e:
             errors[name] = e
 

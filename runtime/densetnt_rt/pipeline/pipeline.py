@@ -29,14 +29,14 @@ class Encoded:
     """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
     bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0: none), which lets each call take
     only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a shared goal context: the
-    scene's ``cache`` and the target's candidates as it reads them (``cells``)."""
+    scene's ``cache`` and the rows of the target's candidates in it (``slots`` (G,) int64)."""
 
     feats: np.ndarray
     pmask: np.ndarray
     ctx: np.ndarray
     radius_m: float = 0.0
     cache: ContextCache | None = None
-    cells: TargetCells | None = None
+    slots: np.ndarray | None = None
 
 
 def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
@@ -64,18 +64,20 @@ def encode_scene(
     share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model)."""
     with timer.stage("encoder"):
         feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
-    cache = None
+    cache, slots = None, None
     if goal_cells is not None:
         on_lattice = [c.cells[c.on_lattice] for c in goal_cells]
-        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, on_lattice)
+        extra = np.concatenate([np.zeros((0, 2)), *(c.world[~c.on_lattice] for c in goal_cells)])
+        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, on_lattice, extra)
+        first = np.cumsum([0, *((~c.on_lattice).sum() for c in goal_cells)])
+        slots = [cache.slots_of(c, int(first[b])) for b, c in enumerate(goal_cells)]
     h = feats.shape[-1] - 4
     out = []
     for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):
         f = feats[:, :, rows]  # (1, S, P_b, E), a copy: feats keeps the row's poses
         f[..., h:] = poses[None, None]
         ctx = np.ascontiguousarray(f[:, :, 0, :h])
-        cells = None if goal_cells is None else goal_cells[b]
-        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, cells))
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, None if slots is None else slots[b]))
     return out
 
 
@@ -120,17 +122,11 @@ def _score(
     near the goals."""
     stage_arr, prefixes = np.array([stage], dtype=np.int64), prefixes.astype(np.float32)
     tctx = np.ascontiguousarray(enc.ctx[:, stage])
-    if enc.cache is not None and enc.cells is not None:
+    if enc.cache is not None and enc.slots is not None:
         shared = cast(SharedContext, backend)
         real = goals.mask[0]
         context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
-        at = index[0][real]
-        on = enc.cells.on_lattice[at]
-        values = np.empty((len(at), enc.cache.hidden), np.float32)
-        values[on] = enc.cache.lookup(shared, stage, enc.cells.cells[at[on]])
-        if not on.all():  # the target's own position
-            values[~on] = enc.cache.context_at(shared, stage, enc.cells.world[at[~on]])
-        context[0, real] = values
+        context[0, real] = enc.cache.lookup(shared, stage, enc.slots[index[0][real]])
         return shared.score_context(stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
     feats, pmask = cut_to_goals(enc.feats, enc.pmask, goals.points, enc.radius_m, goals.mask)
     return backend.score_goals(

@@ -47,8 +47,9 @@ class ContextCache:
 
     feats (1, S, P, E) float32 the scene row's encoded elements with their poses in ``frame`` (the row's frame) in
     the last 4 columns; pmask (1, P) bool; cells: per target its candidates' world cells (G_b, 2) int64 of the
-    scene lattice of ``spacing_m`` (the cells the cache can be asked for); radius_m: the model's goal radius (> 0).
-    A point off the lattice (a target's own position) is computed when asked (:meth:`context_at`), not cached.
+    scene lattice of ``spacing_m``; extra_world (E, 2) float64 world points off the lattice (the targets' own
+    positions); radius_m: the model's goal radius (> 0). Its rows ("slots"): the distinct cells in key order,
+    then the extra points (:meth:`slots_of`).
     """
 
     def __init__(
@@ -59,6 +60,7 @@ class ContextCache:
         spacing_m: float,
         radius_m: float,
         cells: list[np.ndarray],
+        extra_world: np.ndarray | None = None,
     ):
         if radius_m <= 0:
             raise ValueError("a shared goal context needs the model's goal radius (> 0)")
@@ -67,16 +69,27 @@ class ContextCache:
         self.hidden = feats.shape[-1] - 4
         self.keys = np.unique(cell_keys(np.concatenate(cells))) if cells else np.zeros(0, np.int64)  # (U,) sorted
         self.cells = np.stack([self.keys >> 32, (self.keys << 32) >> 32], 1)  # (U, 2), back from the keys
-        self._points = self.frame.to_local(self.cells * spacing_m).astype(np.float32)  # (U, 2) the row's frame
+        extra = np.zeros((0, 2)) if extra_world is None else extra_world
+        world = np.concatenate([self.cells * spacing_m, extra])
+        self._points = self.frame.to_local(world).astype(np.float32)  # (U + E, 2) the row's frame
         tile_keys, tile = np.unique(cell_keys(np.floor(self._points / TILE_M).astype(np.int64)), return_inverse=True)
         self._tiles = np.stack([tile_keys >> 32, (tile_keys << 32) >> 32], 1)  # (T, 2) the cells' distinct tiles
         self._tile = tile.reshape(-1)  # (U,) each cell's tile
         self._near: list[np.ndarray | None] = [None] * NUM_STAGES  # (T, P) bool per stage, on first use
         self._element_keys: list[np.ndarray | None] = [None] * NUM_STAGES  # (P, K) per stage, on first use
-        self._values = [np.zeros((len(self.keys), self.hidden), np.float32) for _ in range(NUM_STAGES)]
-        self._state = [np.full(len(self.keys), NEW, np.int8) for _ in range(NUM_STAGES)]  # NEW, CLAIMED or DONE
+        n = len(self._points)
+        self._values = [np.zeros((n, self.hidden), np.float32) for _ in range(NUM_STAGES)]
+        self._state = [np.full(n, NEW, np.int8) for _ in range(NUM_STAGES)]  # NEW, CLAIMED or DONE
         self._changed = [threading.Condition() for _ in range(NUM_STAGES)]
         self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
+
+    def slots_of(self, target: TargetCells, first_extra: int) -> np.ndarray:
+        """(G,) int64 the rows of one target's candidates: its cells', and its points off the lattice as the
+        extra points from ``first_extra`` on (in order)."""
+        out = np.empty(len(target.on_lattice), np.int64)
+        out[target.on_lattice] = self.slots(target.cells[target.on_lattice])
+        out[~target.on_lattice] = len(self.keys) + first_extra + np.arange(int((~target.on_lattice).sum()))
+        return out
 
     def slots(self, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells (each one the cache was built for) -> (N,) int64 their rows in the cache."""
@@ -86,12 +99,11 @@ class ContextCache:
             raise ValueError("a goal cell outside the cells the shared goal context was built for")
         return pos
 
-    def lookup(self, backend: SharedContext, stage: int, cells: np.ndarray) -> np.ndarray:
-        """(N, 2) int64 world cells -> (N, H) float32 their context at ``stage``; ``backend`` (the caller's)
-        computes the cells nobody has asked for before. Target threads asking at once each claim the cells no
+    def lookup(self, backend: SharedContext, stage: int, slots: np.ndarray) -> np.ndarray:
+        """(N,) int64 rows (:meth:`slots_of`) -> (N, H) float32 their context at ``stage``; ``backend`` (the
+        caller's) computes the cells nobody has asked for before. Target threads asking at once each claim the cells no
         other has and compute them side by side, outside the stage's lock; a cell another thread claimed is
         waited for (and claimed again should that thread fail)."""
-        slots = self.slots(cells)
         state, changed = self._state[stage], self._changed[stage]
         while True:
             with changed:
@@ -116,18 +128,6 @@ class ContextCache:
                 state[new] = DONE
                 self.computed[stage] += len(new)
                 changed.notify_all()
-
-    def context_at(self, backend: SharedContext, stage: int, world: np.ndarray) -> np.ndarray:
-        """(N, 2) float64 world points off the lattice (a target's own position) -> (N, H) float32 their
-        context at ``stage``, computed now (one small call; no other target shares such a point)."""
-        with self._changed[stage]:
-            self._prepare(backend, stage)
-        pts = self.frame.to_local(world).astype(np.float32)
-        tile_keys, tile = np.unique(cell_keys(np.floor(pts / TILE_M).astype(np.int64)), return_inverse=True)
-        tiles = np.stack([tile_keys >> 32, (tile_keys << 32) >> 32], 1)
-        xy = self.feats[0, stage, :, -4:-2]
-        near = _near_tiles(tiles, TILE_M, xy, self.radius_m + CUT_MARGIN_M) & self.pmask[0][None]
-        return self._contexts(backend, stage, pts, tile.reshape(-1), near)
 
     def _prepare(self, backend: SharedContext, stage: int) -> None:
         """Each element's keys and the elements each tile keeps, once per stage (under the stage's lock)."""

@@ -282,8 +282,9 @@ def _refine_sets(backend, goals: GoalBatch, enc: Encoded, coarse: CoarseLattice,
     """The K chosen goal sets (B, K, 3, 2) of a coarse decode with each goal moved to the best candidate of its
     window (:class:`~densetnt_rt.pipeline.coarse.CoarseLattice`) under its own prefix, the set's goals before it
     as refined (then, with ``cfg.refine_radius_m`` > 0, to the probability-weighted mean around it among the
-    windows' candidates, as :func:`_goal_points` does): one scorer call per stage over the union of the windows. sel: the stages' picks (B, N), (B, N, N),
-    (B, N^2, N) into the grid; chosen (B, K) the sets among the N^3. The sets keep their coarse scores."""
+    windows' candidates, as :func:`_goal_points` does): one scorer call per stage over the union of the
+    windows. sel: the stages' picks (B, N), (B, N, N), (B, N^2, N) into the grid; chosen (B, K) the sets among
+    the N^3. The sets keep their coarse scores."""
     b, k = chosen.shape
     n = sel[0].shape[1]
     bi = np.arange(b)[:, None]

@@ -58,14 +58,14 @@ def test_every_candidate_is_stood_for_by_a_scored_one_within_its_window(stride, 
 
 
 class OddPeakBackend(GaussianBackend):
-    """Gaussian goal scores peaked on odd cells (x = 1 m, 31 / 51 / 81 m ahead), recording the candidates asked."""
+    """Gaussian goal scores peaked on odd cells (x = 1 m, 31 / 51 / 81 m ahead), recording each call's width."""
 
     def __init__(self) -> None:
         super().__init__()
         self.asked: list[int] = []
 
     def score_goals(self, stage, goals, goal_mask, feats, pmask, ctx, prefixes, prefix_mask):
-        self.asked.append(int(goal_mask.sum()))
+        self.asked.append(goals.shape[1])  # the candidates the graph runs over, padding included
         ahead = np.array([31.0, 51.0, 81.0])[int(stage[0])]
         d2 = ((goals - np.array([1.0, ahead])) ** 2).sum(-1)[:, None, :]
         d2 = np.broadcast_to(d2, (goals.shape[0], prefixes.shape[1], goals.shape[1]))

@@ -12,7 +12,7 @@ from densetnt_rt.pipeline.shared_context import TILE_M, ContextCache, _near_tile
 from densetnt_rt.vectorise.frame import TargetFrame
 
 
-@pytest.mark.parametrize("radius_m", [3.0, 12.05, 25.05])
+@pytest.mark.parametrize("radius_m", [3.0, 8.0, 12.05, 16.0, 25.05])
 def test_the_tiles_near_each_element_are_those_within_the_radius_of_their_squares(radius_m):
     rng = np.random.default_rng(int(radius_m * 100))
     tiles = np.unique(rng.integers(-12, 12, size=(150, 2)), axis=0)
@@ -117,3 +117,29 @@ def test_a_cell_whose_claimant_failed_is_computed_by_the_thread_waiting_for_it()
     pts = cache._points[cache.slots(cells["b"])]
     np.testing.assert_array_equal(out["b"], np.concatenate([pts, pts], -1))
     assert cache.computed[1] == 10  # b's own 5 and then the 5 a had claimed; a's other 5 were never asked again
+
+
+class FailingKeys(FakeContext):
+    """context_keys raises on its first call only."""
+
+    def __init__(self) -> None:
+        super().__init__(threading.Barrier(1))
+        self.key_calls = 0
+
+    def context_keys(self, stage, element_features):
+        self.key_calls += 1
+        if self.key_calls == 1:
+            raise RuntimeError("the onnxruntime call failed")
+        return super().context_keys(stage, element_features)
+
+
+def test_a_failure_before_any_cell_is_claimed_leaves_the_cells_free():
+    cache = _cache()
+    backend = FailingKeys()
+    slots = cache.slots(np.stack([np.arange(0, 10), np.zeros(10, int)], 1))
+    with pytest.raises(RuntimeError):
+        cache.lookup(backend, 1, slots)
+    assert (cache._state[1] == 0).all()  # nothing left claimed: the next caller is not left waiting
+    out = cache.lookup(backend, 1, slots)
+    pts = cache._points[slots]
+    np.testing.assert_array_equal(out, np.concatenate([pts, pts], -1))

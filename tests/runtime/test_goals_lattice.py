@@ -137,9 +137,9 @@ def test_unknown_lattice_is_refused() -> None:
         GoalConfig(lattice="polar")  # type: ignore[arg-type]
 
 
-def test_a_target_s_own_position_is_a_candidate_on_either_lattice() -> None:
-    """On the scene lattice the target's position joins off the lattice (no cell is there); on the target
-    lattice it is cell (0, 0), which the vehicle's free-space disk already holds: nothing changes there."""
+def test_a_target_s_own_position_joins_on_the_scene_lattice_only() -> None:
+    """On the scene lattice the target's position joins off the lattice (no cell is there); the target lattice
+    (the paper's) is left as it was, with or without a free-space disk holding cell (0, 0)."""
     scene = _two_targets()
     _, _, without = _world(scene, replace(SCENE, own_position=False))
     _, _, with_own = _world(scene, SCENE)
@@ -149,10 +149,11 @@ def test_a_target_s_own_position_is_a_candidate_on_either_lattice() -> None:
         np.testing.assert_array_equal(with_own.row(b)[:-1], without.row(b))  # the same cells, then its position
         np.testing.assert_array_equal(with_own.row(b)[-1], [0.0, 0.0])
         assert not with_own.on_lattice[b, int(with_own.mask[b].sum()) - 1]
-    target = replace(SCENE, lattice="target")
-    _, _, a = _world(scene, target)
-    _, _, b = _world(scene, replace(target, own_position=False))
-    assert a.on_lattice is not None and a.on_lattice[a.mask].all()
-    for r in range(2):
-        np.testing.assert_array_equal(a.row(r), b.row(r))
-        assert (np.abs(a.row(r)).max(axis=1) == 0).sum() == 1  # cell (0, 0), once
+    for free_m in (3.0, 0.0):
+        target = replace(SCENE, lattice="target", free_space_radius_m=free_m)
+        _, _, a = _world(scene, target)
+        _, _, b = _world(scene, replace(target, own_position=False))
+        assert a.on_lattice is not None and a.on_lattice[a.mask].all()
+        for r in range(2):
+            np.testing.assert_array_equal(a.row(r), b.row(r))
+    assert "own_position" not in target.to_dict() and "own_position" in SCENE.to_dict()  # old caches and readers

@@ -29,10 +29,10 @@ class GoalConfig:
     (``envelope_accel_mps2``), widened by ``envelope_margin_m`` + ``envelope_margin_per_m`` per metre travelled.
     It covers the futures the map does not hold: map tiles that end, parking lots, lanes the map omits. On the
     scene lattice its cells (laid out in the target frame) are snapped to the nearest scene cell.
-    ``own_position``: the target's current position is a candidate too: on the target lattice it is cell (0, 0)
-    (which the free-space disk already holds), on the scene lattice no cell is there (the nearest is up to
-    ``spacing_m / sqrt(2)`` away) and it joins the candidates off the lattice, so a target that stays put can be
-    predicted where it stands. A target with no candidate at all gets this one alone.
+    ``own_position`` (scene lattice): the target's current position joins its candidates off the lattice, since
+    no cell is there (the nearest is up to ``spacing_m / sqrt(2)`` away) and a target that stays put must be
+    predictable where it stands; on the target lattice that is cell (0, 0), a candidate when the free-space disk
+    holds it, as in the paper. A target with no candidate at all gets its position alone, on either lattice.
     """
 
     mode: Literal["dense", "sparse"] = "dense"
@@ -84,10 +84,11 @@ class GoalConfig:
         return replace(base, **overrides)
 
     def to_dict(self) -> dict[str, Any]:
-        """Every field; ``lattice`` only when it is not the paper's (so older bundles, caches and readers match)."""
+        """Every field; ``lattice`` and ``own_position`` (which only the scene lattice reads) only when the lattice
+        is not the paper's (so older bundles, caches and readers match)."""
         d = asdict(self)
         if d["lattice"] == "target":
-            del d["lattice"]
+            del d["lattice"], d["own_position"]
         return d
 
     @classmethod

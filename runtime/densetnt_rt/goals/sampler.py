@@ -94,12 +94,10 @@ def _target_candidates(
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None, bool]:
     """(G, 2) float32 candidates of one target, their (G, 2) int64 cells and (G,) bool on_lattice
     (:class:`GoalBatch`; None for sparse anchors) and whether they are the fallback's: the map's, the free-space
-    disk's, the kinematic envelope's and the target's own cells deduplicated and clipped in one pass (then its
-    own position on the scene lattice); the fallback's, the disk's and the envelope's when the map has none."""
+    disk's and the kinematic envelope's cells deduplicated and clipped in one pass (then its own position, on the
+    scene lattice); the fallback's, the disk's and the envelope's when the map has none."""
     lat = lattice_frame(frame, config)
     free = [_free_space_cells(lat, frame, config), _envelope_cells(prepared, target_id, lat, frame, config)]
-    if config.own_position and lat is frame:
-        free.append(np.zeros((1, 2), dtype=np.int64))  # cell (0, 0) of the target lattice: where it stands
     if config.mode == "sparse":
         pts = _sparse(prepared, frame, config)
         if len(pts):
@@ -125,11 +123,11 @@ def _with_own_position(
     pts: np.ndarray, cells: np.ndarray, target_lattice: bool, config: GoalConfig
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(G, 2) target-frame candidates and their cells -> the same with on_lattice (G,) bool, and the target's
-    own position (0, 0) appended when ``config.own_position`` wants it and no candidate is there (on the scene
-    lattice: off the lattice), or when there is no candidate at all."""
+    own position (0, 0) appended when there is no candidate at all (on the target lattice: its cell (0, 0)) or,
+    on the scene lattice, when ``config.own_position`` wants it there."""
     on = np.ones(len(pts), dtype=bool)
-    there = len(pts) > 0 and bool((np.abs(pts).max(axis=1) < 1e-6).any())
-    if there or (len(pts) and not config.own_position):
+    wanted = len(pts) == 0 or (config.own_position and not target_lattice)
+    if not wanted or bool((np.abs(pts).max(axis=1, initial=0.0) < 1e-6).any()):
         return pts, cells, on
     return (
         np.concatenate([pts, np.zeros((1, 2), np.float32)]),

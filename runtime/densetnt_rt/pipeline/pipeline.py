@@ -102,7 +102,8 @@ class Decoded:
     trajectories: (B, K, T, 2) float32 local; probabilities: (B, K) float64; goal_sets: (B, K, 3, 2) local;
     log_scores: (B, K) joint log-scores; heatmap: (B, G) float64 marginal probability of each candidate at 8 s
     over the prefixes the 8 s stage scored (for pictures); stage_goals: three arrays (B, N), (B, N, N),
-    (B, N^2, N) of candidate indices selected at each stage (-1 at 8 s for prefixes it did not need to score).
+    (B, N^2, N) of candidate indices selected at each stage (-1 at 8 s for prefixes it did not need to score;
+    with ``coarse_stride`` > 1 the coarse picks, before the chosen sets' goals were refined).
     """
 
     trajectories: np.ndarray
@@ -170,7 +171,10 @@ def _score_reachable(
     each row then normalised over its own disk. The rest count as zero probability and never enter NMS or
     ranking (which work on the scored candidates only)."""
     if cfg.reach_m <= 0:
-        index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)
+        if (goals.mask[:, 1:] & ~goals.mask[:, :-1]).any():  # holes (a coarse decode's): score the rest only
+            goals, index = compact(goals, goals.mask)
+        else:
+            index = np.broadcast_to(np.arange(goals.mask.shape[1]), goals.mask.shape)
         lp = _score(backend, stage, goals, index, enc, prefixes, pmask_prefix)
         return _Stage(lp, np.broadcast_to(goals.mask[:, None], lp.shape), goals, index)
     radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)

@@ -42,12 +42,17 @@ def cell_keys(cells: np.ndarray) -> np.ndarray:
     return (cells[:, 0] << 32) + (cells[:, 1] & 0xFFFFFFFF)
 
 
+def cells_of_keys(keys: np.ndarray) -> np.ndarray:
+    """(N,) int64 keys of :func:`cell_keys` -> (N, 2) int64 the cells (the second coordinate sign-extended)."""
+    return np.stack([keys >> 32, (keys << 32) >> 32], 1)
+
+
 class ContextCache:
     """Goal contexts of one scene's cells, per stage.
 
     feats (1, S, P, E) float32 the scene row's encoded elements with their poses in ``frame`` (the row's frame) in
     the last 4 columns; pmask (1, P) bool; cells: per target its candidates' world cells (G_b, 2) int64 of the
-    scene lattice of ``spacing_m``; extra_world (E, 2) float64 world points off the lattice (the targets' own
+    scene lattice of ``spacing_m``; extra_world (X, 2) float64 world points off the lattice (the targets' own
     positions); radius_m: the model's goal radius (> 0). Its rows ("slots"): the distinct cells in key order,
     then the extra points (:meth:`slots_of`).
     """
@@ -68,13 +73,13 @@ class ContextCache:
         self.spacing_m, self.radius_m = spacing_m, radius_m
         self.hidden = feats.shape[-1] - 4
         self.keys = np.unique(cell_keys(np.concatenate(cells))) if cells else np.zeros(0, np.int64)  # (U,) sorted
-        self.cells = np.stack([self.keys >> 32, (self.keys << 32) >> 32], 1)  # (U, 2), back from the keys
+        self.cells = cells_of_keys(self.keys)  # (U, 2)
         extra = np.zeros((0, 2)) if extra_world is None else extra_world
         world = np.concatenate([self.cells * spacing_m, extra])
-        self._points = self.frame.to_local(world).astype(np.float32)  # (U + E, 2) the row's frame
+        self._points = self.frame.to_local(world).astype(np.float32)  # (U + X, 2) the row's frame
         tile_keys, tile = np.unique(cell_keys(np.floor(self._points / TILE_M).astype(np.int64)), return_inverse=True)
-        self._tiles = np.stack([tile_keys >> 32, (tile_keys << 32) >> 32], 1)  # (T, 2) the cells' distinct tiles
-        self._tile = tile.reshape(-1)  # (U,) each cell's tile
+        self._tiles = cells_of_keys(tile_keys)  # (T, 2) the distinct tiles of the rows' points
+        self._tile = tile.reshape(-1)  # (U + X,) each row's tile
         self._near: list[np.ndarray | None] = [None] * NUM_STAGES  # (T, P) bool per stage, on first use
         self._element_keys: list[np.ndarray | None] = [None] * NUM_STAGES  # (P, K) per stage, on first use
         n = len(self._points)
@@ -101,9 +106,10 @@ class ContextCache:
 
     def lookup(self, backend: SharedContext, stage: int, slots: np.ndarray) -> np.ndarray:
         """(N,) int64 rows (:meth:`slots_of`) -> (N, H) float32 their context at ``stage``; ``backend`` (the
-        caller's) computes the cells nobody has asked for before. Target threads asking at once each claim the cells no
-        other has and compute them side by side, outside the stage's lock; a cell another thread claimed is
-        waited for (and claimed again should that thread fail)."""
+        caller's) computes the cells nobody has asked for before. Target threads asking at once each claim the
+        cells no other has and compute them side by side, outside the stage's lock (only the stage's element keys,
+        once, are computed under it); a cell another thread claimed is waited for, and claimed again should that
+        thread fail."""
         state, changed = self._state[stage], self._changed[stage]
         while True:
             with changed:
@@ -114,20 +120,20 @@ class ContextCache:
                 if len(new) == 0:
                     changed.wait()
                     continue
+                self._prepare(backend, stage)  # before claiming: a failure here leaves nothing claimed
                 state[new] = CLAIMED
-                self._prepare(backend, stage)
             try:
                 values = self._compute(backend, stage, new)
+                with changed:
+                    self._values[stage][new] = values
+                    state[new] = DONE
+                    self.computed[stage] += len(new)
+                    changed.notify_all()
             except BaseException:
                 with changed:
-                    state[new] = NEW
+                    state[new[state[new] == CLAIMED]] = NEW
                     changed.notify_all()
                 raise
-            with changed:
-                self._values[stage][new] = values
-                state[new] = DONE
-                self.computed[stage] += len(new)
-                changed.notify_all()
 
     def _prepare(self, backend: SharedContext, stage: int) -> None:
         """Each element's keys and the elements each tile keeps, once per stage (under the stage's lock)."""
@@ -187,7 +193,7 @@ def _near_tiles(tiles: np.ndarray, side_m: float, xy: np.ndarray, radius_m: floa
     lo = tiles.min(axis=0)
     ids = np.full(tuple(tiles.max(axis=0) - lo + 1), -1, np.int64)
     ids[tiles[:, 0] - lo[0], tiles[:, 1] - lo[1]] = np.arange(len(tiles))
-    reach = int(np.ceil(radius_m / side_m))
+    reach = int(np.floor(radius_m / side_m)) + 1  # a tile whose gap is exactly the radius counts
     xy64 = xy.astype(np.float64)[:, :, None]  # (P, 2, 1)
     axis = np.floor(xy / side_m).astype(np.int64)[:, :, None] + np.arange(-reach, reach + 1)  # (P, 2, W) tiles
     start = axis * side_m

@@ -330,6 +330,7 @@ def _target_cells(gb: GoalBatch, frames) -> list[TargetCells] | None:
     out = []
     for b, frame in enumerate(frames):
         real = gb.mask[b]
-        world = frame.to_world(gb.points[b, real].astype(np.float64))
-        out.append(TargetCells(gb.cells[b, real], gb.on_lattice[b, real], world))
+        on = gb.on_lattice[b, real]
+        off_world = frame.to_world(gb.points[b, real][~on].astype(np.float64))
+        out.append(TargetCells(gb.cells[b, real], on, off_world))
     return out

@@ -67,7 +67,7 @@ def encode_scene(
     cache, slots = None, None
     if goal_cells is not None:
         on_lattice = [c.cells[c.on_lattice] for c in goal_cells]
-        extra = np.concatenate([np.zeros((0, 2)), *(c.world[~c.on_lattice] for c in goal_cells)])
+        extra = np.concatenate([np.zeros((0, 2)), *(c.off_world for c in goal_cells)])
         cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, on_lattice, extra)
         first = np.cumsum([0, *((~c.on_lattice).sum() for c in goal_cells)])
         slots = [cache.slots_of(c, int(first[b])) for b, c in enumerate(goal_cells)]

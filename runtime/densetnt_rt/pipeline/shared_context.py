@@ -30,11 +30,12 @@ CUT_MARGIN_M = 0.05  # a tile keeps the elements within the radius + this of its
 @dataclass(frozen=True)
 class TargetCells:
     """One target's candidates as the shared context reads them: cells (G, 2) int64 world cells of the scene
-    lattice, on_lattice (G,) bool (its own position is off it), world (G, 2) float64 world positions."""
+    lattice, on_lattice (G,) bool (its own position is off it), off_world (G', 2) float64 the world positions
+    of those off it, in order."""
 
     cells: np.ndarray
     on_lattice: np.ndarray
-    world: np.ndarray
+    off_world: np.ndarray
 
 
 def cell_keys(cells: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from densetnt_rt.pipeline.shared_context import TILE_M, ContextCache, _near_tiles
+from densetnt_rt.pipeline.shared_context import TILE_M, ContextCache, TargetCells, _near_tiles
 from densetnt_rt.vectorise.frame import TargetFrame
 
 
@@ -28,9 +28,8 @@ def test_the_tiles_near_each_element_are_those_within_the_radius_of_their_square
 
 def test_a_cell_the_cache_was_not_built_for_is_refused():
     feats = np.zeros((1, 3, 4, 8), np.float32)
-    cache = ContextCache(
-        feats, np.ones((1, 4), bool), TargetFrame(np.zeros(2), 0.0), 1.0, 10.0, [np.array([[0, 0], [1, 2]])]
-    )
+    target = TargetCells(np.array([[0, 0], [1, 2]]), np.ones(2, bool), np.zeros((0, 2)))
+    cache = ContextCache(feats, np.ones((1, 4), bool), TargetFrame(np.zeros(2), 0.0), 1.0, 10.0, [target])
     np.testing.assert_array_equal(cache.slots(np.array([[1, 2], [0, 0]])), [1, 0])
     with pytest.raises(ValueError, match="outside the cells"):
         cache.slots(np.array([[5, 5]]))
@@ -61,7 +60,8 @@ def _cache() -> ContextCache:
     feats = np.zeros((1, 3, 6, HIDDEN + 4), np.float32)
     feats[0, :, :, -4:-2] = np.arange(12, dtype=np.float32).reshape(6, 2)  # element positions
     cells = [np.stack([np.arange(0, 10), np.zeros(10, int)], 1), np.stack([np.arange(5, 15), np.zeros(10, int)], 1)]
-    return ContextCache(feats, np.ones((1, 6), bool), TargetFrame(np.zeros(2), 0.3), 1.0, 10.0, cells)
+    targets = [TargetCells(c, np.ones(len(c), bool), np.zeros((0, 2))) for c in cells]
+    return ContextCache(feats, np.ones((1, 6), bool), TargetFrame(np.zeros(2), 0.3), 1.0, 10.0, targets)
 
 
 def _ask(cache: ContextCache, backend, cells: dict, fail: str = "") -> tuple[dict, dict]:

@@ -14,20 +14,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from densetnt_rt.pipeline.cell_index import CellIndex
+
 
 @dataclass(frozen=True)
 class CoarseLattice:
     """The coarse sub-lattice of B targets' candidates: scored (B, G) bool the candidates each stage scores;
     parent (B, G) int64 the scored candidate each candidate is represented by (itself when scored), the nearest
-    of its window; and per target a dense index of its cells, for :meth:`window`. Padded candidates are their
+    of its window; and per target its real candidates' cells, on_lattice flags and an index of the cells of
+    those on the lattice, for :meth:`window`. Padded candidates are their
     own parents and never scored; a candidate off the lattice (a target's own position) is scored, its own
     parent and its own window."""
 
     stride: int
     scored: np.ndarray
     parent: np.ndarray
-    grids: tuple[_CellGrid, ...]
+    cells: tuple[np.ndarray, ...]
     on_lattice: tuple[np.ndarray, ...]
+    grids: tuple[CellIndex, ...]
 
     def window(self, picks: np.ndarray) -> np.ndarray:
         """picks (B, K) int64 candidates -> (B, K, W) int64 the candidates within ``stride // 2`` cells of each
@@ -35,9 +39,9 @@ class CoarseLattice:
         1)^2; all -1 for a pick that is no real candidate)."""
         offsets = _offsets(self.stride)
         out = np.full(picks.shape + (len(offsets),), -1, np.int64)
-        for b, (grid, on) in enumerate(zip(self.grids, self.on_lattice)):
-            real = (picks[b] >= 0) & (picks[b] < len(grid.cells))
-            out[b, real] = grid.find(grid.cells[picks[b, real]][:, None, :] + offsets[None])
+        for b, (cells, on, grid) in enumerate(zip(self.cells, self.on_lattice, self.grids)):
+            real = (picks[b] >= 0) & (picks[b] < len(cells))
+            out[b, real] = grid.find(cells[picks[b, real]][:, None, :] + offsets[None])
             off = real & ~on[np.clip(picks[b], 0, len(on) - 1)]
             out[b, off] = -1
             out[b, off, 0] = picks[b, off]  # a candidate off the lattice: its window is itself
@@ -50,34 +54,6 @@ class CoarseLattice:
         for b in range(len(values)):
             counts = np.bincount(self.parent[b], minlength=values.shape[1])
             out[b] = values[b, self.parent[b]] / counts[self.parent[b]]
-        return out
-
-
-@dataclass(frozen=True)
-class _CellGrid:
-    """A dense index of one target's real candidates' cells (G_b, 2) int64: index (X, Y) int32 the candidate at
-    cell origin + (x, y), -1 where none is (candidates off the lattice are in no cell)."""
-
-    cells: np.ndarray
-    origin: np.ndarray
-    index: np.ndarray
-
-    @staticmethod
-    def of(cells: np.ndarray, on_lattice: np.ndarray, pad: int) -> _CellGrid:
-        """cells (G_b, 2) of the real candidates; only those ``on_lattice`` (G_b,) bool are indexed."""
-        on = cells[on_lattice]
-        lo = on.min(axis=0) - pad if len(on) else np.zeros(2, np.int64)
-        hi = on.max(axis=0) + pad if len(on) else np.zeros(2, np.int64)
-        index = np.full(tuple(hi - lo + 1), -1, np.int32)
-        index[on[:, 0] - lo[0], on[:, 1] - lo[1]] = np.flatnonzero(on_lattice).astype(np.int32)
-        return _CellGrid(cells, lo, index)
-
-    def find(self, queries: np.ndarray) -> np.ndarray:
-        """(..., 2) int64 cells -> (...) int64 candidate index, -1 if none (or outside the index)."""
-        q = queries - self.origin
-        inside = ((q >= 0) & (q < np.array(self.index.shape))).all(-1)
-        out = np.full(q.shape[:-1], -1, np.int64)
-        out[inside] = self.index[q[inside][:, 0], q[inside][:, 1]]
         return out
 
 
@@ -97,13 +73,14 @@ def coarse_lattice(
     offsets = _offsets(stride)
     scored = np.zeros((b_count, g), bool)
     parent = np.broadcast_to(np.arange(g), (b_count, g)).copy()
-    grids, ons = [], []
+    rows, ons, grids = [], [], []
     for b in range(b_count):
         c = cells[b, : int(mask[b].sum())]
         on = np.ones(len(c), bool) if on_lattice is None else on_lattice[b, : len(c)]
-        grid = _CellGrid.of(c, on, stride // 2)
-        grids.append(grid)
+        grid = CellIndex.of(c[on], np.flatnonzero(on))  # candidates off the lattice are in no cell
+        rows.append(c)
         ons.append(on)
+        grids.append(grid)
         on_sub = ((c % stride) == 0).all(axis=1) & on
         own = np.full(len(c), -1, np.int64)  # the nearest scored cell of each window
         for off in offsets[::-1]:  # nearest last, so it wins
@@ -114,4 +91,4 @@ def coarse_lattice(
         own[~on] = -1  # off the lattice: stands for itself
         scored[b, : len(c)] = on_sub | (own < 0)
         parent[b, : len(c)] = np.where(own >= 0, own, np.arange(len(c)))
-    return CoarseLattice(stride, scored, parent, tuple(grids), tuple(ons))
+    return CoarseLattice(stride, scored, parent, tuple(rows), tuple(ons), tuple(grids))

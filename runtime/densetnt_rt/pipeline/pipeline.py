@@ -64,20 +64,17 @@ def encode_scene(
     share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model)."""
     with timer.stage("encoder"):
         feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
-    cache, slots = None, None
+    cache = None
     if goal_cells is not None:
-        on_lattice = [c.cells[c.on_lattice] for c in goal_cells]
-        extra = np.concatenate([np.zeros((0, 2)), *(c.off_world for c in goal_cells)])
-        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, on_lattice, extra)
-        first = np.cumsum([0, *((~c.on_lattice).sum() for c in goal_cells)])
-        slots = [cache.slots_of(c, int(first[b])) for b, c in enumerate(goal_cells)]
+        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, goal_cells)
     h = feats.shape[-1] - 4
     out = []
     for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):
         f = feats[:, :, rows]  # (1, S, P_b, E), a copy: feats keeps the row's poses
         f[..., h:] = poses[None, None]
         ctx = np.ascontiguousarray(f[:, :, 0, :h])
-        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, None if slots is None else slots[b]))
+        slots = None if cache is None else cache.target_slots[b]
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, slots))
     return out
 
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from densetnt_rt.backend import NUM_STAGES, SharedContext
+from densetnt_rt.pipeline.cell_index import CellIndex
 from densetnt_rt.vectorise.frame import TargetFrame
 
 NEW, CLAIMED, DONE = 0, 1, 2  # a cell's state at a stage
@@ -52,10 +53,10 @@ class ContextCache:
     """Goal contexts of one scene's cells, per stage.
 
     feats (1, S, P, E) float32 the scene row's encoded elements with their poses in ``frame`` (the row's frame) in
-    the last 4 columns; pmask (1, P) bool; cells: per target its candidates' world cells (G_b, 2) int64 of the
-    scene lattice of ``spacing_m``; extra_world (X, 2) float64 world points off the lattice (the targets' own
-    positions); radius_m: the model's goal radius (> 0). Its rows ("slots"): the distinct cells in key order,
-    then the extra points (:meth:`slots_of`).
+    the last 4 columns; pmask (1, P) bool; targets: per target its candidates (:class:`TargetCells`, cells of
+    the scene lattice of ``spacing_m``); radius_m: the model's goal radius (> 0). Its rows ("slots"): the
+    distinct cells in key order, then the targets' points off the lattice (their own positions), target by
+    target; ``target_slots``: per target the (G_b,) int64 rows of its candidates.
     """
 
     def __init__(
@@ -65,18 +66,17 @@ class ContextCache:
         frame: TargetFrame,
         spacing_m: float,
         radius_m: float,
-        cells: list[np.ndarray],
-        extra_world: np.ndarray | None = None,
+        targets: list[TargetCells],
     ):
         if radius_m <= 0:
             raise ValueError("a shared goal context needs the model's goal radius (> 0)")
         self.feats, self.pmask, self.frame = feats, pmask, frame
         self.spacing_m, self.radius_m = spacing_m, radius_m
         self.hidden = feats.shape[-1] - 4
-        self.keys = np.unique(cell_keys(np.concatenate(cells))) if cells else np.zeros(0, np.int64)  # (U,) sorted
+        on = [t.cells[t.on_lattice] for t in targets]
+        self.keys = np.unique(cell_keys(np.concatenate(on))) if on else np.zeros(0, np.int64)  # (U,) sorted
         self.cells = cells_of_keys(self.keys)  # (U, 2)
-        extra = np.zeros((0, 2)) if extra_world is None else extra_world
-        world = np.concatenate([self.cells * spacing_m, extra])
+        world = np.concatenate([self.cells * spacing_m, *(t.off_world for t in targets)])
         self._points = self.frame.to_local(world).astype(np.float32)  # (U + X, 2) the row's frame
         tile_keys, tile = np.unique(cell_keys(np.floor(self._points / TILE_M).astype(np.int64)), return_inverse=True)
         self._tiles = cells_of_keys(tile_keys)  # (T, 2) the distinct tiles of the rows' points
@@ -88,14 +88,13 @@ class ContextCache:
         self._state = [np.full(n, NEW, np.int8) for _ in range(NUM_STAGES)]  # NEW, CLAIMED or DONE
         self._changed = [threading.Condition() for _ in range(NUM_STAGES)]
         self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
-
-    def slots_of(self, target: TargetCells, first_extra: int) -> np.ndarray:
-        """(G,) int64 the rows of one target's candidates: its cells', and its points off the lattice as the
-        extra points from ``first_extra`` on (in order)."""
-        out = np.empty(len(target.on_lattice), np.int64)
-        out[target.on_lattice] = self.slots(target.cells[target.on_lattice])
-        out[~target.on_lattice] = len(self.keys) + first_extra + np.arange(int((~target.on_lattice).sum()))
-        return out
+        self.target_slots, extra = [], len(self.keys)
+        for t in targets:
+            rows = np.empty(len(t.on_lattice), np.int64)
+            rows[t.on_lattice] = self.slots(t.cells[t.on_lattice])
+            rows[~t.on_lattice] = extra + np.arange(len(t.off_world))
+            extra += len(t.off_world)
+            self.target_slots.append(rows)
 
     def slots(self, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells (each one the cache was built for) -> (N,) int64 their rows in the cache."""
@@ -106,7 +105,7 @@ class ContextCache:
         return pos
 
     def lookup(self, backend: SharedContext, stage: int, slots: np.ndarray) -> np.ndarray:
-        """(N,) int64 rows (:meth:`slots_of`) -> (N, H) float32 their context at ``stage``; ``backend`` (the
+        """(N,) int64 rows (``target_slots``) -> (N, H) float32 their context at ``stage``; ``backend`` (the
         caller's) computes the cells nobody has asked for before. Target threads asking at once each claim the
         cells no other has and compute them side by side, outside the stage's lock (only the stage's element keys,
         once, are computed under it); a cell another thread claimed is waited for, and claimed again should that
@@ -191,19 +190,15 @@ def _near_tiles(tiles: np.ndarray, side_m: float, xy: np.ndarray, radius_m: floa
     near = np.zeros((len(tiles), len(xy)), bool)
     if len(tiles) == 0 or len(xy) == 0:
         return near
-    lo = tiles.min(axis=0)
-    ids = np.full(tuple(tiles.max(axis=0) - lo + 1), -1, np.int64)
-    ids[tiles[:, 0] - lo[0], tiles[:, 1] - lo[1]] = np.arange(len(tiles))
+    ids = CellIndex.of(tiles, np.arange(len(tiles)))
     reach = int(np.floor(radius_m / side_m)) + 1  # a tile whose gap is exactly the radius counts
     xy64 = xy.astype(np.float64)[:, :, None]  # (P, 2, 1)
     axis = np.floor(xy / side_m).astype(np.int64)[:, :, None] + np.arange(-reach, reach + 1)  # (P, 2, W) tiles
     start = axis * side_m
     gap = np.maximum(np.maximum(start - xy64, xy64 - (start + side_m)), 0.0)  # (P, 2, W) per axis
     p_i, a_i, b_i = np.nonzero(gap[:, 0, :, None] ** 2 + gap[:, 1, None, :] ** 2 <= radius_m * radius_m)
-    tx, ty = axis[p_i, 0, a_i] - lo[0], axis[p_i, 1, b_i] - lo[1]
-    inside = (tx >= 0) & (tx < ids.shape[0]) & (ty >= 0) & (ty < ids.shape[1])
-    t_i = ids[tx[inside], ty[inside]]
-    near[t_i[t_i >= 0], p_i[inside][t_i >= 0]] = True
+    t_i = ids.find(np.stack([axis[p_i, 0, a_i], axis[p_i, 1, b_i]], -1))
+    near[t_i[t_i >= 0], p_i[t_i >= 0]] = True
     return near
 
 

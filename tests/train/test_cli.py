@@ -152,4 +152,4 @@ def test_the_shared_goal_context_recipe_trains_and_validates(tmp_path):
     record = [json.loads(line) for line in (out / "log.jsonl").read_text().splitlines()][-1]
     assert record["val_targets_decoded"] == 1 and math.isfinite(record["val_minFDE@8s"])
     config = (out / "config.yaml").read_text()
-    assert "goal_context: shared" in config and "lattice: scene" in config
+    assert "goal_context: shared" in config and "lattice: scene" in config and "goal_radius_m: 12.0" in config

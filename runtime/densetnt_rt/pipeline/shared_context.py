@@ -24,7 +24,7 @@ from densetnt_rt.pipeline.cell_index import CellIndex
 from densetnt_rt.vectorise.frame import TargetFrame
 
 NEW, CLAIMED, DONE = 0, 1, 2  # a cell's state at a stage
-TILE_M = 8.0  # side of the square tiles of cells computed in one padded row of a call
+TILE_M = 12.0  # side of the square tiles of cells computed in one padded row of a call
 CUT_MARGIN_M = 0.05  # a tile keeps the elements within the radius + this of its square; the graph's mask decides
 
 

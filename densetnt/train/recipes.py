@@ -19,23 +19,25 @@ CPU_RECIPE: tuple[str, ...] = (
     "max_val_scenes=16",
     "optim.lr_step_epochs=3",
 )
-# the scene-shared encoder (docs/real-roads.md, section 9): polylines in their own frames, relative-pose attention
-# within 50 m (global graph) and 25 m (goal-to-map); not the pack's (behind it on the synthetic split so far)
-SCENE_ENCODER: tuple[str, ...] = (
+# polylines in their own frames and relative-pose attention in the global graph within 50 m: what both scene
+# recipes share
+_SCENE_FRAMES: tuple[str, ...] = (
     "model.encoder=scene",
     "data.vectoriser.frame=polyline",
     "model.global_radius_m=50",
-    "model.goal_radius_m=25",
 )
+# the scene-shared encoder (docs/real-roads.md, section 9) with relative goal-to-map attention within 25 m; not the
+# pack's (behind it on the synthetic split so far)
+SCENE_ENCODER: tuple[str, ...] = (*_SCENE_FRAMES, "model.goal_radius_m=25")
 # the scene encoder with the shared goal context (docs/decisions.md, "Pricing the next architecture"): a goal
 # cell's map context no target enters, on one world-aligned goal lattice, so a scene's targets can share it; its
 # goal radius 12 m, not 25 (docs/decisions.md, "A 12 m goal radius for the shared context": half the pairs, the
 # epoch-4 weights about even on the real sets without retraining)
 SHARED_GOAL_CONTEXT: tuple[str, ...] = (
-    *SCENE_ENCODER,
+    *_SCENE_FRAMES,
+    "model.goal_radius_m=12",
     "model.goal_context=shared",
     "data.goals.lattice=scene",
-    "model.goal_radius_m=12",
 )
 CPU_BATCH_SIZE = 32
 

@@ -10,8 +10,6 @@ from densetnt_rt.errors import ConfigError
 from densetnt_rt.vectorise import features as F
 
 CONTEXT_POSE_TERMS = ("cos", "sin", "u", "w", "px", "py", "r2", "x_m", "y_m")
-# per goal_bump, the terms of a goal (x, y) its shared-context logits are linear in (one coefficient each per head)
-BUMP_TERMS = {"round": ("x", "y", "1", "x2+y2"), "aligned": ("x", "y", "1", "x2", "y2", "xy")}
 """An element's pose terms in its shared-goal-context keys, after the key numbers and the value features."""
 
 
@@ -31,9 +29,6 @@ class ModelConfig:
     goal_context: "target" (the paper: the goal scorer's goal-to-map attention asks from the goal's position in
     the target frame) or "shared" (scene encoder only: a goal cell's map context no target enters,
     :mod:`densetnt.model.goal_context`, so targets sharing a cell can share it; the completer keeps the paper's).
-    goal_bump (shared context only): the shape of the bump each element puts around itself, "round" (one
-    squared-distance weight) or "aligned" (one along and one across the element's heading: an ellipse a lane can
-    stretch along itself and keep narrow across).
     """
 
     hidden_size: int = 128
@@ -50,7 +45,6 @@ class ModelConfig:
     global_radius_m: float = 0.0
     goal_radius_m: float = 0.0
     goal_context: str = "target"
-    goal_bump: str = "round"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -78,10 +72,6 @@ class ModelConfig:
             raise ConfigError(f"model: goal_context must be 'target' or 'shared', got {self.goal_context!r}")
         if self.goal_context == "shared" and (self.encoder != "scene" or self.goal_radius_m <= 0):
             raise ConfigError("model: goal_context=shared needs encoder=scene (relative poses) and goal_radius_m > 0")
-        if self.goal_bump not in BUMP_TERMS:
-            raise ConfigError(f"model: goal_bump must be 'round' or 'aligned', got {self.goal_bump!r}")
-        if self.goal_bump != "round" and self.goal_context != "shared":
-            raise ConfigError("model: goal_bump belongs to goal_context=shared")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 
@@ -98,9 +88,8 @@ class ModelConfig:
     @property
     def context_key_size(self) -> int:
         """K: columns of an element's shared-goal-context keys (``goal_context: shared``): per head a content
-        the coefficients of its logit on the goal's query terms (BUMP_TERMS), the value features, then
-        CONTEXT_POSE_TERMS."""
-        return len(BUMP_TERMS[self.goal_bump]) * self.goal_heads + self.hidden_size + len(CONTEXT_POSE_TERMS)
+        logit and three geometry weights, the value features, then CONTEXT_POSE_TERMS."""
+        return 4 * self.goal_heads + self.hidden_size + len(CONTEXT_POSE_TERMS)
 
     @property
     def num_stages(self) -> int:

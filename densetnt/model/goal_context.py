@@ -6,10 +6,7 @@ every target pays for its own. Here each element p says, from its own feature, h
 listen to it: a content logit b_p plus weights of g's forward and left offset in p's own frame and of their
 squared distance (the last kept negative, so each element is a bump around itself, tilted along its heading).
 Those features are bilinear in g, so the logits are one (G, 4) x (4, P) product per head with no query
-projection: [g_x, g_y, 1, |g|^2] against four element-side numbers. With ``goal_bump: aligned`` the squared
-distance splits into a squared forward and a squared left offset with weights of their own (an ellipse along the
-element's heading, so a lane's bump can reach along it and stay narrow across it), and the product is (G, 6) x
-(6, P) over [g_x, g_y, 1, g_x^2, g_y^2, g_x g_y]. The values are the elements' projected
+projection: [g_x, g_y, 1, |g|^2] against four element-side numbers. The values are the elements' projected
 features plus the attention-weighted offsets and distance (folded the same way), as in
 :func:`~densetnt.model.relative.goal_attention`. Only relative geometry enters, so the result is the same in the
 target frame (training) as in any scene frame (deployment). Keys beyond ``radius_m`` and padded elements are
@@ -23,7 +20,6 @@ from torch import nn
 
 from densetnt.model.attention import MASKED_LOGIT, floor_logits, merge_heads
 from densetnt.model.branch import BranchLinear
-from densetnt.model.config import BUMP_TERMS
 from densetnt.model.config import CONTEXT_POSE_TERMS as POSE_TERMS
 from densetnt.model.relative import D2_SCALE, SENTINEL_LOGIT, radius_bias
 
@@ -34,21 +30,15 @@ class SharedGoalContext(nn.Module):
     """Per-branch goal context: goals (B, G, 2), elements (B, P, H + 4) of branch ``stage`` (poses in the goals'
     frame), polyline_mask (B, P) -> (B, G, H)."""
 
-    def __init__(
-        self, branches: int, hidden_size: int, heads: int, coord_scale: float, radius_m: float, bump: str = "round"
-    ) -> None:
+    def __init__(self, branches: int, hidden_size: int, heads: int, coord_scale: float, radius_m: float) -> None:
         super().__init__()
         self.heads, self.hidden_size, self.coord_scale, self.radius_m = heads, hidden_size, coord_scale, radius_m
-        self.aligned, self.terms = bump == "aligned", len(BUMP_TERMS[bump])
-        # per head: b, forward, left, then the squared distance's weight (round) or the squared forward's and left's
-        width = 5 if self.aligned else 4
-        self.key = BranchLinear(branches, hidden_size, heads * width)
+        self.key = BranchLinear(branches, hidden_size, heads * 4)  # b, forward, left, squared distance per head
         self.value = BranchLinear(branches, hidden_size, hidden_size)
         self.rel_out = BranchLinear(branches, heads * 3, hidden_size, bias=False)
         with torch.no_grad():
             assert self.key.bias is not None
-            for i in range(3, width):
-                self.key.bias[:, i::width] = BUMP_INIT
+            self.key.bias[:, 3::4] = BUMP_INIT
 
     def select(
         self, stage: torch.Tensor, goals: torch.Tensor, elements: torch.Tensor, polyline_mask: torch.Tensor
@@ -58,40 +48,23 @@ class SharedGoalContext(nn.Module):
 
     def keys(self, stage: torch.Tensor, elements: torch.Tensor) -> torch.Tensor:
         """Everything an element contributes, from its own feature and pose alone: elements (B, P, H + 4) ->
-        (B, P, K) = [logit coefficients (nh x BUMP_TERMS) | value features (H) | POSE_TERMS]. Computed once per
-        scene and stage, then gathered per tile of goals (the runtime's cache), so no element is projected twice."""
-        cs = self.coord_scale
+        (B, P, K) = [key numbers (nh x 4) | value features (H) | POSE_TERMS]. Computed once per scene and stage,
+        then gathered per tile of goals (the runtime's cache), so no element is projected twice."""
+        nh, cs = self.heads, self.coord_scale
         e, pose = elements[..., : self.hidden_size], elements[..., self.hidden_size :]
         x, y = pose[..., 0:1], pose[..., 1:2]
         px, py = x * cs, y * cs  # (B, P, 1): broadcast over the heads
         c, s = pose[..., 2:3], pose[..., 3:4]
+        bias, af, al, ad = self.key.select(e, stage).unflatten(-1, (nh, 4)).unbind(-1)  # (B, P, nh)
+        ad = -torch.nn.functional.softplus(ad) * D2_SCALE
         u, w = c * px + s * py, c * py - s * px  # p's own forward and left coordinates of the origin, negated
         r2 = px * px + py * py
-        k = self._logit_terms(self.key.select(e, stage), c, s, u, w, px, py, r2)  # (B, P, nh, BUMP_TERMS)
+        k4 = torch.stack(
+            [af * c - al * s - 2.0 * ad * px, af * s + al * c - 2.0 * ad * py, bias - af * u - al * w + ad * r2, ad],
+            -1,
+        )  # (B, P, nh, 4)
         value = self.value.select(e, stage)  # (B, P, H)
-        return torch.cat([k.flatten(-2), value, c, s, u, w, px, py, r2, x, y], -1)
-
-    def _logit_terms(self, raw, c, s, u, w, px, py, r2) -> torch.Tensor:
-        """The element side of the logit b + a_f f + a_l l + d (f^2 + l^2) (round) or + d_f f^2 + d_l l^2
-        (aligned), f = c g_x + s g_y - u and l = c g_y - s g_x - w the goal's forward and left offsets in the
-        element's frame, as coefficients on the goal's BUMP_TERMS: raw (B, P, nh x width) -> (B, P, nh, terms)."""
-        width = 5 if self.aligned else 4
-        parts = raw.unflatten(-1, (self.heads, width)).unbind(-1)  # each (B, P, nh)
-        bias, af, al = parts[:3]
-        df = -torch.nn.functional.softplus(parts[3]) * D2_SCALE  # kept negative: a bump, not a dip
-        lin = [af * c - al * s, af * s + al * c, bias - af * u - al * w]
-        if not self.aligned:  # one weight d of the squared distance
-            quad = [-2.0 * df * px, -2.0 * df * py, df * r2]
-            return torch.stack([lin[0] + quad[0], lin[1] + quad[1], lin[2] + quad[2], df], -1)
-        dl = -torch.nn.functional.softplus(parts[4]) * D2_SCALE
-        quad = [
-            -2.0 * (df * u * c - dl * w * s),  # x
-            -2.0 * (df * u * s + dl * w * c),  # y
-            df * u * u + dl * w * w,  # 1
-        ]
-        cc, ss, cs2 = c * c, s * s, 2.0 * c * s
-        xx, yy, xy = df * cc + dl * ss, df * ss + dl * cc, cs2 * (df - dl)
-        return torch.stack([lin[0] + quad[0], lin[1] + quad[1], lin[2] + quad[2], xx, yy, xy], -1)
+        return torch.cat([k4.flatten(-2), value, c, s, u, w, px, py, r2, x, y], -1)
 
     def attend(
         self, stage: torch.Tensor, goals: torch.Tensor, keys: torch.Tensor, polyline_mask: torch.Tensor
@@ -100,20 +73,18 @@ class SharedGoalContext(nn.Module):
         context (B, G, H)."""
         b_, p_ = keys.shape[:2]
         nh, cs, d2, hs = self.heads, self.coord_scale, D2_SCALE, self.hidden_size // self.heads
-        nt = self.terms
-        k4, v, terms = keys.split([nh * nt, self.hidden_size, len(POSE_TERMS)], -1)
+        k4, v, terms = keys.split([nh * 4, self.hidden_size, len(POSE_TERMS)], -1)
         n_extra = POSE_TERMS.index("x_m")  # cos ... r2: attended like the values; x_m, y_m: for the radius
         real = polyline_mask.to(keys.dtype).unsqueeze(-1)  # (B, P, 1)
         pad = (1.0 - real) * (2 * MASKED_LOGIT)
-        k4 = k4.unflatten(-1, (nh, nt))
+        k4 = k4.unflatten(-1, (nh, 4))
         k4 = torch.cat([k4[..., :2], k4[..., 2:3] + pad.unsqueeze(-1), k4[..., 3:]], -1)
         sentinel = torch.zeros_like(k4[:, :1])
         sentinel[..., 2] = SENTINEL_LOGIT
-        k4 = torch.cat([k4, sentinel], 1).permute(0, 2, 3, 1)  # (B, nh, terms, P + 1)
+        k4 = torch.cat([k4, sentinel], 1).permute(0, 2, 3, 1)  # (B, nh, 4, P + 1)
         gs = goals * cs
         gx, gy = gs[..., 0:1], gs[..., 1:2]  # (B, G, 1)
-        quad = [gx * gx, gy * gy, gx * gy] if self.aligned else [gx * gx + gy * gy]
-        query = torch.cat([gx, gy, torch.ones_like(gx), *quad], -1).unsqueeze(1)  # (B, 1, G, terms)
+        query = torch.cat([gx, gy, torch.ones_like(gx), gx * gx + gy * gy], -1).unsqueeze(1)  # (B, 1, G, 4)
         scores = torch.matmul(query, k4)  # (B, nh, G, P + 1)
         radius = radius_bias(goals, terms[..., n_extra : n_extra + 2], self.radius_m)
         if radius is not None:
@@ -136,18 +107,3 @@ class SharedGoalContext(nn.Module):
         )  # (B, nh, G, 3)
         context = merge_heads(out[..., :hs]) + self.rel_out.select(merge_heads(feats), stage)
         return context  # (B, G, H)
-
-
-def widen_round_keys(state: dict[str, torch.Tensor], own: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """``state`` of a round-bump model with each shared-context key layer widened to ``own``'s aligned layout
-    (the squared distance's weight copied to both the along and the across one), so an aligned model warm-started
-    from it computes the same context; every other tensor as it is."""
-    out = dict(state)
-    for name, t in state.items():
-        if not name.startswith("goal_context.key.") or name not in own:
-            continue
-        want = own[name].shape[-1]
-        if t.shape[-1] * 5 == want * 4:  # (S, [H,] nh x 4) -> (S, [H,] nh x 5)
-            per_head = t.unflatten(-1, (-1, 4))
-            out[name] = torch.cat([per_head, per_head[..., 3:4]], -1).flatten(-2)
-    return out

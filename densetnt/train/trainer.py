@@ -16,7 +16,6 @@ import torch
 from torch.utils.data import DistributedSampler, IterableDataset
 
 from densetnt.model.densetnt import DenseTNT
-from densetnt.model.goal_context import widen_round_keys
 from densetnt.train.checkpoint import BEST, LAST, load_checkpoint, rng_state, save_checkpoint, set_rng_state
 from densetnt.train.config import TrainConfig, save_config
 from densetnt.train.data import Batch, ShardSampler, make_loader
@@ -53,10 +52,8 @@ def initial_state(path: str | Path) -> dict[str, torch.Tensor]:
 def load_initial(model: torch.nn.Module, state: dict[str, torch.Tensor], source: str | Path) -> None:
     """Start ``model`` from ``state``: every tensor when the architectures match; otherwise (a warm start across
     encoders, e.g. a target-frame pack into a scene model) the tensors whose name and shape match, printing
-    which were new. A round-bump shared context into an aligned one starts from the same context
-    (:func:`~densetnt.model.goal_context.widen_round_keys`). Fewer than half of the model's tensors matching is an error (a different model)."""
+    which were new. Fewer than half of the model's tensors matching is an error (a different model)."""
     own = model.state_dict()
-    state = widen_round_keys(state, own)
     if own.keys() == state.keys() and all(own[k].shape == state[k].shape for k in own):
         model.load_state_dict(state)
         return

@@ -35,34 +35,21 @@ CFG = ModelConfig(
 )
 
 
-def _export(cfg: ModelConfig, folder):
+@pytest.fixture(scope="module")
+def shared_bundle(tmp_path_factory):
     torch.manual_seed(0)
     bc = BundleConfig()
     bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
-    return export_bundle(DenseTNT(cfg).eval(), bc, folder / "b").path
+    return export_bundle(DenseTNT(CFG).eval(), bc, tmp_path_factory.mktemp("shared") / "b").path
 
 
-@pytest.fixture(scope="module")
-def shared_bundle(tmp_path_factory):
-    return _export(CFG, tmp_path_factory.mktemp("shared"))
-
-
-@pytest.fixture(scope="module")
-def aligned_bundle(tmp_path_factory):
-    return _export(replace(CFG, goal_bump="aligned"), tmp_path_factory.mktemp("aligned"))
-
-
-@pytest.mark.parametrize("bundle", ["shared_bundle", "aligned_bundle"])
-def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
-    bundle = request.getfixturevalue(bundle)
-    doc = json.loads((bundle / "model.json").read_text())
+def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) -> None:
+    doc = json.loads((shared_bundle / "model.json").read_text())
     assert set(doc["graphs"]) == {"encoder", "goal_scorer", "completer", *SHARED_GRAPHS}
-    cfg = ModelConfig.from_dict(doc["model"])
-    assert doc["graphs"]["context_keys"]["outputs"][0]["shape"][-1] == cfg.context_key_size
-    backend = Predictor.load(bundle).models["vehicle"].backend
+    backend = Predictor.load(shared_bundle).models["vehicle"].backend
     assert backend.has_shared_context
     sizes = {"B": 2, "P": 9, "V": 4, "G": 13, "M": 3, "Z": 2}
-    x = synthetic_inputs(graph_signatures(cfg)["goal_scorer"], sizes, np.random.default_rng(0), stage=2)
+    x = synthetic_inputs(graph_signatures(CFG)["goal_scorer"], sizes, np.random.default_rng(0), stage=2)
     whole = backend.score_goals(*x.values())
     keys = backend.context_keys(x["stage"], x["element_features"])
     context = backend.goal_context(x["stage"], x["goals"], keys, x["polyline_mask"])

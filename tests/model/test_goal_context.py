@@ -1,12 +1,10 @@
-"""The shared goal context (model.goal_context = shared): the folded (G, 4) x (4, P) form (and the aligned
-bump's (G, 6) x (6, P)) equals the explicit relative attention, round weights widened to aligned compute the
-same, it does not depend on the frame (so one pass in a scene frame serves every target), padded and out-of-range
-elements never matter, a goal with nothing in range gets zeros, and the config guards it."""
+"""The shared goal context (model.goal_context = shared): the folded (G, 4) x (4, P) form equals the explicit
+relative attention, it does not depend on the frame (so one pass in a scene frame serves every target), padded and
+out-of-range elements never matter, a goal with nothing in range gets zeros, and the config guards it."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import pytest
 import torch
@@ -14,7 +12,6 @@ import torch
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.model.attention import merge_heads
 from densetnt.model.relative import D2_SCALE
-from densetnt.train.trainer import load_initial
 from densetnt_rt.errors import ConfigError
 
 H, RADIUS_M = 16, 25.0
@@ -42,18 +39,15 @@ def _inputs(seed: int = 0, b: int = 2, p: int = 9, g: int = 11):
 
 
 def _explicit(ctx, stage, goals, e, poses, mask):
-    """The same attention written out per (goal, element) pair: round, b + a_f f + a_l l + d (f^2 + l^2);
-    aligned, b + a_f f + a_l l + d_f f^2 + d_l l^2."""
+    """The same attention written out per (goal, element) pair."""
     cs, nh = CFG.coord_scale, CFG.goal_heads
-    width = 5 if ctx.aligned else 4
-    b_, af, al, *ds = ctx.key.select(e, stage).unflatten(-1, (nh, width)).unbind(-1)  # (B, P, nh)
-    df, dl = (-torch.nn.functional.softplus(d) * D2_SCALE for d in (ds[0], ds[-1]))
+    b_, af, al, ad = ctx.key.select(e, stage).unflatten(-1, (nh, 4)).unbind(-1)  # (B, P, nh)
+    ad = -torch.nn.functional.softplus(ad) * D2_SCALE
     d = (goals[:, :, None] - poses[:, None, :, :2]) * cs  # (B, G, P, 2)
     c, s = poses[..., 2][:, None], poses[..., 3][:, None]
     fwd, left, d2 = c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], (d * d).sum(-1)
     per_head = lambda t: t.permute(0, 2, 1)[:, :, None]  # noqa: E731  (B, P, nh) -> (B, nh, 1, P)
-    bump = per_head(df) * (fwd * fwd)[:, None] + per_head(dl) * (left * left)[:, None]
-    logit = per_head(b_) + per_head(af) * fwd[:, None] + per_head(al) * left[:, None] + bump
+    logit = per_head(b_) + per_head(af) * fwd[:, None] + per_head(al) * left[:, None] + per_head(ad) * d2[:, None]
     near = ((goals[:, :, None] - poses[:, None, :, :2]) ** 2).sum(-1) <= RADIUS_M**2
     keep = (near & mask[:, None])[:, None]  # (B, 1, G, P)
     w = torch.softmax(logit.masked_fill(~keep, -1e30), -1) * keep.any(-1, keepdim=True)
@@ -64,14 +58,10 @@ def _explicit(ctx, stage, goals, e, poses, mask):
     return merge_heads(w @ v) + ctx.rel_out.select(merge_heads(feats), stage)
 
 
-@pytest.mark.parametrize("bump", ["round", "aligned"])
 @pytest.mark.parametrize("stage", [0, 2])
-def test_folded_form_equals_the_explicit_attention(stage: int, bump: str) -> None:
+def test_folded_form_equals_the_explicit_attention(stage: int) -> None:
     torch.manual_seed(0)
-    ctx = DenseTNT(replace(CFG, goal_bump=bump)).goal_context
-    if bump == "aligned":  # different along and across weights, so the aligned form is tested as one
-        with torch.no_grad():
-            ctx.key.bias[:, 4::5] -= 3.0
+    ctx = DenseTNT(CFG).goal_context
     e, poses, mask, goals = _inputs()
     st = torch.tensor([stage])
     with torch.no_grad():
@@ -80,10 +70,9 @@ def test_folded_form_equals_the_explicit_attention(stage: int, bump: str) -> Non
     torch.testing.assert_close(got, ref, atol=2e-5, rtol=1e-4)
 
 
-@pytest.mark.parametrize("bump", ["round", "aligned"])
-def test_context_does_not_depend_on_the_frame(bump: str) -> None:
+def test_context_does_not_depend_on_the_frame() -> None:
     torch.manual_seed(1)
-    ctx = DenseTNT(replace(CFG, goal_bump=bump)).goal_context
+    ctx = DenseTNT(CFG).goal_context
     e, poses, mask, goals = _inputs(1)
     theta, shift = 2.1, torch.tensor([130.0, -75.0])
     rot = torch.tensor([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
@@ -128,22 +117,6 @@ def test_the_scorer_reads_the_shared_context() -> None:
     assert torch.allclose(lp.exp().sum(-1), torch.ones(2, 1)) and not torch.allclose(lp, lp2)
 
 
-def test_round_weights_widened_to_aligned_give_the_same_context() -> None:
-    torch.manual_seed(4)
-    round_ = DenseTNT(CFG).eval()
-    aligned = DenseTNT(replace(CFG, goal_bump="aligned")).eval()
-    load_initial(aligned, round_.state_dict(), "round")
-    e, poses, mask, goals = _inputs(4)
-    st = torch.tensor([1])
-    with torch.no_grad():
-        a = round_.goal_context.select(st, goals, torch.cat([e, poses], -1), mask)
-        b = aligned.goal_context.select(st, goals, torch.cat([e, poses], -1), mask)
-        aligned.goal_context.key.bias[:, 4::5] -= 3.0  # the across weight moves: the context does too
-        c = aligned.goal_context.select(st, goals, torch.cat([e, poses], -1), mask)
-    torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-5)
-    assert (a - c).abs().max() > 1e-3
-
-
 def test_config_guards() -> None:
     with pytest.raises(ConfigError, match="needs encoder=scene"):
         ModelConfig(goal_context="shared")
@@ -151,7 +124,3 @@ def test_config_guards() -> None:
         ModelConfig(encoder="scene", goal_context="shared")
     with pytest.raises(ConfigError, match="goal_context must be"):
         ModelConfig(encoder="scene", goal_context="both")
-    with pytest.raises(ConfigError, match="goal_bump must be"):
-        replace(CFG, goal_bump="square")
-    with pytest.raises(ConfigError, match="goal_bump belongs to goal_context=shared"):
-        ModelConfig(goal_bump="aligned")

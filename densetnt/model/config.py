@@ -29,6 +29,9 @@ class ModelConfig:
     goal_context: "target" (the paper: the goal scorer's goal-to-map attention asks from the goal's position in
     the target frame) or "shared" (scene encoder only: a goal cell's map context no target enters,
     :mod:`densetnt.model.goal_context`, so targets sharing a cell can share it; the completer keeps the paper's).
+    goal_bump (shared context only): how an element's squared-distance weight d comes from its key projection x,
+    "softplus" (d = softplus(x), starting at 10: Adam moves x by about the learning rate per step, so the bump's
+    width hardly leaves its 10 m start) or "log" (d = exp(x): a step moves the width by a factor).
     """
 
     hidden_size: int = 128
@@ -45,6 +48,7 @@ class ModelConfig:
     global_radius_m: float = 0.0
     goal_radius_m: float = 0.0
     goal_context: str = "target"
+    goal_bump: str = "softplus"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -72,6 +76,10 @@ class ModelConfig:
             raise ConfigError(f"model: goal_context must be 'target' or 'shared', got {self.goal_context!r}")
         if self.goal_context == "shared" and (self.encoder != "scene" or self.goal_radius_m <= 0):
             raise ConfigError("model: goal_context=shared needs encoder=scene (relative poses) and goal_radius_m > 0")
+        if self.goal_bump not in ("softplus", "log"):
+            raise ConfigError(f"model: goal_bump must be 'softplus' or 'log', got {self.goal_bump!r}")
+        if self.goal_bump != "softplus" and self.goal_context != "shared":
+            raise ConfigError("model: goal_bump belongs to goal_context=shared")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

@@ -34,7 +34,7 @@ class DenseTNT(nn.Module):
         )
         self.goal_encoder = GoalEncoder(s, h, c.goal_heads, c.coord_scale, self.scene, c.goal_radius_m)
         self.goal_context = (
-            SharedGoalContext(s, h, c.goal_heads, c.coord_scale, c.goal_radius_m)
+            SharedGoalContext(s, h, c.goal_heads, c.coord_scale, c.goal_radius_m, c.goal_bump)
             if c.goal_context == "shared"
             else None
         )

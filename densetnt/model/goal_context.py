@@ -15,6 +15,8 @@ masked; a zero-valued sentinel key catches a goal with no element in range.
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import nn
 
@@ -30,15 +32,23 @@ class SharedGoalContext(nn.Module):
     """Per-branch goal context: goals (B, G, 2), elements (B, P, H + 4) of branch ``stage`` (poses in the goals'
     frame), polyline_mask (B, P) -> (B, G, H)."""
 
-    def __init__(self, branches: int, hidden_size: int, heads: int, coord_scale: float, radius_m: float) -> None:
+    def __init__(
+        self, branches: int, hidden_size: int, heads: int, coord_scale: float, radius_m: float, bump: str = "softplus"
+    ) -> None:
         super().__init__()
         self.heads, self.hidden_size, self.coord_scale, self.radius_m = heads, hidden_size, coord_scale, radius_m
+        self.log_bump = bump == "log"
         self.key = BranchLinear(branches, hidden_size, heads * 4)  # b, forward, left, squared distance per head
         self.value = BranchLinear(branches, hidden_size, hidden_size)
         self.rel_out = BranchLinear(branches, heads * 3, hidden_size, bias=False)
         with torch.no_grad():
             assert self.key.bias is not None
-            self.key.bias[:, 3::4] = BUMP_INIT
+            self.key.bias[:, 3::4] = math.log(BUMP_INIT) if self.log_bump else BUMP_INIT
+
+    def bump_weight(self, raw: torch.Tensor) -> torch.Tensor:
+        """The (negative) weight of the squared distance from its key projection ``raw``: -softplus(raw) or
+        -exp(raw), times D2_SCALE."""
+        return -(torch.exp(raw) if self.log_bump else torch.nn.functional.softplus(raw)) * D2_SCALE
 
     def select(
         self, stage: torch.Tensor, goals: torch.Tensor, elements: torch.Tensor, polyline_mask: torch.Tensor
@@ -56,7 +66,7 @@ class SharedGoalContext(nn.Module):
         px, py = x * cs, y * cs  # (B, P, 1): broadcast over the heads
         c, s = pose[..., 2:3], pose[..., 3:4]
         bias, af, al, ad = self.key.select(e, stage).unflatten(-1, (nh, 4)).unbind(-1)  # (B, P, nh)
-        ad = -torch.nn.functional.softplus(ad) * D2_SCALE
+        ad = self.bump_weight(ad)
         u, w = c * px + s * py, c * py - s * px  # p's own forward and left coordinates of the origin, negated
         r2 = px * px + py * py
         k4 = torch.stack(
@@ -107,3 +117,17 @@ class SharedGoalContext(nn.Module):
         )  # (B, nh, G, 3)
         context = merge_heads(out[..., :hs]) + self.rel_out.select(merge_heads(feats), stage)
         return context  # (B, G, H)
+
+
+def log_bump_state(state: dict[str, torch.Tensor], at: float) -> dict[str, torch.Tensor]:
+    """A "softplus" model's ``state`` for a "log" model: each squared-distance column x of the shared context's
+    key layer (its weight and bias) replaced by the tangent of log(softplus(x)) at ``at``, so exp of it matches
+    softplus(x) to first order around x = ``at`` (the trained weights' typical value)."""
+    out = dict(state)
+    slope = torch.sigmoid(torch.tensor(at)) / torch.nn.functional.softplus(torch.tensor(at))
+    offset = torch.log(torch.nn.functional.softplus(torch.tensor(at))) - slope * at
+    for name in ("goal_context.key.weight", "goal_context.key.bias"):
+        t = state[name].clone()
+        t[..., 3::4] = t[..., 3::4] * slope + (offset if name.endswith("bias") else 0.0)
+        out[name] = t
+    return out

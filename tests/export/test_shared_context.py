@@ -35,18 +35,29 @@ CFG = ModelConfig(
 )
 
 
-@pytest.fixture(scope="module")
-def shared_bundle(tmp_path_factory):
+def _export(cfg: ModelConfig, folder):
     torch.manual_seed(0)
     bc = BundleConfig()
     bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
-    return export_bundle(DenseTNT(CFG).eval(), bc, tmp_path_factory.mktemp("shared") / "b").path
+    return export_bundle(DenseTNT(cfg).eval(), bc, folder / "b").path
 
 
-def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(shared_bundle) -> None:
-    doc = json.loads((shared_bundle / "model.json").read_text())
+@pytest.fixture(scope="module")
+def shared_bundle(tmp_path_factory):
+    return _export(CFG, tmp_path_factory.mktemp("shared"))
+
+
+@pytest.fixture(scope="module")
+def log_bump_bundle(tmp_path_factory):
+    return _export(replace(CFG, goal_bump="log"), tmp_path_factory.mktemp("log_bump"))
+
+
+@pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle"])
+def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
+    bundle = request.getfixturevalue(bundle)
+    doc = json.loads((bundle / "model.json").read_text())
     assert set(doc["graphs"]) == {"encoder", "goal_scorer", "completer", *SHARED_GRAPHS}
-    backend = Predictor.load(shared_bundle).models["vehicle"].backend
+    backend = Predictor.load(bundle).models["vehicle"].backend
     assert backend.has_shared_context
     sizes = {"B": 2, "P": 9, "V": 4, "G": 13, "M": 3, "Z": 2}
     x = synthetic_inputs(graph_signatures(CFG)["goal_scorer"], sizes, np.random.default_rng(0), stage=2)

@@ -5,12 +5,14 @@ out-of-range elements never matter, a goal with nothing in range gets zeros, and
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 import torch
 
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.model.attention import merge_heads
+from densetnt.model.goal_context import log_bump_state
 from densetnt.model.relative import D2_SCALE
 from densetnt_rt.errors import ConfigError
 
@@ -42,7 +44,7 @@ def _explicit(ctx, stage, goals, e, poses, mask):
     """The same attention written out per (goal, element) pair."""
     cs, nh = CFG.coord_scale, CFG.goal_heads
     b_, af, al, ad = ctx.key.select(e, stage).unflatten(-1, (nh, 4)).unbind(-1)  # (B, P, nh)
-    ad = -torch.nn.functional.softplus(ad) * D2_SCALE
+    ad = -(torch.exp(ad) if ctx.log_bump else torch.nn.functional.softplus(ad)) * D2_SCALE
     d = (goals[:, :, None] - poses[:, None, :, :2]) * cs  # (B, G, P, 2)
     c, s = poses[..., 2][:, None], poses[..., 3][:, None]
     fwd, left, d2 = c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], (d * d).sum(-1)
@@ -58,10 +60,11 @@ def _explicit(ctx, stage, goals, e, poses, mask):
     return merge_heads(w @ v) + ctx.rel_out.select(merge_heads(feats), stage)
 
 
+@pytest.mark.parametrize("bump", ["softplus", "log"])
 @pytest.mark.parametrize("stage", [0, 2])
-def test_folded_form_equals_the_explicit_attention(stage: int) -> None:
+def test_folded_form_equals_the_explicit_attention(stage: int, bump: str) -> None:
     torch.manual_seed(0)
-    ctx = DenseTNT(CFG).goal_context
+    ctx = DenseTNT(replace(CFG, goal_bump=bump)).goal_context
     e, poses, mask, goals = _inputs()
     st = torch.tensor([stage])
     with torch.no_grad():
@@ -117,6 +120,29 @@ def test_the_scorer_reads_the_shared_context() -> None:
     assert torch.allclose(lp.exp().sum(-1), torch.ones(2, 1)) and not torch.allclose(lp, lp2)
 
 
+def test_a_log_bump_starts_at_the_same_width_and_a_converted_state_keeps_the_context() -> None:
+    torch.manual_seed(4)
+    soft = DenseTNT(CFG).eval()
+    log = DenseTNT(replace(CFG, goal_bump="log")).eval()
+    raw = torch.linspace(-3.0, 3.0, 7)
+    torch.testing.assert_close(log.goal_context.bump_weight(raw + math.log(10.0)), -10.0 * raw.exp() * D2_SCALE)
+    start = [m.goal_context.bump_weight(m.goal_context.key.bias[:, 3::4]) for m in (soft, log)]
+    torch.testing.assert_close(start[1], start[0], rtol=1e-4, atol=0.0)  # both start at a 10 m bump
+    with torch.no_grad():  # the squared-distance column near 12, as trained weights have it
+        soft.goal_context.key.weight[..., 3::4] *= 0.05
+        soft.goal_context.key.bias[..., 3::4] = 12.0
+    log.load_state_dict(log_bump_state(soft.state_dict(), 12.0))
+    e, poses, mask, goals = _inputs(4)
+    st = torch.tensor([2])
+    with torch.no_grad():
+        a = soft.goal_context.select(st, goals, torch.cat([e, poses], -1), mask)
+        b = log.goal_context.select(st, goals, torch.cat([e, poses], -1), mask)
+        log.load_state_dict(soft.state_dict())  # unconverted: exp(12) is no width at all
+        c = log.goal_context.select(st, goals, torch.cat([e, poses], -1), mask)
+    torch.testing.assert_close(a, b, atol=2e-3, rtol=2e-3)
+    assert (a - c).abs().max() > 1e-2
+
+
 def test_config_guards() -> None:
     with pytest.raises(ConfigError, match="needs encoder=scene"):
         ModelConfig(goal_context="shared")
@@ -124,3 +150,7 @@ def test_config_guards() -> None:
         ModelConfig(encoder="scene", goal_context="shared")
     with pytest.raises(ConfigError, match="goal_context must be"):
         ModelConfig(encoder="scene", goal_context="both")
+    with pytest.raises(ConfigError, match="goal_bump must be"):
+        replace(CFG, goal_bump="square")
+    with pytest.raises(ConfigError, match="goal_bump belongs to goal_context=shared"):
+        ModelConfig(goal_bump="log")

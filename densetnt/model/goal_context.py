@@ -24,6 +24,7 @@ from densetnt.model.attention import MASKED_LOGIT, floor_logits, merge_heads
 from densetnt.model.branch import BranchLinear
 from densetnt.model.config import CONTEXT_POSE_TERMS as POSE_TERMS
 from densetnt.model.relative import D2_SCALE, SENTINEL_LOGIT, radius_bias
+from densetnt_rt.errors import ConfigError
 
 BUMP_INIT = 10.0  # initial squared-distance weight: logit -1 at 10 m, -4 at 20 m (coord_scale 0.1)
 
@@ -119,15 +120,32 @@ class SharedGoalContext(nn.Module):
         return context  # (B, G, H)
 
 
-def log_bump_state(state: dict[str, torch.Tensor], at: float) -> dict[str, torch.Tensor]:
+def log_bump_state(state: dict[str, torch.Tensor], at: float | None = None) -> dict[str, torch.Tensor]:
     """A "softplus" model's ``state`` for a "log" model: each squared-distance column x of the shared context's
-    key layer (its weight and bias) replaced by the tangent of log(softplus(x)) at ``at``, so exp of it matches
-    softplus(x) to first order around x = ``at`` (the trained weights' typical value)."""
+    key layer (its weight and bias) replaced by the tangent of log(softplus(x)) at ``at`` (default: each column's
+    own bias), so exp of it matches softplus(x) to first order there. A state without a shared context is
+    returned as it is."""
+    names = ("goal_context.key.weight", "goal_context.key.bias")
+    if not all(n in state for n in names):
+        return state
+    bias = state[names[1]][..., 3::4]  # (S, nh)
+    x0 = bias.clone() if at is None else torch.full_like(bias, at)
+    slope = torch.sigmoid(x0) / torch.nn.functional.softplus(x0)  # (S, nh)
+    offset = torch.log(torch.nn.functional.softplus(x0)) - slope * x0
     out = dict(state)
-    slope = torch.sigmoid(torch.tensor(at)) / torch.nn.functional.softplus(torch.tensor(at))
-    offset = torch.log(torch.nn.functional.softplus(torch.tensor(at))) - slope * at
-    for name in ("goal_context.key.weight", "goal_context.key.bias"):
-        t = state[name].clone()
-        t[..., 3::4] = t[..., 3::4] * slope + (offset if name.endswith("bias") else 0.0)
-        out[name] = t
+    weight = state[names[0]].clone()  # (S, H, nh x 4)
+    weight[..., 3::4] *= slope.unsqueeze(-2)
+    out[names[0]] = weight
+    out[names[1]] = state[names[1]].clone()
+    out[names[1]][..., 3::4] = bias * slope + offset
     return out
+
+
+def bump_state(state: dict[str, torch.Tensor], source: str, target: str, where: str) -> dict[str, torch.Tensor]:
+    """``state`` of a model with ``goal_bump`` ``source`` made to start a ``target`` one (``where``: its file,
+    for the error): as it is, or converted softplus -> log (:func:`log_bump_state`)."""
+    if source == target:
+        return state
+    if (source, target) == ("softplus", "log"):
+        return log_bump_state(state)
+    raise ConfigError(f"{where}: its weights have goal_bump={source}; they cannot start a goal_bump={target} model")

@@ -6,6 +6,7 @@ second, and the loss-curve PNG at the end."""
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import signal
 import time
@@ -16,6 +17,7 @@ import torch
 from torch.utils.data import DistributedSampler, IterableDataset
 
 from densetnt.model.densetnt import DenseTNT
+from densetnt.model.goal_context import bump_state
 from densetnt.train.checkpoint import BEST, LAST, load_checkpoint, rng_state, save_checkpoint, set_rng_state
 from densetnt.train.config import TrainConfig, save_config
 from densetnt.train.data import Batch, ShardSampler, make_loader
@@ -42,11 +44,21 @@ def make_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Opti
 
 def initial_state(path: str | Path) -> dict[str, torch.Tensor]:
     """The model state dict of a checkpoint (``.pt``) or of a bundle's ``weights.npz``."""
+    return initial_weights(path)[0]
+
+
+def initial_weights(path: str | Path) -> tuple[dict[str, torch.Tensor], str]:
+    """:func:`initial_state` and the ``goal_bump`` of the model it came from: the checkpoint's config, or the
+    model.json beside a bundle's weights.npz ("softplus", the only kind before the option, when neither says)."""
     path = Path(path)
     if path.suffix == ".npz":
         with np.load(path) as z:
-            return {k: torch.from_numpy(z[k].copy()) for k in z.files}
-    return load_checkpoint(path)["model"]
+            state = {k: torch.from_numpy(z[k].copy()) for k in z.files}
+        manifest = path.with_name("model.json")
+        model = json.loads(manifest.read_text()).get("model", {}) if manifest.is_file() else {}
+        return state, model.get("goal_bump", "softplus")
+    ck = load_checkpoint(path)
+    return ck["model"], (ck.get("config") or {}).get("model", {}).get("goal_bump", "softplus")
 
 
 def load_initial(model: torch.nn.Module, state: dict[str, torch.Tensor], source: str | Path) -> None:
@@ -90,7 +102,9 @@ class Trainer:
         if resume:
             self._resume()
         elif cfg.init_weights:
-            load_initial(self.model, initial_state(cfg.init_weights), cfg.init_weights)
+            state, bump = initial_weights(cfg.init_weights)
+            state = bump_state(state, bump, cfg.model.goal_bump, str(cfg.init_weights))
+            load_initial(self.model, state, cfg.init_weights)
         self.net = wrap_model(self.model, info)
         self.train_set, self.val_set = build_datasets(cfg, info)
         self.streaming = isinstance(self.train_set, IterableDataset)

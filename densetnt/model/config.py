@@ -32,6 +32,10 @@ class ModelConfig:
     goal_bump (shared context only): how an element's squared-distance weight d comes from its key projection x,
     "softplus" (d = softplus(x), starting at 10: Adam moves x by about the learning rate per step, so the bump's
     width hardly leaves its 10 m start) or "log" (d = exp(x): a step moves the width by a factor).
+    map_context (shared context only): "joint" (the paper: every polyline attends to every other, map and agents,
+    and a goal cell's context reads every element) or "map" (map polylines attend to map polylines only and a
+    goal cell's context reads map elements only, so both depend on the map alone and a stream of frames of one
+    map can keep them; agents still attend to everything).
     """
 
     hidden_size: int = 128
@@ -49,6 +53,7 @@ class ModelConfig:
     goal_radius_m: float = 0.0
     goal_context: str = "target"
     goal_bump: str = "softplus"
+    map_context: str = "joint"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -80,6 +85,10 @@ class ModelConfig:
             raise ConfigError(f"model: goal_bump must be 'softplus' or 'log', got {self.goal_bump!r}")
         if self.goal_bump != "softplus" and self.goal_context != "shared":
             raise ConfigError("model: goal_bump belongs to goal_context=shared")
+        if self.map_context not in ("joint", "map"):
+            raise ConfigError(f"model: map_context must be 'joint' or 'map', got {self.map_context!r}")
+        if self.map_context != "joint" and self.goal_context != "shared":
+            raise ConfigError("model: map_context=map belongs to goal_context=shared")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

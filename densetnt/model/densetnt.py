@@ -14,6 +14,13 @@ from densetnt.model.goal_encoder import GoalEncoder
 from densetnt.model.goal_scorer import GoalScorer
 from densetnt.model.scene_graph import RelativeGlobalGraph
 from densetnt.model.subgraph import SubGraph
+from densetnt_rt.vectorise import features as F
+
+
+def agent_polylines(vectors: torch.Tensor, vector_mask: torch.Tensor) -> torch.Tensor:
+    """(B, P) bool: the polylines whose real vectors are of kind agent (torch twin of
+    :func:`densetnt_rt.vectorise.features.agent_polylines`)."""
+    return ((vectors[..., F.KIND] > 0.5) & vector_mask).any(dim=-1)
 
 
 class DenseTNT(nn.Module):
@@ -27,6 +34,7 @@ class DenseTNT(nn.Module):
         self.config = config
         self.subgraph = SubGraph(c.num_features, h, c.subgraph_depth, c.subgraph_heads, c.coord_scale)
         self.scene = c.encoder == "scene"
+        self.map_only = c.map_context == "map"
         self.global_graph: nn.Module = (
             RelativeGlobalGraph(s, h, c.global_heads, c.coord_scale, c.global_radius_m)
             if self.scene
@@ -61,8 +69,16 @@ class DenseTNT(nn.Module):
             return elements, elements[:, :, 0]
         if poses is None:
             raise ValueError("the scene encoder needs the polyline poses")
-        elements = self.global_graph(x, poses, polyline_mask)
+        agent = agent_polylines(vectors, vector_mask).to(x.dtype) if self.map_only else None
+        elements = self.global_graph(x, poses, polyline_mask, agent)
         return self.lift(elements, poses), elements[:, :, 0]
+
+    def context_mask(self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor):
+        """(B, P) bool: the elements a goal cell's context reads: every real one, or (``map_context: map``) the
+        real map ones."""
+        if not self.map_only:
+            return polyline_mask
+        return polyline_mask & ~agent_polylines(vectors, vector_mask)
 
     def lift(self, elements: torch.Tensor, poses: torch.Tensor) -> torch.Tensor:
         """Element features as the scorer and completer read them: (B, S, P, H) and poses (B, P, 4) in the target
@@ -156,6 +172,7 @@ class DenseTNT(nn.Module):
         poses: (B, P, 4) in the target frame. Returns log_probs (B, S, G) and trajectories (B, T, 2).
         """
         elements, context = self.encode(vectors, vector_mask, polyline_mask, poses)
+        goal_pmask = self.context_mask(vectors, vector_mask, polyline_mask)
         slots = self.config.num_slots
         prefixes = true_goals[:, None, :slots]  # (B, 1, C, 2)
         stages = []
@@ -163,7 +180,7 @@ class DenseTNT(nn.Module):
             stage = torch.full((1,), s, dtype=torch.long, device=vectors.device)
             prefix_mask = (true_goal_valid[:, :slots] & self.slot_used[s]).unsqueeze(1)  # (B, 1, C)
             lp = self.score_goals(
-                stage, goals, goal_mask, elements[:, s], polyline_mask, context[:, s], prefixes, prefix_mask
+                stage, goals, goal_mask, elements[:, s], goal_pmask, context[:, s], prefixes, prefix_mask
             )
             stages.append(lp[:, 0])
         traj = self.complete(true_goals.unsqueeze(1), elements, polyline_mask, context)  # (B, 1, T, 2)

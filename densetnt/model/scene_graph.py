@@ -9,14 +9,24 @@ from torch import nn
 
 from densetnt.model.attention import merge_heads, split_heads
 from densetnt.model.branch import BranchLayerNorm, BranchLinear
-from densetnt.model.relative import NUM_PAIR_FEATURES, pair_attention, radius_bias
+from densetnt.model.relative import NUM_PAIR_FEATURES, RADIUS_FLOOR, pair_attention, radius_bias
+
+
+def map_only_bias(agent: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
+    """``bias`` (B, P, P + 1) from :func:`~densetnt.model.relative.radius_bias` (None: zeros) with every map
+    query's logits of agent keys at RADIUS_FLOOR, so a map polyline's output depends on the map alone; agent
+    (B, P) float is 1 for an agent polyline. The sentinel key (last) is left as it is."""
+    cross = (1.0 - agent).unsqueeze(-1) * agent.unsqueeze(-2) * RADIUS_FLOOR  # (B, P, P)
+    cross = torch.cat([cross, torch.zeros_like(cross[..., :1])], -1)  # (B, P, P + 1)
+    return cross if bias is None else (bias + cross).clamp(min=RADIUS_FLOOR)
 
 
 class RelativeGlobalGraph(nn.Module):
     """S branches of y_s = LayerNorm_s(x + Attention_s(x, poses)), computed together.
 
     x (B, P, H) polyline features shared by the branches, poses (B, P, 4), polyline_mask (B, P) -> (B, S, P, H);
-    keys farther than ``radius_m`` (0: none) and padded polylines are nobody's keys; padded rows are zero.
+    keys farther than ``radius_m`` (0: none) and padded polylines are nobody's keys; padded rows are zero. With
+    ``agent`` (B, P) float (1: an agent polyline), map polylines attend to map polylines only (:func:`map_only_bias`).
     """
 
     def __init__(self, branches: int, hidden_size: int, heads: int, coord_scale: float, radius_m: float) -> None:
@@ -27,9 +37,13 @@ class RelativeGlobalGraph(nn.Module):
         self.rel_out = BranchLinear(branches, heads * NUM_PAIR_FEATURES, hidden_size, bias=False)
         self.norm = BranchLayerNorm(branches, hidden_size)
 
-    def forward(self, x: torch.Tensor, poses: torch.Tensor, polyline_mask: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, x: torch.Tensor, poses: torch.Tensor, polyline_mask: torch.Tensor, agent: torch.Tensor | None = None
+    ) -> torch.Tensor:
         xy = poses[..., :2]
         mask = radius_bias(xy, xy, self.radius_m)  # (B, P, P + 1) or None
+        if agent is not None:
+            mask = map_only_bias(agent, mask)
         q, k, v = (split_heads(t, self.heads).flatten(1, 2) for t in self.qkv.every_shared(x).chunk(3, dim=-1))
         u = self.rel_query.every_shared(x).unflatten(-1, (self.heads, NUM_PAIR_FEATURES))  # (B, S, P, nh, 5)
         u = u.transpose(2, 3).flatten(1, 2)  # (B, S nh, P, 5)

@@ -47,6 +47,7 @@ def torch_predictor(
         info={"backend": "torch"},
         horizons_s=c.horizons_s,
         goal_radius_m=c.goal_radius_m,
+        map_only=c.map_context == "map",
     )
     return Predictor({data.agent_type: spec}, target_threads=target_threads)
 

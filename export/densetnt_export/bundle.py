@@ -128,6 +128,7 @@ class _Job:
             self.tolerances,
             horizons_s=mc.horizons_s,
             goal_radius_m=mc.goal_radius_m,
+            map_only=mc.map_context == "map",
         )
 
 

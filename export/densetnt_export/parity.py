@@ -148,6 +148,7 @@ def _predictor(
     future_steps: int,
     horizons_s: tuple[float, ...],
     goal_radius_m: float = 0.0,
+    map_only: bool = False,
 ) -> Predictor:
     spec = ModelSpec(
         agent_type=cfg.agent_type,
@@ -160,6 +161,7 @@ def _predictor(
         info={},
         horizons_s=horizons_s,
         goal_radius_m=goal_radius_m,  # as the deployed spec reads it from model.json: each call cut to its goals
+        map_only=map_only,
     )
     return Predictor({cfg.agent_type: spec})
 
@@ -175,12 +177,13 @@ def compare_scene(
     future_steps: int,
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
     goal_radius_m: float = 0.0,
+    map_only: bool = False,
 ) -> tuple[list[GraphCall], dict[str, float], dict]:
     """Predict ``scene`` on both backends. Returns the torch graph calls, the per-output diffs of replaying them on
     onnxruntime, and the decoded comparison ``{"scene", "targets", "trajectories_m", "same_goals"}``."""
     recorder = RecordingBackend(torch_backend)
-    ref = _predictor(recorder, cfg, dt_s, future_steps, horizons_s, goal_radius_m).predict(scene, name)
-    got = _predictor(ort_backend, cfg, dt_s, future_steps, horizons_s, goal_radius_m).predict(scene, name)
+    ref = _predictor(recorder, cfg, dt_s, future_steps, horizons_s, goal_radius_m, map_only).predict(scene, name)
+    got = _predictor(ort_backend, cfg, dt_s, future_steps, horizons_s, goal_radius_m, map_only).predict(scene, name)
     diffs: dict[str, float] = {}
     for call in recorder.calls:
         diffs = _merge(diffs, output_diffs(call, sigs[call.graph], run_call(ort_backend, call.graph, call.inputs)))
@@ -205,6 +208,7 @@ def check_parity(
     strict: bool = True,
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
     goal_radius_m: float = 0.0,
+    map_only: bool = False,
 ) -> ParityReport:
     """Compare the backends on synthetic batches and on ``scenes`` ((name, scene) pairs). With ``strict``,
     raise :class:`ParityError` listing every output beyond tolerance."""
@@ -215,7 +219,7 @@ def check_parity(
         )
     for name, scene in scenes:
         _, diffs, decoded = compare_scene(
-            scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps, horizons_s, goal_radius_m
+            scene, name, torch_backend, ort_backend, sigs, cfg, dt_s, future_steps, horizons_s, goal_radius_m, map_only
         )
         report.add_case(f"scene {name}", "scene", diffs)
         report.decoded.append(decoded)

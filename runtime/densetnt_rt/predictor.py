@@ -49,6 +49,7 @@ class ModelSpec:
     info: Mapping
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S
     goal_radius_m: float = 0.0  # a scene model's goal-to-map radius: each call gets only the elements near its goals
+    map_only: bool = False  # model.map_context "map": its goals read the map elements only
     # the same model for calls made side by side from several threads (single-threaded sessions); None: backend
     lane_backend: Backend | None = None
 
@@ -67,6 +68,7 @@ class ModelSpec:
             info=m.raw,
             horizons_s=m.horizons_s,
             goal_radius_m=float(m.raw.get("model", {}).get("goal_radius_m", 0.0)),
+            map_only=m.raw.get("model", {}).get("map_context", "joint") == "map",
         )
 
 
@@ -202,7 +204,7 @@ class Predictor:
                     vb = vectorise_targets(prepared, [ids[b]])
                 with timer.stage("goal sampling"):
                     gb = sample_goals(prepared, [ids[b]], spec.goals)
-                encoded = encode_rows(backend, vb, timer, spec.goal_radius_m)
+                encoded = encode_rows(backend, vb, timer, spec.goal_radius_m, spec.map_only)
                 dec = decode(backend, None, gb, speed[b : b + 1], cfg, timer, spec.horizons_s, encoded=encoded)
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, [ids[b]], vb.frames, gb, dec)
@@ -232,9 +234,11 @@ class Predictor:
             lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
             if shares_context(spec.backend) and lattice and many and not self.batched:
                 cells = _target_cells(gb, frames)
-            encoded = encode_scene(spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m)
+            encoded = encode_scene(
+                spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m, spec.map_only
+            )
         else:
-            encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m)
+            encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m, spec.map_only)
         if self.batched:
 
             def run_all(lanes: bool) -> list[TargetPrediction]:

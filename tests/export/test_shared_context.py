@@ -52,6 +52,11 @@ def log_bump_bundle(tmp_path_factory):
     return _export(replace(CFG, goal_bump="log"), tmp_path_factory.mktemp("log_bump"))
 
 
+@pytest.fixture(scope="module")
+def map_context_bundle(tmp_path_factory):
+    return _export(replace(CFG, map_context="map"), tmp_path_factory.mktemp("map_context"))
+
+
 @pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle"])
 def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
     bundle = request.getfixturevalue(bundle)
@@ -99,9 +104,12 @@ def _counting_cache(monkeypatch, caches: list):
     monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
 
 
-def test_one_target_predicts_the_same_with_and_without_the_cache(shared_bundle, monkeypatch) -> None:
+@pytest.mark.parametrize("bundle", ["shared_bundle", "map_context_bundle"])
+def test_one_target_predicts_the_same_with_and_without_the_cache(bundle, monkeypatch, request) -> None:
     """With one target the scene row is its own submap, so the cache (tiles, row frame) and the per-call context
-    (the call's elements, the target frame) must agree."""
+    (the call's elements, the target frame) must agree; a map_context=map model's cache and calls both read the
+    map elements only."""
+    shared_bundle = request.getfixturevalue(bundle)
     scene = generate_scene(300001, target_type="vehicle")
     scene = replace(scene, targets=scene.targets[:1])
     caches: list = []
@@ -109,6 +117,8 @@ def test_one_target_predicts_the_same_with_and_without_the_cache(shared_bundle, 
     monkeypatch.setattr(predictor_module, "SHARE_CONTEXT_FROM_TARGETS", 1)
     with_cache = Predictor.load(shared_bundle).predict(scene)
     assert len(caches) == 1 and all(caches[0].asked)  # the cache served every stage
+    agents = caches[0].pmask.sum() < caches[0].feats.shape[2]  # agent elements out of a map-context cache
+    assert agents == (bundle == "map_context_bundle")
     monkeypatch.setattr(predictor_module, "shares_context", lambda backend: False)
     per_call = Predictor.load(shared_bundle).predict(scene)
     assert len(caches) == 1

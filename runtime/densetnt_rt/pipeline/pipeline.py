@@ -21,6 +21,7 @@ from densetnt_rt.pipeline.shared_context import ContextCache, TargetCells
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
+from densetnt_rt.vectorise.features import agent_polylines
 from densetnt_rt.vectorise.scene_row import SceneRow
 
 
@@ -29,7 +30,9 @@ class Encoded:
     """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
     bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0: none), which lets each call take
     only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a shared goal context: the
-    scene's ``cache`` and the rows of the target's candidates in it (``slots`` (G,) int64)."""
+    scene's ``cache`` and the rows of the target's candidates in it (``slots`` (G,) int64). ``goal_pmask`` (1, P)
+    bool: the elements the goal scorer reads (a ``map_context: map`` model's real map elements; None: ``pmask``);
+    the completer reads ``pmask``."""
 
     feats: np.ndarray
     pmask: np.ndarray
@@ -37,16 +40,33 @@ class Encoded:
     radius_m: float = 0.0
     cache: ContextCache | None = None
     slots: np.ndarray | None = None
+    goal_pmask: np.ndarray | None = None
+
+    @property
+    def scored_pmask(self) -> np.ndarray:
+        """(B, P) bool: the elements the goal scorer reads."""
+        return self.pmask if self.goal_pmask is None else self.goal_pmask
 
 
-def encode_rows(backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m: float = 0.0) -> list[Encoded]:
-    """One encoder call per target of ``vectors``, each trimmed to its own polylines."""
+def goal_elements(vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, map_only: bool):
+    """(B, P) bool: the elements a goal reads: every real one, or (``map_only``) the real map ones."""
+    if not map_only:
+        return polyline_mask
+    return polyline_mask & ~agent_polylines(vectors, vector_mask)
+
+
+def encode_rows(
+    backend: Backend, vectors: VectorBatch, timer=NO_TIMER, radius_m: float = 0.0, map_only: bool = False
+) -> list[Encoded]:
+    """One encoder call per target of ``vectors``, each trimmed to its own polylines; ``map_only``: its goals
+    read the map elements only (``map_context: map``)."""
     out = []
     for b in range(vectors.size):
         row = vectors.row(b)
         with timer.stage("encoder"):
             feats, ctx = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.poses)
-        out.append(Encoded(feats, row.polyline_mask, ctx, radius_m))
+        gmask = goal_elements(row.vectors, row.vector_mask, row.polyline_mask, map_only) if map_only else None
+        out.append(Encoded(feats, row.polyline_mask, ctx, radius_m, goal_pmask=gmask))
     return out
 
 
@@ -57,16 +77,19 @@ def encode_scene(
     radius_m: float = 0.0,
     goal_cells: list[TargetCells] | None = None,
     spacing_m: float = 0.0,
+    map_only: bool = False,
 ) -> list[Encoded]:
     """One encoder call for every target of a scene model's :class:`~densetnt_rt.vectorise.scene_row.SceneRow`;
     each target reads its polylines out of it, with their poses in its own frame in the last 4 columns. With
     ``goal_cells`` (per target, its candidates on the scene lattice of ``spacing_m`` and off it) the targets
-    share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model)."""
+    share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model);
+    ``map_only``: the goals read the map elements only (``map_context: map``)."""
     with timer.stage("encoder"):
         feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
+    gmask = goal_elements(row.vectors, row.vector_mask, row.polyline_mask, map_only)  # (1, P)
     cache = None
     if goal_cells is not None:
-        cache = ContextCache(feats, row.polyline_mask, row.frames[0], spacing_m, radius_m, goal_cells)
+        cache = ContextCache(feats, gmask, row.frames[0], spacing_m, radius_m, goal_cells)
     h = feats.shape[-1] - 4
     out = []
     for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):
@@ -74,7 +97,8 @@ def encode_scene(
         f[..., h:] = poses[None, None]
         ctx = np.ascontiguousarray(f[:, :, 0, :h])
         slots = None if cache is None else cache.target_slots[b]
-        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, slots))
+        own = gmask[:, rows] if map_only else None
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, slots, own))
     return out
 
 
@@ -84,12 +108,15 @@ def stack_encoded(parts: list[Encoded]) -> Encoded:
     p = max(x.feats.shape[2] for x in parts)
     feats = np.zeros((b, s, p, e), dtype=np.float32)
     pmask = np.zeros((b, p), dtype=bool)
+    gmask = np.zeros((b, p), dtype=bool)
     ctx = np.zeros((b, s, h), dtype=np.float32)
     for i, x in enumerate(parts):
         feats[i, :, : x.feats.shape[2]] = x.feats[0]
         pmask[i, : x.pmask.shape[1]] = x.pmask[0]
+        gmask[i, : x.pmask.shape[1]] = x.scored_pmask[0]
         ctx[i] = x.ctx[0]
-    return Encoded(feats, pmask, ctx, parts[0].radius_m)
+    own = None if all(x.goal_pmask is None for x in parts) else gmask
+    return Encoded(feats, pmask, ctx, parts[0].radius_m, goal_pmask=own)
 
 
 @dataclass(frozen=True)
@@ -126,7 +153,7 @@ def _score(
         context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
         context[0, real] = enc.cache.lookup(shared, stage, enc.slots[index[0][real]])
         return shared.score_context(stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
-    feats, pmask = cut_to_goals(enc.feats, enc.pmask, goals.points, enc.radius_m, goals.mask)
+    feats, pmask = cut_to_goals(enc.feats, enc.scored_pmask, goals.points, enc.radius_m, goals.mask)
     return backend.score_goals(
         stage_arr, goals.points, goals.mask, feats[:, stage], pmask, tctx, prefixes, pmask_prefix
     )

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from typing import Final
 
+import numpy as np
+
 NUM_FEATURES: Final = 30
 START: Final = slice(0, 2)
 END: Final = slice(2, 4)
@@ -52,3 +54,9 @@ SIGNAL_CLASS: Final = {
     "go": 2,
     "arrow_go": 2,
 }
+
+
+def agent_polylines(vectors: np.ndarray, vector_mask: np.ndarray) -> np.ndarray:
+    """(..., P) bool: the polylines whose real vectors are of kind agent, of vectors (..., P, V, F) and
+    vector_mask (..., P, V) (a padded polyline is neither agent nor map)."""
+    return ((vectors[..., KIND] > 0.5) & vector_mask).any(axis=-1)

@@ -146,6 +146,40 @@ def time_case(predictor, case: Case, runs: int, warmup: int) -> dict:
     return {"e2e_ms": percentiles(e2e), "stage_p50_ms": {s: float(np.median(v)) for s, v in stages.items()}}
 
 
+def time_stream(predictor, case: Case, runs: int) -> dict:
+    """The next frame of a :class:`StreamingPredictor` against a cold ``predictor.predict`` of the same frame,
+    interleaved: frames at successive current steps of ``case.scene`` (the same map object; targets valid at each
+    step), the stream warmed on the first. p50 ms of each and the median of the paired ratios."""
+    from dataclasses import replace
+
+    from densetnt_rt import StreamingPredictor
+    from densetnt_rt.scene.model import VALID
+
+    scene = case.scene
+    steps = [c for c in range(scene.current_index, scene.num_steps) if c - scene.current_index <= runs]
+    ids = [t for t in scene.targets if all(scene.track(t).states[c, VALID] > 0.5 for c in steps)]
+    frames = [replace(scene, current_index=c, targets=tuple(ids)) for c in steps]
+    stream = StreamingPredictor(predictor)
+    stream.predict(frames[0])
+    predictor.predict(frames[0])
+    cold, warm = [], []
+    for frame in frames[1:]:
+        start = time.perf_counter()
+        predictor.predict(frame)
+        cold.append((time.perf_counter() - start) * 1e3)
+        start = time.perf_counter()
+        stream.predict(frame)
+        warm.append((time.perf_counter() - start) * 1e3)
+    ratio = float(np.median(np.asarray(warm) / np.asarray(cold)))
+    return {
+        "targets": len(ids),
+        "cold_p50_ms": float(np.median(cold)),
+        "next_p50_ms": float(np.median(warm)),
+        "ratio": ratio,
+        "frames": len(cold),
+    }
+
+
 def time_load(case: Case, runs: int, work: Path) -> dict[str, float]:
     from densetnt_rt.scene import load_scene, save_scene
 
@@ -386,6 +420,9 @@ def main() -> None:
                 print(f"{case.name}: {name}", file=sys.stderr, flush=True)
                 runs = args.runs if case.info["targets"] == 1 else (args.runs_multi or args.runs)
                 rows[case.name]["backends"][name] = time_case(p, case, runs, args.warmup)
+        ort = predictors["onnxruntime"]
+        stream_cases = [c for c in cases if c.name.startswith(cases[0].name.split(",")[0])]  # the first scene's
+        result["streaming"] = {c.name: time_stream(ort, c, min(args.runs, 30)) for c in stream_cases}
         for case in cases:
             rows[case.name]["flops"], rows[case.name]["shapes"] = graph_flops(model, predictors["torch eager"], case)
         result["cases"] = rows

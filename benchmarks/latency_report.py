@@ -71,6 +71,20 @@ def render(result: dict, stages: tuple[str, ...]) -> str:
         for name, r in prod["rates"].items():
             m, k, n = r["mkn"]
             out.append(f"| {name} | {m} x {k} @ {k} x {n} | {r['gflops']:.0f} | {100 * r['gflops'] / peak:.0f}% |")
+    if result.get("streaming"):
+        out += [
+            "",
+            "Streaming (onnxruntime): the next frame of a `StreamingPredictor` (the same map, the next step) against a",
+            "cold prediction of the same frame, interleaved:",
+            "",
+            "| case | targets | frames | cold p50 (ms) | next frame p50 (ms) | next / cold (median of pairs) |",
+            "|---|---|---|---|---|---|",
+        ]
+        for name, r in result["streaming"].items():
+            out.append(
+                f"| {name} | {r['targets']} | {r['frames']} | {r['cold_p50_ms']:.1f} | {r['next_p50_ms']:.1f} | "
+                f"{r['ratio']:.2f} |"
+            )
     out += [
         "",
         "Cold start (process start to the first prediction of one scene, best of 3) and peak RSS:",

@@ -73,6 +73,43 @@ class DenseTNT(nn.Module):
         elements = self.global_graph(x, poses, polyline_mask, agent)
         return self.lift(elements, poses), elements[:, :, 0]
 
+    def encode_map(
+        self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor, poses: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """A ``map_context: map`` model's map polylines alone (no agent among them) -> their sub-graph features
+        (B, P, H) (what :meth:`encode_agents` reads as keys) and element features (B, S, P, E), equal to the map
+        rows of :meth:`encode` on any row that holds them with their neighbours (map rows see no agent)."""
+        self._map_only()
+        x = self.subgraph(vectors, vector_mask & polyline_mask.unsqueeze(-1))  # (B, P, H)
+        elements = self.global_graph(x, poses, polyline_mask)  # (B, S, P, H)
+        return x, self.lift(elements, poses)
+
+    def encode_agents(
+        self,
+        vectors: torch.Tensor,
+        vector_mask: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        poses: torch.Tensor,
+        map_features: torch.Tensor,
+        map_poses: torch.Tensor,
+        map_mask: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """A ``map_context: map`` model's agent rows given the map's sub-graph features: vectors (B, A, V, F),
+        vector_mask (B, A, V), polyline_mask (B, A), poses (B, A, 4) of the agents (the target first),
+        map_features (B, N, H) from :meth:`encode_map`, map_poses (B, N, 4) in the agents' frame, map_mask (B, N)
+        -> element features (B, S, A, E) and target_context (B, S, H), equal to the agent rows of :meth:`encode`
+        on the row [agents, map]."""
+        self._map_only()
+        a = vectors.shape[1]
+        xa = self.subgraph(vectors, vector_mask & polyline_mask.unsqueeze(-1))  # (B, A, H)
+        x, mask = torch.cat([xa, map_features], 1), torch.cat([polyline_mask, map_mask], 1)
+        elements = self.global_graph(x, torch.cat([poses, map_poses], 1), mask, queries=a)  # (B, S, A, H)
+        return self.lift(elements, poses), elements[:, :, 0]
+
+    def _map_only(self) -> None:
+        if not self.map_only:
+            raise ValueError("encoding the map apart needs model.map_context: map")
+
     def context_mask(self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor):
         """(B, P) bool: the elements a goal cell's context reads: every real one, or (``map_context: map``) the
         real map ones."""

@@ -81,11 +81,13 @@ def _attend(q, k, v, q_extra, k_extra, key_valid, bias):
     return out[..., :d], out[..., d : d + r], out[..., d + r :]
 
 
-def pair_attention(q, k, v, u, poses, key_valid, mask, coord_scale: float):
-    """Polyline self-attention with relative poses. q, k, v (N, h, P, D); u (N, h, P, 5) each query's weights
-    of the NUM_PAIR_FEATURES features; poses (N, P, 4); key_valid (N, P); mask: :func:`radius_bias` or None.
-    Returns att v (N, h, P, D) and the attention-weighted features (N, h, P, 5)."""
-    x, y, c, s = (poses[:, None, :, i] for i in range(4))  # (N, 1, P): the query's pose
+def pair_attention(q, k, v, u, poses, key_valid, mask, coord_scale: float, query_poses=None):
+    """Polyline self-attention with relative poses. q (N, h, Q, D), k, v (N, h, P, D); u (N, h, Q, 5) each
+    query's weights of the NUM_PAIR_FEATURES features; poses (N, P, 4) the keys'; query_poses (N, Q, 4) the
+    queries' (None: the keys', Q = P); key_valid (N, P); mask: :func:`radius_bias` or None.
+    Returns att v (N, h, Q, D) and the attention-weighted features (N, h, Q, 5)."""
+    qp = poses if query_poses is None else query_poses
+    x, y, c, s = (qp[:, None, :, i] for i in range(4))  # (N, 1, Q): the query's pose
     uf, ul, ud, uc, us = u.unbind(-1)  # (N, h, P)
     w2 = ud * (D2_SCALE * coord_scale * coord_scale)  # weight of the squared distance in metres^2
     q_extra = torch.stack(

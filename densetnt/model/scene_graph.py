@@ -38,18 +38,28 @@ class RelativeGlobalGraph(nn.Module):
         self.norm = BranchLayerNorm(branches, hidden_size)
 
     def forward(
-        self, x: torch.Tensor, poses: torch.Tensor, polyline_mask: torch.Tensor, agent: torch.Tensor | None = None
+        self,
+        x: torch.Tensor,
+        poses: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        agent: torch.Tensor | None = None,
+        queries: int | None = None,
     ) -> torch.Tensor:
+        """``queries``: only the first that many polylines are queries (every polyline stays a key), so the result
+        is (B, S, queries, H), equal to those rows of the whole; ``agent`` must then be None (the queries are
+        agents, whose keys are every polyline)."""
+        n = x.shape[1] if queries is None else queries
         xy = poses[..., :2]
-        mask = radius_bias(xy, xy, self.radius_m)  # (B, P, P + 1) or None
+        mask = radius_bias(xy[:, :n], xy, self.radius_m)  # (B, n, P + 1) or None
         if agent is not None:
             mask = map_only_bias(agent, mask)
         q, k, v = (split_heads(t, self.heads).flatten(1, 2) for t in self.qkv.every_shared(x).chunk(3, dim=-1))
-        u = self.rel_query.every_shared(x).unflatten(-1, (self.heads, NUM_PAIR_FEATURES))  # (B, S, P, nh, 5)
-        u = u.transpose(2, 3).flatten(1, 2)  # (B, S nh, P, 5)
-        att, att_rel = pair_attention(q, k, v, u, poses, polyline_mask, mask, self.coord_scale)
+        u = self.rel_query.every_shared(x[:, :n]).unflatten(-1, (self.heads, NUM_PAIR_FEATURES))  # (B, S, n, nh, 5)
+        u = u.transpose(2, 3).flatten(1, 2)  # (B, S nh, n, 5)
+        q, qp = q[:, :, :n], poses[:, :n]
+        att, att_rel = pair_attention(q, k, v, u, poses, polyline_mask, mask, self.coord_scale, qp)
         s = att.shape[1] // self.heads
-        att = merge_heads(att.unflatten(1, (s, self.heads)))  # (B, S, P, H)
-        att_rel = merge_heads(att_rel.unflatten(1, (s, self.heads)))  # (B, S, P, nh 5)
-        y = self.norm.every(x.unsqueeze(1) + att + self.rel_out.every(att_rel))
-        return y * polyline_mask[:, None, :, None].to(y.dtype)
+        att = merge_heads(att.unflatten(1, (s, self.heads)))  # (B, S, n, H)
+        att_rel = merge_heads(att_rel.unflatten(1, (s, self.heads)))  # (B, S, n, nh 5)
+        y = self.norm.every(x[:, :n].unsqueeze(1) + att + self.rel_out.every(att_rel))
+        return y * polyline_mask[:, None, :n, None].to(y.dtype)

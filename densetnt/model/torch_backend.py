@@ -18,6 +18,7 @@ class TorchBackend:
         self.device = torch.device(device)
         self.model = model.to(self.device).eval()
         self.has_shared_context = model.goal_context is not None
+        self.has_map_stream = model.map_only
 
     def _t(self, x: np.ndarray) -> torch.Tensor:
         return torch.from_numpy(np.ascontiguousarray(x)).to(self.device)
@@ -33,6 +34,21 @@ class TorchBackend:
         """``poses`` may be left out for a target-frame model (it reads none), as its exported graph does."""
         pose_t = None if poses is None else self._t(poses)
         elements, context = self.model.encode(self._t(vectors), self._t(vector_mask), self._t(polyline_mask), pose_t)
+        return self._np(elements), self._np(context)
+
+    @torch.no_grad()
+    def encode_map(self, vectors, vector_mask, polyline_mask, poses) -> tuple[np.ndarray, np.ndarray]:
+        x, elements = self.model.encode_map(
+            self._t(vectors), self._t(vector_mask), self._t(polyline_mask), self._t(poses)
+        )
+        return self._np(x), self._np(elements)
+
+    @torch.no_grad()
+    def encode_agents(
+        self, vectors, vector_mask, polyline_mask, poses, map_features, map_poses, map_mask
+    ) -> tuple[np.ndarray, np.ndarray]:
+        args = (vectors, vector_mask, polyline_mask, poses, map_features, map_poses, map_mask)
+        elements, context = self.model.encode_agents(*(self._t(a) for a in args))
         return self._np(elements), self._np(context)
 
     @torch.no_grad()

@@ -12,13 +12,13 @@ import numpy as np
 
 from densetnt_export.signature import GraphSignature
 
-EXPORT_SIZES: Final = {"B": 2, "P": 7, "V": 9, "G": 11, "M": 3, "Z": 5}
+EXPORT_SIZES: Final = {"B": 2, "P": 7, "V": 9, "G": 11, "M": 3, "Z": 5, "N": 6}
 """Sizes of the example inputs the graphs are traced with (all >= 2 so that no axis is specialised to 1)."""
 
 PARITY_SIZES: Final = (
-    {"B": 1, "P": 1, "V": 1, "G": 1, "M": 1, "Z": 1},
-    {"B": 3, "P": 23, "V": 10, "G": 150, "M": 6, "Z": 6},
-    {"B": 4, "P": 61, "V": 4, "G": 37, "M": 36, "Z": 13},
+    {"B": 1, "P": 1, "V": 1, "G": 1, "M": 1, "Z": 1, "N": 1},
+    {"B": 3, "P": 23, "V": 10, "G": 150, "M": 6, "Z": 6, "N": 40},
+    {"B": 4, "P": 61, "V": 4, "G": 37, "M": 36, "Z": 13, "N": 17},
 )
 """Sizes the parity check runs the graphs at: different from :data:`EXPORT_SIZES` on every axis."""
 
@@ -69,7 +69,9 @@ def synthetic_inputs(
             out[spec.name] = np.broadcast_to(np.arange(shape[-1]) < stage, shape).copy()
         elif spec.name in ("goals", "prefixes", "goal_sets"):
             out[spec.name] = _coords(rng, shape)
-        elif spec.name == "poses":  # (B, P, 4): x, y in metres, then the cos and sin of a heading
+        elif spec.name == "map_mask":
+            out[spec.name] = _prefix_mask(b, shape[1], rng)
+        elif spec.name in ("poses", "map_poses"):  # (B, P, 4): x, y in metres, then the cos and sin of a heading
             angle = rng.uniform(-np.pi, np.pi, size=shape[:-1])
             xy = _coords(rng, (*shape[:-1], 2))
             out[spec.name] = np.concatenate([xy, np.stack([np.cos(angle), np.sin(angle)], -1)], -1).astype(np.float32)

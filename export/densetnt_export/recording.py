@@ -15,6 +15,8 @@ CALLS = {
     "context_keys": "context_keys",
     "goal_context": "goal_context",
     "context_scorer": "score_context",
+    "map_encoder": "encode_map",
+    "agent_encoder": "encode_agents",
 }
 """Graph name -> :class:`~densetnt_rt.backend.Backend` method name."""
 
@@ -67,6 +69,17 @@ class RecordingBackend:
 
     def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):
         return self._record("context_scorer", (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask))
+
+    @property
+    def has_map_stream(self) -> bool:
+        return bool(getattr(self.inner, "has_map_stream", False))
+
+    def encode_map(self, vectors, vector_mask, polyline_mask, poses):
+        return self._record("map_encoder", (vectors, vector_mask, polyline_mask, poses))
+
+    def encode_agents(self, vectors, vector_mask, polyline_mask, poses, map_features, map_poses, map_mask):
+        args = (vectors, vector_mask, polyline_mask, poses, map_features, map_poses, map_mask)
+        return self._record("agent_encoder", args)
 
 
 def run_call(backend: Backend, graph: str, inputs: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:

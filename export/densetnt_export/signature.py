@@ -130,4 +130,35 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
             ),
             (ts("log_probs", "float32", ("B", "M", "G")),),
         )
+    if config.map_context == "map":
+        sigs |= _stream_signatures(config)
     return sigs
+
+
+def _stream_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
+    """A ``map_context: map`` model's map and agents encoded apart (P: the map's polylines in ``map_encoder``, the
+    agents' in ``agent_encoder``; N: the map's there)."""
+    s, f, h, e, ts = NUM_STAGES, config.num_features, config.hidden_size, config.element_size, TensorSpec
+    rows = (
+        ts("vectors", "float32", ("B", "P", "V", f)),
+        ts("vector_mask", "bool", ("B", "P", "V")),
+        ts("polyline_mask", "bool", ("B", "P")),
+        ts("poses", "float32", ("B", "P", 4)),
+    )
+    return {
+        "map_encoder": GraphSignature(
+            "map_encoder",
+            rows,
+            (ts("map_features", "float32", ("B", "P", h)), ts("element_features", "float32", ("B", s, "P", e))),
+        ),
+        "agent_encoder": GraphSignature(
+            "agent_encoder",
+            (
+                *rows,
+                ts("map_features", "float32", ("B", "N", h)),
+                ts("map_poses", "float32", ("B", "N", 4)),
+                ts("map_mask", "bool", ("B", "N")),
+            ),
+            (ts("element_features", "float32", ("B", s, "P", e)), ts("target_context", "float32", ("B", s, h))),
+        ),
+    }

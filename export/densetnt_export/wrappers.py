@@ -130,6 +130,41 @@ class ContextScorerGraph(nn.Module):
         return self.model.score_context(stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
 
 
+class MapEncoderGraph(nn.Module):
+    """vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses (B, P, 4) of map polylines
+    -> map_features (B, P, H), element_features (B, S, P, H + 4)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self, vectors: torch.Tensor, vector_mask: torch.Tensor, polyline_mask: torch.Tensor, poses: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.model.encode_map(vectors, vector_mask, polyline_mask, poses)
+
+
+class AgentEncoderGraph(nn.Module):
+    """vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses (B, P, 4) of agents, map_features
+    (B, N, H), map_poses (B, N, 4), map_mask (B, N) -> element_features (B, S, P, H + 4), target_context (B, S, H)."""
+
+    def __init__(self, model: DenseTNT) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(
+        self,
+        vectors: torch.Tensor,
+        vector_mask: torch.Tensor,
+        polyline_mask: torch.Tensor,
+        poses: torch.Tensor,
+        map_features: torch.Tensor,
+        map_poses: torch.Tensor,
+        map_mask: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.model.encode_agents(vectors, vector_mask, polyline_mask, poses, map_features, map_poses, map_mask)
+
+
 def graph_modules(model: DenseTNT) -> dict[str, nn.Module]:
     """The wrappers of ``model`` (in eval mode), keyed by graph name: three, six with the shared goal context."""
     model.eval()
@@ -139,4 +174,6 @@ def graph_modules(model: DenseTNT) -> dict[str, nn.Module]:
     if model.goal_context is not None:
         mods |= {"context_keys": ContextKeysGraph(model), "goal_context": GoalContextGraph(model)}
         mods["context_scorer"] = ContextScorerGraph(model)
+    if model.map_only:
+        mods |= {"map_encoder": MapEncoderGraph(model), "agent_encoder": AgentEncoderGraph(model)}
     return mods

@@ -33,6 +33,13 @@ score_context(stage (1,), goals (B, G, 2) in the target frame, goal_mask (B, G),
               target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C))
     -> log_probs (B, M, G), equal to score_goals on the same goals.
 
+A ``map_context: map`` model (map polylines see the map alone) has two calls more, the encoder split so that a
+stream of frames of one map can keep the map's part (:class:`MapStream`):
+encode_map(vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses (B, P, 4)) of map polylines
+    -> map_features (B, P, H) (their sub-graph features), element_features (B, S, P, E): the map rows of encode.
+encode_agents(vectors (B, A, V, F), vector_mask (B, A, V), polyline_mask (B, A), poses (B, A, 4) of agents,
+              map_features (B, N, H), map_poses (B, N, 4), map_mask (B, N))
+    -> element_features (B, S, A, E), target_context (B, S, H): the agent rows of encode on [agents, map].
 complete(goal_sets (B, Z, S, 2), element_features (B, S, P, E), polyline_mask (B, P), target_context (B, S, H))
     -> trajectories (B, Z, T, 2) in the target frame, T future steps at the scene's dt starting one step after
     the current one.
@@ -98,6 +105,32 @@ class SharedContext(Protocol):
         prefixes: np.ndarray,
         prefix_mask: np.ndarray,
     ) -> np.ndarray: ...
+
+
+class MapStream(Protocol):
+    """The two more calls of a ``map_context: map`` model (the module docstring); ``has_map_stream`` says so."""
+
+    has_map_stream: bool
+
+    def encode_map(
+        self, vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, poses: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def encode_agents(
+        self,
+        vectors: np.ndarray,
+        vector_mask: np.ndarray,
+        polyline_mask: np.ndarray,
+        poses: np.ndarray,
+        map_features: np.ndarray,
+        map_poses: np.ndarray,
+        map_mask: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def streams_map(backend: object) -> bool:
+    """Whether ``backend`` runs a ``map_context: map`` model's two encoder halves."""
+    return bool(getattr(backend, "has_map_stream", False))
 
 
 def shares_context(backend: object) -> bool:

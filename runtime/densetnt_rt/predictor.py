@@ -13,11 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend, shares_context
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, Backend, shares_context, streams_map
 from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalBatch, GoalConfig, sample_goals
 from densetnt_rt.model.manifest import Manifest
 from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
+from densetnt_rt.pipeline.map_stream import MapStore
 from densetnt_rt.pipeline.shared_context import TargetCells
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
@@ -149,10 +150,16 @@ class Predictor:
         return next(iter(self.models.values()))
 
     def predict(
-        self, scene: Scene, name: str = "<scene>", maps: dict[VectoriserConfig, MapGeometry] | None = None
+        self,
+        scene: Scene,
+        name: str = "<scene>",
+        maps: dict[VectoriserConfig, MapGeometry] | None = None,
+        stores: dict[str, MapStore] | None = None,
     ) -> list[TargetPrediction]:
         """Predict every target of ``scene`` (future states, if any, are never read). ``maps``: the resampled
-        map of ``scene.map`` per vectoriser config, filled and reused across calls (:class:`StreamingPredictor`)."""
+        map of ``scene.map`` per vectoriser config, filled and reused across calls (:class:`StreamingPredictor`);
+        ``stores``: per model (agent type) the kept map encodings and goal contexts of a ``map_context: map``
+        model, filled and reused the same way (with ``maps``)."""
         observed = scene.observed()
         groups: dict[str, list[str]] = {}
         for tid in observed.targets:
@@ -162,7 +169,10 @@ class Predictor:
             spec = self.models[model_type]
             _check_time_layout(observed, spec, name)
             at_rate = replace(observed, dt_s=spec.dt_s) if off_rate(observed, spec.dt_s) else observed
-            tasks += self._group_tasks(at_rate, spec, ids, maps)
+            store = None
+            if stores is not None and maps is not None and streams_map(spec.backend):
+                store = stores.setdefault(model_type, MapStore())
+            tasks += self._group_tasks(at_rate, spec, ids, maps, store)
         out = {p.track_id: p for preds in self._run(tasks) for p in preds}
         return [out[t] for t in observed.targets]
 
@@ -177,7 +187,12 @@ class Predictor:
         return [task(False) for task in tasks]
 
     def _group_tasks(
-        self, scene: Scene, spec: ModelSpec, ids: list[str], maps: dict[VectoriserConfig, MapGeometry] | None
+        self,
+        scene: Scene,
+        spec: ModelSpec,
+        ids: list[str],
+        maps: dict[VectoriserConfig, MapGeometry] | None,
+        store: MapStore | None = None,
     ) -> list[Task]:
         """The map work of one model's targets (shared), then one task per target: a target-frame model
         vectorises, samples, encodes and decodes each target on its own; a scene model (polyline frames) encodes
@@ -195,7 +210,7 @@ class Predictor:
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
         shared = spec.vectoriser.frame == "polyline" and self.share_scene
         if shared or self.batched:
-            return self._shared_tasks(scene, prepared, spec, ids, speed, cfg, shared)
+            return self._shared_tasks(scene, prepared, spec, ids, speed, cfg, shared, store)
 
         def task(b: int) -> Task:
             def run(lanes: bool) -> list[TargetPrediction]:
@@ -214,7 +229,7 @@ class Predictor:
         return [task(b) for b in range(len(ids))]
 
     def _shared_tasks(
-        self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], speed, cfg, shared: bool
+        self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], speed, cfg, shared: bool, store=None
     ) -> list[Task]:
         """The targets vectorised and sampled as one batch and, for a scene model (``shared``), encoded once; then
         one decoding task per target, or (``batched``) one task for all of them in one padded call per graph."""
@@ -234,8 +249,11 @@ class Predictor:
             lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
             if shares_context(spec.backend) and lattice and many and not self.batched:
                 cells = _target_cells(gb, frames)
+            stream = None
+            if store is not None and prepared.seg_ids is not None:
+                stream = (store, prepared)
             encoded = encode_scene(
-                spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m, spec.map_only
+                spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m, spec.map_only, stream
             )
         else:
             encoded = encode_rows(spec.backend, vb, timer, spec.goal_radius_m, spec.map_only)
@@ -286,6 +304,10 @@ class StreamingPredictor:
     """A :class:`Predictor` for successive frames of one scene (a tracker's output at 10 Hz): while each frame's
     ``scene.map`` is the same object as the previous frame's, the map is resampled and segmented once and reused
     (per vectoriser config); a new map object starts over. The predictions equal ``predictor.predict(frame)``.
+    A ``map_context: map`` model (map polylines see the map alone) also keeps each map segment's encoding and
+    each goal cell's context (:mod:`~densetnt_rt.pipeline.map_stream`), so the next frame encodes only its agents
+    and the segments and cells new to it; its predictions then equal a cold frame's to float tolerance near the
+    targets (tests/export/test_map_stream.py).
 
     ``StreamingPredictor(Predictor.load()).predict(frame)`` per frame.
     """
@@ -294,11 +316,16 @@ class StreamingPredictor:
         self.predictor = predictor
         self._map: object | None = None
         self._maps: dict[VectoriserConfig, MapGeometry] = {}
+        self.stores: dict[str, MapStore] = {}
 
     def predict(self, scene: Scene, name: str = "<frame>") -> list[TargetPrediction]:
         if scene.map is not self._map:
-            self._map, self._maps = scene.map, {}
-        return self.predictor.predict(scene, name, self._maps)
+            self._map, self._maps, self.stores = scene.map, {}, {}
+        try:
+            return self.predictor.predict(scene, name, self._maps, self.stores)
+        finally:
+            for store in self.stores.values():
+                store.commit()
 
 
 def _backend(spec: ModelSpec, lanes: bool) -> Backend:

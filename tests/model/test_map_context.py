@@ -104,3 +104,28 @@ def test_map_context_needs_the_shared_goal_context():
         tiny_model(map_context="map", encoder="scene", global_radius_m=50.0, goal_radius_m=12.0)
     with pytest.raises(ConfigError, match="map_context must be"):
         tiny_model(map_context="agents", **SHARED)
+
+
+def test_the_map_and_the_agents_encoded_apart_equal_the_whole_row():
+    model = tiny_model(map_context="map", **SHARED)
+    vectors, vmask, pmask, poses = _scene(5)
+    pmask[0, P - 1] = False  # a padded map polyline
+    vmask[0, P - 1] = False
+    with torch.no_grad():
+        whole, ctx = model.encode(vectors, vmask, pmask, poses)
+        m = slice(AGENTS, None)
+        map_x, map_feats = model.encode_map(vectors[:, m], vmask[:, m], pmask[:, m], poses[:, m])
+        a = slice(None, AGENTS)
+        agents, actx = model.encode_agents(
+            vectors[:, a], vmask[:, a], pmask[:, a], poses[:, a], map_x, poses[:, m], pmask[:, m]
+        )
+    np.testing.assert_allclose(map_feats.numpy(), whole[:, :, m].numpy(), atol=1e-5)
+    np.testing.assert_allclose(agents.numpy(), whole[:, :, a].numpy(), atol=1e-5)
+    np.testing.assert_allclose(actx.numpy(), ctx.numpy(), atol=1e-5)
+
+
+def test_a_joint_model_cannot_encode_the_map_apart():
+    model = tiny_model(**SHARED)
+    vectors, vmask, pmask, poses = _scene(6)
+    with pytest.raises(ValueError, match="map_context: map"):
+        model.encode_map(vectors, vmask, pmask, poses)

@@ -16,6 +16,7 @@ from densetnt_rt.vectorise import VectoriserConfig
 BUNDLE_SCHEMA: Final = "densetnt.bundle/1"
 GRAPHS: Final = ("encoder", "goal_scorer", "completer")
 SHARED_GRAPHS: Final = ("context_keys", "goal_context", "context_scorer")  # a shared-context bundle has these too
+STREAM_GRAPHS: Final = ("map_encoder", "agent_encoder")  # and a map_context=map one these (the map encoded apart)
 MANIFEST: Final = "model.json"
 
 
@@ -76,7 +77,11 @@ def read_manifest(path: Path, verify_hashes: bool = True) -> Manifest:
         if shared and len(shared) != len(SHARED_GRAPHS):
             missing = ", ".join(n for n in SHARED_GRAPHS if n not in shared)
             raise ModelError(f"{where}: graphs: {shared[0]} without {missing}")
-        names = [*GRAPHS, *shared]
+        stream = [n for n in STREAM_GRAPHS if n in doc["graphs"]]
+        if stream and (len(stream) != len(STREAM_GRAPHS) or not shared):
+            need = [n for n in STREAM_GRAPHS if n not in stream] + ([] if shared else list(SHARED_GRAPHS))
+            raise ModelError(f"{where}: graphs: {stream[0]} without {', '.join(need)}")
+        names = [*GRAPHS, *shared, *stream]
         graphs = {name: _graph(name, doc["graphs"][name]) for name in names}
         m = Manifest(
             path=Path(path),

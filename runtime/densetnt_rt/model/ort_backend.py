@@ -56,8 +56,8 @@ def execution_providers(provider: str) -> list[str]:
 
 
 class OrtBackend:
-    """One onnxruntime session per graph of ``model.json`` (three, six with the shared goal context), each
-    signature checked against it."""
+    """One onnxruntime session per graph of ``model.json`` (three, six with the shared goal context, eight with the
+    map encoded apart), each signature checked against it."""
 
     def __init__(self, manifest: Manifest, threads: int = 2, provider: str = "cpu") -> None:
         import onnxruntime as ort
@@ -76,6 +76,7 @@ class OrtBackend:
             self.sessions[name] = sess
         self._names = {n: [i.name for i in s.get_inputs()] for n, s in self.sessions.items()}
         self.has_shared_context = "goal_context" in self.sessions
+        self.has_map_stream = "agent_encoder" in self.sessions
 
     def _run(self, graph: str, *arrays: np.ndarray) -> list[np.ndarray]:
         """The graph on ``arrays`` in the contract's order; arrays past the graph's own inputs are not fed."""
@@ -87,6 +88,15 @@ class OrtBackend:
         if len(arrays) < len(self._names["encoder"]):
             raise ModelError(f"{self.manifest.folder}: this scene-encoder bundle needs the polyline poses")
         feats, ctx = self._run("encoder", *arrays)
+        return feats, ctx
+
+    def encode_map(self, vectors, vector_mask, polyline_mask, poses):
+        map_features, feats = self._run("map_encoder", vectors, vector_mask, polyline_mask, poses)
+        return map_features, feats
+
+    def encode_agents(self, vectors, vector_mask, polyline_mask, poses, map_features, map_poses, map_mask):
+        args = (vectors, vector_mask, polyline_mask, poses, np.ascontiguousarray(map_features), map_poses, map_mask)
+        feats, ctx = self._run("agent_encoder", *args)
         return feats, ctx
 
     def score_goals(

@@ -9,11 +9,12 @@ from typing import cast
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend, SharedContext
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend, MapStream, SharedContext
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.coarse import CoarseLattice, coarse_lattice
 from densetnt_rt.pipeline.config import DecodeConfig
 from densetnt_rt.pipeline.keys import cut_to_goals
+from densetnt_rt.pipeline.map_stream import MapStore
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
 from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
@@ -22,6 +23,7 @@ from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
 from densetnt_rt.vectorise.features import agent_polylines
+from densetnt_rt.vectorise.prepared import PreparedScene
 from densetnt_rt.vectorise.scene_row import SceneRow
 
 
@@ -78,18 +80,27 @@ def encode_scene(
     goal_cells: list[TargetCells] | None = None,
     spacing_m: float = 0.0,
     map_only: bool = False,
+    stream: tuple[MapStore, PreparedScene] | None = None,
 ) -> list[Encoded]:
     """One encoder call for every target of a scene model's :class:`~densetnt_rt.vectorise.scene_row.SceneRow`;
     each target reads its polylines out of it, with their poses in its own frame in the last 4 columns. With
     ``goal_cells`` (per target, its candidates on the scene lattice of ``spacing_m`` and off it) the targets
     share one :class:`~densetnt_rt.pipeline.shared_context.ContextCache` (a shared-goal-context model);
-    ``map_only``: the goals read the map elements only (``map_context: map``)."""
-    with timer.stage("encoder"):
-        feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
+    ``map_only``: the goals read the map elements only (``map_context: map``); ``stream``: (the map's
+    :class:`~densetnt_rt.pipeline.map_stream.MapStore`, the frame's prepared scene) for such a model in a stream
+    of frames: the kept map encodings and contexts are reused, new ones kept."""
+    if stream is None:
+        with timer.stage("encoder"):
+            feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
+    else:
+        feats = stream[0].encode(cast(MapStream, backend), row, stream[1], timer)
     gmask = goal_elements(row.vectors, row.vector_mask, row.polyline_mask, map_only)  # (1, P)
     cache = None
     if goal_cells is not None:
-        cache = ContextCache(feats, gmask, row.frames[0], spacing_m, radius_m, goal_cells)
+        stored = None if stream is None else stream[0].stored_contexts()
+        cache = ContextCache(feats, gmask, row.frames[0], spacing_m, radius_m, goal_cells, stored)
+        if stream is not None:
+            stream[0].keep(cache)
     h = feats.shape[-1] - 4
     out = []
     for b, (rows, poses) in enumerate(zip(row.rows, row.poses)):

@@ -56,7 +56,9 @@ class ContextCache:
     the last 4 columns; pmask (1, P) bool; targets: per target its candidates (:class:`TargetCells`, cells of
     the scene lattice of ``spacing_m``); radius_m: the model's goal radius (> 0). Its rows ("slots"): the
     distinct cells in key order, then the targets' points off the lattice (their own positions), target by
-    target; ``target_slots``: per target the (G_b,) int64 rows of its candidates.
+    target; ``target_slots``: per target the (G_b,) int64 rows of its candidates. ``stored``: per stage cells'
+    keys (sorted) and contexts kept from earlier frames of the same map (:mod:`~densetnt_rt.pipeline.map_stream`),
+    which count as computed.
     """
 
     def __init__(
@@ -67,6 +69,7 @@ class ContextCache:
         spacing_m: float,
         radius_m: float,
         targets: list[TargetCells],
+        stored: list[tuple[np.ndarray, np.ndarray]] | None = None,
     ):
         if radius_m <= 0:
             raise ValueError("a shared goal context needs the model's goal radius (> 0)")
@@ -88,6 +91,13 @@ class ContextCache:
         self._state = [np.full(n, NEW, np.int8) for _ in range(NUM_STAGES)]  # NEW, CLAIMED or DONE
         self._changed = [threading.Condition() for _ in range(NUM_STAGES)]
         self.computed = [0] * NUM_STAGES  # cells computed per stage (a cell asked twice is computed once)
+        for stage, (keys, values) in enumerate(stored or []):
+            if len(keys) == 0:
+                continue
+            pos = np.minimum(np.searchsorted(keys, self.keys), len(keys) - 1)
+            hit = np.flatnonzero(keys[pos] == self.keys)
+            self._values[stage][hit] = values[pos[hit]]
+            self._state[stage][hit] = DONE
         self.target_slots, extra = [], len(self.keys)
         for t in targets:
             rows = np.empty(len(t.on_lattice), np.int64)
@@ -95,6 +105,12 @@ class ContextCache:
             rows[~t.on_lattice] = extra + np.arange(len(t.off_world))
             extra += len(t.off_world)
             self.target_slots.append(rows)
+
+    def lattice_done(self, stage: int) -> tuple[np.ndarray, np.ndarray]:
+        """The lattice cells whose context at ``stage`` is known: keys (N,) sorted int64, contexts (N, H)."""
+        n = len(self.keys)
+        done = np.flatnonzero(self._state[stage][:n] == DONE)
+        return self.keys[done], self._values[stage][done]
 
     def slots(self, cells: np.ndarray) -> np.ndarray:
         """(N, 2) int64 world cells (each one the cache was built for) -> (N,) int64 their rows in the cache."""

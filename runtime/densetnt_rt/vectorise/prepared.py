@@ -24,7 +24,9 @@ class PreparedScene:
     seg_attr: (S, F) float32 static features of each segment (kind, lane type, signal, ...),
     lane_points: (M, 2) float64 the resampled lane centreline points near the targets, lane_owner: (M,) int64
     lane index, lane_k: (M,) int64 index of the point along its lane, lane_width_m: (num_lanes,) float64, hist: (A, H, 6) float64 last H observed states of every agent,
-    agent_attr: (A, F) float32 static agent features, agent_ids: track ids of the A agents.
+    agent_attr: (A, F) float32 static agent features, agent_ids: track ids of the A agents; seg_ids: (S,) int64
+    each segment's index in the map's :class:`MapGeometry` when prepared from one (the same segment in every frame
+    of that map), else None.
     """
 
     scene: Scene
@@ -40,6 +42,7 @@ class PreparedScene:
     agent_attr: np.ndarray
     agent_ids: tuple[str, ...]
     target_ids: tuple[str, ...]
+    seg_ids: np.ndarray | None = None
 
 
 def region_boxes(scene: Scene, target_ids: Sequence[str], config: VectoriserConfig) -> np.ndarray:
@@ -136,8 +139,9 @@ def prepare_scene(
         n_lane = int(np.searchsorted(all_owner, len(scene.map.lanes)))  # sorted by (owner, k): lanes first
         idx, mask, seg_owner = cut_segments(all_owner, all_k, config.points_per_segment)
         widths = _lane_widths(scene)
+        seg_ids = None
     else:
-        all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths = _near_regions(geometry, boxes)
+        all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths, seg_ids = _near_regions(geometry, boxes)
     hist, agent_attr, agent_ids = _agents(scene, config)
     return PreparedScene(
         scene=scene,
@@ -153,6 +157,7 @@ def prepare_scene(
         agent_attr=agent_attr,
         agent_ids=agent_ids,
         target_ids=target_ids,
+        seg_ids=seg_ids,
     )
 
 
@@ -178,6 +183,7 @@ def _near_regions(g: MapGeometry, boxes: np.ndarray):
         g.seg_mask[hit],
         g.seg_owner[hit],
         g.lane_width_m,
+        np.flatnonzero(hit),
     )
 
 

@@ -30,7 +30,9 @@ from densetnt_rt.vectorise.vectoriser import (
 class SceneRow:
     """vectors (1, P, V, F) float32 in polyline frames, vector_mask (1, P, V) bool, polyline_mask (1, P) bool,
     poses (1, P, 4) float32 in the first target's frame; per target b: rows[b] (P_b,) int64 its polylines in the
-    row (its own track first), poses[b] (P_b, 4) float32 theirs in its frame, frames[b] its frame."""
+    row (its own track first), poses[b] (P_b, 4) float32 theirs in its frame, frames[b] its frame. The row's
+    first ``n_agents`` polylines are agents, the rest the map segments ``segments`` (M,) int64 (into the prepared
+    scene's segments)."""
 
     vectors: np.ndarray
     vector_mask: np.ndarray
@@ -40,6 +42,8 @@ class SceneRow:
     poses: tuple[np.ndarray, ...]
     frames: tuple[TargetFrame, ...]
     target_ids: tuple[str, ...]
+    n_agents: int = 0
+    segments: np.ndarray | None = None
 
 
 def scene_row(prepared: PreparedScene, target_ids: Sequence[str]) -> SceneRow:
@@ -81,4 +85,16 @@ def scene_row(prepared: PreparedScene, target_ids: Sequence[str]) -> SceneRow:
         poses=tuple(poses),
         frames=tuple(frames),
         target_ids=tuple(target_ids),
+        n_agents=len(agents),
+        segments=segments,
     )
+
+
+def map_segment_rows(prepared: PreparedScene, frame: TargetFrame):
+    """Every map segment of ``prepared`` (its region, wider than any target's submap) as encoder rows:
+    vectors (1, S, V, F) float32 in polyline frames, vector_mask (1, S, V) bool, polyline_mask (1, S) bool, poses
+    (1, S, 4) float32 in ``frame``; what a stream keeps encoded ahead of the targets' submaps."""
+    keep = np.ones(len(prepared.seg_points), dtype=bool)
+    sv, sm, sp = segment_vectors(prepared, frame.to_local(prepared.seg_points), keep)
+    vectors = to_polyline_frames(sv, sm, sp)
+    return vectors[None], sm[None], np.asarray(sm.any(axis=1))[None], pose_features(sp)[None]

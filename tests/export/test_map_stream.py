@@ -1,0 +1,101 @@
+"""A ``map_context: map`` bundle in a stream of frames: the first frame keeps every segment of its region encoded
+and every goal cell's context it computed, the next frames encode only their agents and compute only cells new to
+them; a changed signal or another map starts over. The stream's map encodings see the whole prepared region, a
+cold frame's only the scene row, so the first frame predicts close to a cold one, not equal (with random weights,
+whose flat heatmaps flip picks on any change, later frames may pick other modes: docs/decisions.md)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+import densetnt_rt.pipeline.pipeline as pipeline_module
+from densetnt.model import DenseTNT, ModelConfig
+from densetnt.synth import generate_scene
+from densetnt_export.bundle import export_bundle
+from densetnt_export.config import BundleConfig
+from densetnt_rt import Predictor, StreamingPredictor
+from densetnt_rt.model.manifest import STREAM_GRAPHS
+from densetnt_rt.scene.model import SignalState
+
+CFG = ModelConfig(
+    hidden_size=16,
+    subgraph_depth=1,
+    encoder="scene",
+    global_radius_m=50.0,
+    goal_radius_m=12.0,
+    goal_context="shared",
+    map_context="map",
+)
+
+
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    torch.manual_seed(0)
+    bc = BundleConfig()
+    bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
+    return export_bundle(DenseTNT(CFG).eval(), bc, tmp_path_factory.mktemp("map_stream") / "b").path
+
+
+def _frames(scene, n: int):
+    """The scene at n successive current steps (the same map object), keeping targets valid at each."""
+    out = []
+    for i in range(n):
+        c = scene.current_index + i
+        targets = tuple(t for t in scene.targets if scene.track(t).states[c, 5] > 0.5)
+        out.append(replace(scene, current_index=c, targets=targets))
+    return out
+
+
+def _computed(monkeypatch) -> list[list[int]]:
+    """Per ContextCache made, the cells it computed per stage (filled as it computes)."""
+    made: list[list[int]] = []
+
+    class Counting(pipeline_module.ContextCache):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self.computed)
+
+    monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
+    return made
+
+
+def test_a_stream_encodes_the_map_once_and_predicts_as_cold_frames(bundle, monkeypatch):
+    assert set(STREAM_GRAPHS) <= set(Predictor.load(bundle).models["vehicle"].backend.sessions)
+    scene = generate_scene(300001, target_type="vehicle")
+    frames = _frames(scene, 3)
+    assert len(frames[0].targets) >= 3
+    cold, stream = Predictor.load(bundle), StreamingPredictor(Predictor.load(bundle))
+    made = _computed(monkeypatch)
+    for i, frame in enumerate(frames):
+        streamed, alone = stream.predict(frame), cold.predict(frame)
+        assert [p.track_id for p in streamed] == [p.track_id for p in alone]
+        assert all(np.isfinite(p.trajectories).all() and abs(p.probabilities.sum() - 1) < 1e-5 for p in streamed)
+        if i == 0:  # the same row, its map segments encoded with the region's around them: centimetres apart
+            for a, b in zip(streamed, alone, strict=True):
+                np.testing.assert_allclose(a.trajectories, b.trajectories, atol=0.05)
+                np.testing.assert_allclose(a.probabilities, b.probabilities, atol=1e-3)
+    store = stream.stores["vehicle"]
+    assert store.map_calls == 1  # targets move a few metres: the first frame's region holds their segments
+    first, second = sum(made[0]), sum(made[2])  # the stream's caches are made[0], [2], [4]; cold ones between
+    assert 0 < second < first / 4  # the next frame computes only the cells new to it (and the targets' own)
+    assert all(len(keys) > 0 for keys, _ in store.contexts)
+
+
+def test_a_changed_signal_or_another_map_starts_the_store_over(bundle):
+    scene = generate_scene(300001, target_type="vehicle")
+    frames = _frames(scene, 2)
+    stream = StreamingPredictor(Predictor.load(bundle))
+    stream.predict(frames[0])
+    store = stream.stores["vehicle"]
+    kept = len(store.ids)
+    assert kept > 0 and store.map_calls == 1
+    red = tuple(SignalState(lane.id, "stop") for lane in frames[1].map.lanes)  # every lane's signal changes
+    assert red != frames[1].signals
+    stream.predict(replace(frames[1], signals=red))
+    assert stream.stores["vehicle"] is store and store.map_calls == 2  # encoded again from the start
+    stream.predict(replace(frames[1], map=replace(frames[1].map)))
+    assert stream.stores["vehicle"] is not store  # another map object: a new store

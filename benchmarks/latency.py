@@ -15,7 +15,8 @@ predictions) p50 / p90 / p99 / min / max over --runs timed runs after warm-up, p
 JSON parse and validation of the scene file; vectorise; goal sampling; encoder; scorer at 3 / 5 / 8 s; NMS and
 set ranking; completer; back-transform), the torch / onnxruntime ratio, the FLOPs of each graph call (counted
 by torch's FlopCounterMode from the shapes) and the fraction of the measured fp32 matmul peak they reach.
-Also: cold start (process start to first prediction on one scene) and peak RSS of `densetnt-rt predict` and of
+Also: streaming, the next frame of a StreamingPredictor (the first scene's next steps, up to 30) against a cold
+prediction of the same frame, interleaved (onnxruntime); cold start (process start to first prediction on one scene) and peak RSS of `densetnt-rt predict` and of
 the same with torch; throughput of `densetnt-rt predict` on a folder of scenes with 1 and 2 workers.
 Writes latency.json, latency.md and latency.png (end-to-end p50 against map size) to --out.
 """

@@ -19,7 +19,7 @@ from densetnt_export.bundle import export_bundle
 from densetnt_export.config import BundleConfig
 from densetnt_rt import Predictor, StreamingPredictor
 from densetnt_rt.model.manifest import STREAM_GRAPHS
-from densetnt_rt.scene.model import SignalState
+from densetnt_rt.scene.model import MapData, SignalState
 
 CFG = ModelConfig(
     hidden_size=16,
@@ -99,3 +99,12 @@ def test_a_changed_signal_or_another_map_starts_the_store_over(bundle):
     assert stream.stores["vehicle"] is store and store.map_calls == 2  # encoded again from the start
     stream.predict(replace(frames[1], map=replace(frames[1].map)))
     assert stream.stores["vehicle"] is not store  # another map object: a new store
+
+
+def test_a_frame_without_a_map_streams_as_a_cold_frame(bundle):
+    scene = generate_scene(300001, target_type="vehicle")
+    bare = replace(scene, map=MapData())
+    stream, cold = StreamingPredictor(Predictor.load(bundle)), Predictor.load(bundle)
+    for a, b in zip(stream.predict(bare), cold.predict(bare), strict=True):
+        np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-5)
+    assert stream.stores["vehicle"].map_calls == 0

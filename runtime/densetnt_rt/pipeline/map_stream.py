@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from densetnt_rt.backend import NUM_STAGES, MapStream
+from densetnt_rt.backend import NUM_STAGES
 from densetnt_rt.pipeline.shared_context import ContextCache
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise.prepared import PreparedScene
@@ -36,13 +36,17 @@ class MapStore:
         self.contexts = [(np.zeros(0, np.int64), np.zeros((0, 0), np.float32)) for _ in range(NUM_STAGES)]
         self._pending: list[ContextCache] = []
 
-    def encode(self, backend: MapStream, row: SceneRow, prepared: PreparedScene, timer=NO_TIMER) -> np.ndarray:
+    def encode(self, backend, row: SceneRow, prepared: PreparedScene, timer=NO_TIMER) -> np.ndarray:
         """The row's element features (1, S, P, E), poses in the row's frame: the map segments' from the store, the
         agents' from one encode_agents call. When some of the row's segments are new, every segment of the
         prepared region (about 20 m wider than the submaps, so the next frames find theirs) is encoded first and
-        the new ones kept."""
+        the new ones kept. ``backend``: a :class:`~densetnt_rt.backend.Backend` that is also a
+        :class:`~densetnt_rt.backend.MapStream`."""
         assert prepared.seg_ids is not None and row.segments is not None  # a stream prepares from MapGeometry
         a, m = row.n_agents, slice(row.n_agents, None)
+        if len(row.segments) == 0:  # no map near the targets: nothing to keep
+            with timer.stage("encoder"):
+                return backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)[0]
         ids, attr = prepared.seg_ids[row.segments], prepared.seg_attr[row.segments]
         pos, known = self._find(ids)
         if known.any() and (self.attr[pos[known]] != attr[known]).any():  # a signal changed: start over

@@ -9,7 +9,7 @@ from typing import cast
 
 import numpy as np
 
-from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend, MapStream, SharedContext
+from densetnt_rt.backend import DEFAULT_HORIZONS_S, NUM_SLOTS, PADDED_LOG_PROB, Backend, SharedContext
 from densetnt_rt.goals import GoalBatch
 from densetnt_rt.pipeline.coarse import CoarseLattice, coarse_lattice
 from densetnt_rt.pipeline.config import DecodeConfig
@@ -93,7 +93,7 @@ def encode_scene(
         with timer.stage("encoder"):
             feats, _ = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.row_poses)  # (1, S, P, E)
     else:
-        feats = stream[0].encode(cast(MapStream, backend), row, stream[1], timer)
+        feats = stream[0].encode(backend, row, stream[1], timer)
     gmask = goal_elements(row.vectors, row.vector_mask, row.polyline_mask, map_only)  # (1, P)
     cache = None
     if goal_cells is not None:

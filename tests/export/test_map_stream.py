@@ -20,6 +20,7 @@ from densetnt_export.config import BundleConfig
 from densetnt_rt import Predictor, StreamingPredictor
 from densetnt_rt.model.manifest import STREAM_GRAPHS
 from densetnt_rt.scene.model import MapData, SignalState
+from tests.runtime.test_streaming_predictor import _frames
 
 CFG = ModelConfig(
     hidden_size=16,
@@ -38,16 +39,6 @@ def bundle(tmp_path_factory):
     bc = BundleConfig()
     bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
     return export_bundle(DenseTNT(CFG).eval(), bc, tmp_path_factory.mktemp("map_stream") / "b").path
-
-
-def _frames(scene, n: int):
-    """The scene at n successive current steps (the same map object), keeping targets valid at each."""
-    out = []
-    for i in range(n):
-        c = scene.current_index + i
-        targets = tuple(t for t in scene.targets if scene.track(t).states[c, 5] > 0.5)
-        out.append(replace(scene, current_index=c, targets=targets))
-    return out
 
 
 def _computed(monkeypatch) -> list[list[int]]:

@@ -127,7 +127,7 @@ def _with_own_position(
     on the scene lattice, when ``config.own_position`` wants it there."""
     on = np.ones(len(pts), dtype=bool)
     wanted = len(pts) == 0 or (config.own_position and not target_lattice)
-    if not wanted or bool((np.abs(pts).max(axis=1, initial=0.0) < 1e-6).any()):
+    if not wanted or bool(((np.abs(pts[:, 0]) < 1e-6) & (np.abs(pts[:, 1]) < 1e-6)).any()):  # per column: fast
         return pts, cells, on
     return (
         np.concatenate([pts, np.zeros((1, 2), np.float32)]),

@@ -18,7 +18,7 @@ from densetnt_rt.errors import InputError, ModelError
 from densetnt_rt.goals import GoalBatch, GoalConfig, sample_goals
 from densetnt_rt.model.manifest import Manifest
 from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
-from densetnt_rt.pipeline.map_stream import MapStore
+from densetnt_rt.pipeline.map_stream import KEEP_FRAMES, MapStore
 from densetnt_rt.pipeline.shared_context import TargetCells
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import VX
@@ -244,14 +244,15 @@ class Predictor:
         with timer.stage("goal sampling"):
             gb = sample_goals(prepared, ids, spec.goals)
         if shared:
-            cells = None
-            many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS
-            lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
-            if shares_context(spec.backend) and lattice and many and not self.batched:
-                cells = _target_cells(gb, frames)
             stream = None
             if store is not None and prepared.seg_ids is not None:
                 stream = (store, prepared)
+            cells = None
+            # a stream's kept contexts pay even for one target; a lone cold target keeps its own calls
+            many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS or stream is not None
+            lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
+            if shares_context(spec.backend) and lattice and many and not self.batched:
+                cells = _target_cells(gb, frames)
             encoded = encode_scene(
                 spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m, spec.map_only, stream
             )
@@ -307,13 +308,16 @@ class StreamingPredictor:
     A ``map_context: map`` model (map polylines see the map alone) also keeps each map segment's encoding and
     each goal cell's context (:mod:`~densetnt_rt.pipeline.map_stream`), so the next frame encodes only its agents
     and the segments and cells new to it; its predictions then equal a cold frame's to float tolerance near the
-    targets (tests/export/test_map_stream.py).
+    targets (tests/export/test_map_stream.py). A kept segment or cell that no frame used for ``keep_frames``
+    frames is dropped, so a long drive does not grow the store without bound.
 
     ``StreamingPredictor(Predictor.load()).predict(frame)`` per frame.
     """
 
-    def __init__(self, predictor: Predictor) -> None:
-        self.predictor = predictor
+    def __init__(self, predictor: Predictor, keep_frames: int = KEEP_FRAMES) -> None:
+        if keep_frames < 1:
+            raise ModelError(f"keep_frames must be >= 1, got {keep_frames}")
+        self.predictor, self.keep_frames = predictor, keep_frames
         self._map: object | None = None
         self._maps: dict[VectoriserConfig, MapGeometry] = {}
         self.stores: dict[str, MapStore] = {}
@@ -325,7 +329,7 @@ class StreamingPredictor:
             return self.predictor.predict(scene, name, self._maps, self.stores)
         finally:
             for store in self.stores.values():
-                store.commit()
+                store.commit(self.keep_frames)
 
 
 def _backend(spec: ModelSpec, lanes: bool) -> Backend:

@@ -18,7 +18,9 @@ from densetnt.synth import generate_scene
 from densetnt_export.bundle import export_bundle
 from densetnt_export.config import BundleConfig
 from densetnt_rt import Predictor, StreamingPredictor
+from densetnt_rt.errors import ModelError
 from densetnt_rt.model.manifest import STREAM_GRAPHS
+from densetnt_rt.pipeline.map_stream import MapStore
 from densetnt_rt.scene.model import MapData, SignalState
 from tests.runtime.test_streaming_predictor import _frames
 
@@ -99,3 +101,43 @@ def test_a_frame_without_a_map_streams_as_a_cold_frame(bundle):
     for a, b in zip(stream.predict(bare), cold.predict(bare), strict=True):
         np.testing.assert_allclose(a.trajectories, b.trajectories, atol=1e-5)
     assert stream.stores["vehicle"].map_calls == 0
+
+
+def test_what_no_recent_frame_used_is_dropped(bundle, monkeypatch):
+    scene = generate_scene(300001, target_type="vehicle")
+    frames = _frames(scene, 3)
+    lone = replace(frames[1], targets=frames[1].targets[:1])  # one target: a smaller row than the scene's
+    stream = StreamingPredictor(Predictor.load(bundle), keep_frames=1)
+    made = _computed(monkeypatch)
+    stream.predict(frames[0])
+    store = stream.stores["vehicle"]
+    everything, cells = len(store.ids), [len(k) for k, _ in store.contexts]
+    stream.predict(lone)  # the other targets' segments and cells go unused and are dropped
+    assert 0 < len(store.ids) < everything and (store.used == store.frame - 1).all()
+    left = [len(k) for k, _ in store.contexts]  # the cells among the lone target's candidates stay
+    assert all(0 < m <= n for m, n in zip(left, cells, strict=True)) and sum(left) < sum(cells)
+    assert all((u == store.frame - 1).all() for u in store.context_used)
+    assert sum(made[1]) < sum(made[0]) / 4  # its own cells were kept from the first frame
+    for p in stream.predict(frames[2]):  # the scene again: what was dropped is computed again
+        assert np.isfinite(p.trajectories).all() and abs(p.probabilities.sum() - 1) < 1e-5
+    assert store.map_calls == 2 and sum(made[2]) > sum(made[1])
+
+
+def test_a_store_keeps_for_keep_frames_then_drops():
+    store = MapStore()
+    store._add(
+        np.array([3, 5]), np.zeros((2, 1), np.float32), np.ones((2, 4), np.float32), np.ones((2, 3, 4), np.float32)
+    )
+    store.commit(keep_frames=2)  # frame 0 used both
+    store.used[np.searchsorted(store.ids, 5)] = store.frame  # frame 1 uses segment 5 only
+    store.commit(keep_frames=2)
+    assert list(store.ids) == [3, 5]  # 3 was used one frame ago: within 2 frames
+    store.commit(keep_frames=2)  # frame 2 uses nothing
+    assert list(store.ids) == [5] and store.x.shape == (1, 4) and store.el.shape == (1, 3, 4)
+    store.commit(keep_frames=2)
+    assert len(store.ids) == 0
+
+
+def test_keep_frames_must_be_positive(bundle):
+    with pytest.raises(ModelError, match="keep_frames"):
+        StreamingPredictor(Predictor.load(bundle), keep_frames=0)

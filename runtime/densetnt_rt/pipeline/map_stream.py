@@ -8,6 +8,8 @@ frame, cells from its scene row). Near a target
 (where its goals are) that row holds every such neighbour in every frame, so the kept values equal what a cold
 frame computes (to float tolerance); near the edge of an earlier row they may differ slightly, which
 tests/export/test_map_stream.py bounds. A changed segment attribute (a traffic signal) starts the store over.
+What no frame used for ``keep_frames`` frames is dropped (:meth:`MapStore.commit`), so a long drive keeps the
+store's size to the map around its recent frames.
 """
 
 from __future__ import annotations
@@ -20,6 +22,10 @@ from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise.prepared import PreparedScene
 from densetnt_rt.vectorise.scene_row import SceneRow, map_segment_rows
 
+# frames (at 10 Hz: 5 s) a kept segment or cell may go unused before it is dropped; the region a frame encodes
+# reaches ~20 m beyond its submaps, so a segment entering a submap was usually encoded a few frames earlier
+KEEP_FRAMES = 50
+
 
 class MapStore:
     """The kept encodings of one map's segments and the kept goal contexts of its cells (per stage)."""
@@ -27,13 +33,16 @@ class MapStore:
     def __init__(self) -> None:
         self.clear()
         self.map_calls = 0  # encode_map calls made (a frame that had every segment makes none)
+        self.frame = 0  # frames committed
 
     def clear(self) -> None:
         self.ids = np.zeros(0, np.int64)  # (K,) sorted segment ids (MapGeometry indices)
         self.attr = np.zeros((0, 0), np.float32)  # (K, F) each one's attributes when encoded
         self.x = np.zeros((0, 0), np.float32)  # (K, H) sub-graph features
         self.el = np.zeros((0, NUM_STAGES, 0), np.float32)  # (K, S, H) frame-free element features
+        self.used = np.zeros(0, np.int64)  # (K,) the last frame whose row held each segment
         self.contexts = [(np.zeros(0, np.int64), np.zeros((0, 0), np.float32)) for _ in range(NUM_STAGES)]
+        self.context_used = [np.zeros(0, np.int64) for _ in range(NUM_STAGES)]  # (U,) per stage, as ``used``
         self._pending: list[ContextCache] = []
 
     def encode(self, backend, row: SceneRow, prepared: PreparedScene, timer=NO_TIMER) -> np.ndarray:
@@ -61,6 +70,7 @@ class MapStore:
             h = x.shape[-1]
             self._add(prepared.seg_ids[new], prepared.seg_attr[new], x[0, new], el[0][:, new, :h].transpose(1, 0, 2))
             pos, known = self._find(ids)
+        self.used[pos] = self.frame
         map_x, map_el = self.x[pos][None], self.el[pos].transpose(1, 0, 2)[None]  # (1, M, H), (1, S, M, H)
         with timer.stage("encoder"):
             agents, _ = backend.encode_agents(
@@ -83,20 +93,37 @@ class MapStore:
         """Remember ``cache``: :meth:`commit` keeps the contexts it computed."""
         self._pending.append(cache)
 
-    def commit(self) -> None:
-        """Keep the contexts the frame's caches computed (after the frame's predictions)."""
+    def commit(self, keep_frames: int = KEEP_FRAMES) -> None:
+        """Keep the contexts the frame's caches computed (after the frame's predictions), then drop the segments
+        and cells that no frame of the last ``keep_frames`` (>= 1, this one included) used."""
         for cache in self._pending:
             for s in range(NUM_STAGES):
                 keys, values = cache.lattice_done(s)
                 old_k, old_v = self.contexts[s]
                 new = ~np.isin(keys, old_k)
-                if not new.any():
-                    continue
                 k = np.concatenate([old_k, keys[new]])
                 v = np.concatenate([old_v.reshape(len(old_k), -1), values[new]]) if len(old_k) else values[new]
+                used = np.concatenate([self.context_used[s], np.full(int(new.sum()), self.frame)])
+                used[np.isin(k, cache.keys)] = self.frame  # every cell the frame asked for, kept or new
                 order = np.argsort(k, kind="stable")
                 self.contexts[s] = (k[order], np.ascontiguousarray(v[order]))
+                self.context_used[s] = used[order]
         self._pending = []
+        self.frame += 1
+        self._drop_older_than(self.frame - max(1, keep_frames))
+
+    def _drop_older_than(self, frame: int) -> None:
+        """Drop the segments and cells last used before ``frame``."""
+        keep = self.used >= frame
+        if not keep.all():
+            self.ids, self.attr, self.x, self.el = self.ids[keep], self.attr[keep], self.x[keep], self.el[keep]
+            self.used = self.used[keep]
+        for s in range(NUM_STAGES):
+            keep = self.context_used[s] >= frame
+            if not keep.all():
+                k, v = self.contexts[s]
+                self.contexts[s] = (k[keep], v[keep])
+                self.context_used[s] = self.context_used[s][keep]
 
     def _find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos = np.minimum(np.searchsorted(self.ids, ids), max(len(self.ids) - 1, 0))
@@ -111,3 +138,4 @@ class MapStore:
         self.attr = np.concatenate([self.attr, attr])[order]
         self.x = np.concatenate([self.x, x])[order]
         self.el = np.concatenate([self.el, el])[order]
+        self.used = np.concatenate([self.used, np.full(len(ids), self.frame)])[order]

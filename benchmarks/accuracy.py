@@ -2,7 +2,7 @@
 seeded synthetic test split, all scored by the runtime's metrics.
 
     python benchmarks/accuracy.py [--model PACK] [--previous PACK] [--sparse PACK] [--synth-scenes 1000]
-                                  [--max-scenes N] [--out DIR]
+                                  [--max-scenes N] [--stream N] [--out DIR]
 
 Real sets (REAL_SETS; the tune half of waymo_gd is never scored here):
 
@@ -21,6 +21,9 @@ future. Then the pack/fan minFDE ratio per horizon against the bar (<= 0.75 at e
 rate at every horizon), and the pack's goal coverage: the share of targets whose true position at each horizon is
 within 1 m / 2 m of one of its dense goal candidates. Synthetic test split: scenes from seed 200000 on (never
 used for training, which uses seeds below 100000, nor for validation, 100000-199999), per agent type.
+``--stream N`` scores the pack a second time on the real sets as a tracker's stream would run it
+(``pack, streamed``: each scene's N earlier steps streamed first, :class:`densetnt_rt.evaluation.StreamReplay`);
+for bundles without the map stream it equals the pack.
 Writes accuracy.json and accuracy.md to --out and prints the tables; progress on stderr.
 """
 
@@ -39,7 +42,7 @@ from densetnt.realdata import REAL_SETS
 from densetnt.synth.config import TEST_SEED
 from densetnt.train.config import AGENT_TYPES
 from densetnt_rt.baselines import BaselinePredictor
-from densetnt_rt.evaluation import AV2_STEPS, evaluate_predictor
+from densetnt_rt.evaluation import AV2_STEPS, StreamReplay, evaluate_predictor
 from densetnt_rt.metrics import COVERAGE_RADII_M, argoverse_metrics, endpoint_spread_m, goal_coverage, rms_jerk_mps3
 from densetnt_rt.predictor import Predictor, TargetPrediction
 from densetnt_rt.progress import Progress
@@ -234,6 +237,7 @@ def score_set(name: str, scenes: list[Scene], predictors: dict) -> dict:
 
 
 PREVIOUS = "previous pack"
+STREAMED = "pack, streamed"
 
 
 def synth_rows(predictor, agent: str, n: int) -> dict[str, float]:
@@ -248,6 +252,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--sparse", default=None, help="a sparse-goal (TNT) pack to compare on the synthetic split")
     ap.add_argument("--synth-scenes", type=int, default=1000, help="scenes per agent type (0 skips the split)")
     ap.add_argument("--max-scenes", type=int, default=None, help="only the first N scenes of each real set (checks)")
+    ap.add_argument("--stream", type=int, default=0, help="also score the pack streamed over N earlier steps")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "accuracy")
     return ap.parse_args(argv)
 
@@ -262,9 +267,12 @@ def main(argv=None) -> None:
     }
     if args.previous:
         predictors[PREVIOUS] = Predictor.load(args.previous)
+    if args.stream > 0:
+        predictors[STREAMED] = StreamReplay(Predictor.load(args.model), args.stream)
     result: dict = {"model": str(args.model or "installed pack"), "real": {}, "synthetic": {}}
     for name, scenes in real_sets(REAL_SETS, args.max_scenes).items():
         result["real"][name] = score_set(name, scenes, predictors)
+    predictors.pop(STREAMED, None)  # real sets only: a synthetic scene's stream is not what the split measures
     if args.sparse:
         predictors["sparse TNT"] = Predictor.load(args.sparse)
     if args.synth_scenes > 0:

@@ -151,15 +151,13 @@ def time_stream(predictor, case: Case, runs: int) -> dict:
     """The next frame of a :class:`StreamingPredictor` against a cold ``predictor.predict`` of the same frame,
     interleaved: frames at successive current steps of ``case.scene`` (the same map object; targets valid at each
     step), the stream warmed on the first. p50 ms of each and the median of the paired ratios."""
-    from dataclasses import replace
-
     from densetnt_rt import StreamingPredictor
-    from densetnt_rt.scene.model import VALID
+    from densetnt_rt.scene.frames import frames_at
 
     scene = case.scene
     steps = [c for c in range(scene.current_index, scene.num_steps) if c - scene.current_index <= runs]
-    ids = [t for t in scene.targets if all(scene.track(t).states[c, VALID] > 0.5 for c in steps)]
-    frames = [replace(scene, current_index=c, targets=tuple(ids)) for c in steps]
+    frames = frames_at(scene, steps, same_targets=True)
+    ids = frames[0].targets
     stream = StreamingPredictor(predictor)
     stream.predict(frames[0])
     predictor.predict(frames[0])

@@ -5,6 +5,7 @@ kinematic baselines). Training validation, ``densetnt eval``, export checks and 
 - Waymo metrics (minADE over the challenge's 2 Hz points, minFDE, miss rate, mAP at every horizon inside the
   future) per agent type: :func:`evaluate_predictor`.
 - The Argoverse 2 single-agent benchmark (focal track, 6 s, K = 6): :func:`evaluate_av2`.
+- A stream's predictions scored as deployed (each scene's earlier steps streamed first): :class:`StreamReplay`.
 """
 
 from __future__ import annotations
@@ -16,9 +17,36 @@ import numpy as np
 
 from densetnt_rt.metrics import MetricAccumulator, argoverse_metrics, classify_trajectory, evaluate_waymo_sample
 from densetnt_rt.metrics.waymo_miss import WAYMO_MISS_THRESHOLDS, MissThreshold, horizon_step
-from densetnt_rt.predictor import Predictor
+from densetnt_rt.pipeline.map_stream import KEEP_FRAMES
+from densetnt_rt.predictor import Predictor, StreamingPredictor, TargetPrediction
 from densetnt_rt.scene import Scene
+from densetnt_rt.scene.frames import frames_at
 from densetnt_rt.scene.model import HEADING, VALID, VX, VY
+
+
+class StreamReplay:
+    """A predictor that predicts each scene's current frame the way a tracker's stream would: a fresh
+    :class:`~densetnt_rt.predictor.StreamingPredictor` first sees the scene at its ``frames_before`` earlier
+    steps (fewer when the recording starts later; each frame with the targets valid at its step), then the
+    current one, whose predictions are returned. So what a stream keeps (map encodings and goal contexts of a
+    ``map_context: map`` model) is scored, not only what a cold frame computes."""
+
+    def __init__(self, predictor: Predictor, frames_before: int, keep_frames: int = KEEP_FRAMES) -> None:
+        if frames_before < 1:
+            raise ValueError(f"frames_before must be >= 1, got {frames_before}")
+        self.predictor, self.frames_before, self.keep_frames = predictor, frames_before, keep_frames
+
+    def route(self, agent_type: str):
+        """The model spec ``agent_type`` is predicted with (:meth:`Predictor.route`)."""
+        return self.predictor.route(agent_type)
+
+    def predict(self, scene: Scene, name: str = "<scene>") -> list[TargetPrediction]:
+        stream = StreamingPredictor(self.predictor, self.keep_frames)
+        earlier = range(max(0, scene.current_index - self.frames_before), scene.current_index)
+        for frame in frames_at(scene, earlier):
+            if frame.targets:
+                stream.predict(frame, name)
+        return stream.predict(scene, name)
 
 
 def scored_targets(scene: Scene, agent_type: str) -> list[str]:

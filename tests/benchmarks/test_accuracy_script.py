@@ -52,9 +52,11 @@ def test_av2_targets_need_a_full_future_and_a_scored_type(accuracy) -> None:
 
 
 def test_one_scene_per_real_set(accuracy, shared_data, tmp_path, capsys) -> None:
-    accuracy.main(["--synth-scenes", "0", "--max-scenes", "1", "--out", str(tmp_path)])
+    accuracy.main(["--synth-scenes", "0", "--max-scenes", "1", "--stream", "2", "--out", str(tmp_path)])
     result = json.loads((tmp_path / "accuracy.json").read_text())
     assert set(result["real"]) == {"waymo", "waymo_gd_report", "av2"}
+    for r in result["real"].values():  # the shipped pack has no map stream: streamed equals cold
+        assert r["predictors"][accuracy.STREAMED] == r["predictors"][accuracy.PACK]
     av2 = result["real"]["av2"]
     assert av2["horizons_s"] == [3, 6] and av2["focal"][accuracy.PACK]["n"] == 1
     assert av2["predictors"][accuracy.PACK]["n@6s"] > 1  # every full-future track, not only the focal one

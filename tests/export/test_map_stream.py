@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-import densetnt_rt.pipeline.pipeline as pipeline_module
+import densetnt_rt.pipeline.encode as encode_module
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.synth import generate_scene
 from densetnt_export.bundle import export_bundle
@@ -47,12 +47,12 @@ def _computed(monkeypatch) -> list[list[int]]:
     """Per ContextCache made, the cells it computed per stage (filled as it computes)."""
     made: list[list[int]] = []
 
-    class Counting(pipeline_module.ContextCache):
+    class Counting(encode_module.ContextCache):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             made.append(self.computed)
 
-    monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
+    monkeypatch.setattr(encode_module, "ContextCache", Counting)
     return made
 
 

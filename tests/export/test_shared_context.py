@@ -77,7 +77,7 @@ def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) 
 
 def _counting_cache(monkeypatch, caches: list):
     """ContextCache instances that record the rows each stage was asked for."""
-    import densetnt_rt.pipeline.pipeline as pipeline_module
+    import densetnt_rt.pipeline.encode as encode_module
 
     class Keys:  # the caller's backend, counting the element-key calls
         def __init__(self, inner, calls: list[int]) -> None:
@@ -90,7 +90,7 @@ def _counting_cache(monkeypatch, caches: list):
         def goal_context(self, *args):
             return self.inner.goal_context(*args)
 
-    class Counting(pipeline_module.ContextCache):
+    class Counting(encode_module.ContextCache):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             self.asked: list[list[np.ndarray]] = [[], [], []]
@@ -101,7 +101,7 @@ def _counting_cache(monkeypatch, caches: list):
             self.asked[stage].append(np.unique(slots))
             return super().lookup(Keys(backend, self.key_calls), stage, slots)
 
-    monkeypatch.setattr(pipeline_module, "ContextCache", Counting)
+    monkeypatch.setattr(encode_module, "ContextCache", Counting)
 
 
 @pytest.mark.parametrize("bundle", ["shared_bundle", "map_context_bundle"])

@@ -5,8 +5,9 @@ It keeps the paper's optimiser (Adam, lr 1e-3 x 0.3) and shrinks the model (hidd
 the candidates scored per training target (1024, a sampled softmax; deployment scores all of them) so that a
 model trains in minutes on 2 cores. ``SCENE_ENCODER`` switches it to the scene-shared encoder
 (``model.encoder=scene``: one encoder pass serves every target of a scene) instead of the paper's target-frame one;
-``SHARED_GOAL_CONTEXT`` adds the target-independent goal context on the scene lattice (goal radius 12 m). The
-batch (32) and learning-rate step (every 3 epochs) are CLI options."""
+``SHARED_GOAL_CONTEXT`` adds the target-independent goal context on the scene lattice (goal radius 12 m) and map
+encodings of the map alone (``model.map_context=map``). The batch (32) and learning-rate step (every 3 epochs)
+are CLI options."""
 
 from __future__ import annotations
 
@@ -32,12 +33,14 @@ SCENE_ENCODER: tuple[str, ...] = (*_SCENE_FRAMES, "model.goal_radius_m=25")
 # the scene encoder with the shared goal context (docs/decisions.md, "Pricing the next architecture"): a goal
 # cell's map context no target enters, on one world-aligned goal lattice, so a scene's targets can share it; its
 # goal radius 12 m, not 25 (docs/decisions.md, "A 12 m goal radius for the shared context": half the pairs, the
-# epoch-4 weights about even on the real sets without retraining)
+# epoch-4 weights about even on the real sets without retraining); map polylines and goal cells that see the map
+# alone, so a stream keeps them across frames (docs/decisions.md, "Map polylines that see the map alone")
 SHARED_GOAL_CONTEXT: tuple[str, ...] = (
     *_SCENE_FRAMES,
     "model.goal_radius_m=12",
     "model.goal_context=shared",
     "data.goals.lattice=scene",
+    "model.map_context=map",
 )
 CPU_BATCH_SIZE = 32
 

@@ -136,7 +136,7 @@ def test_train_rejects_a_missing_agent_folder(tmp_path):
 
 
 def test_the_shared_goal_context_recipe_trains_and_validates(tmp_path):
-    """recipes.SHARED_GOAL_CONTEXT (scene encoder, shared goal context, scene lattice) through `densetnt train`:
+    """recipes.SHARED_GOAL_CONTEXT (scene encoder, shared goal context, scene lattice, map context) through `densetnt train`:
     one epoch, validation decoded by the runtime pipeline on the torch backend, the config stored."""
     from densetnt.train.recipes import SHARED_GOAL_CONTEXT
 
@@ -153,3 +153,4 @@ def test_the_shared_goal_context_recipe_trains_and_validates(tmp_path):
     assert record["val_targets_decoded"] == 1 and math.isfinite(record["val_minFDE@8s"])
     config = (out / "config.yaml").read_text()
     assert "goal_context: shared" in config and "lattice: scene" in config and "goal_radius_m: 12.0" in config
+    assert "map_context: map" in config

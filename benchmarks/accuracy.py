@@ -267,12 +267,12 @@ def main(argv=None) -> None:
     }
     if args.previous:
         predictors[PREVIOUS] = Predictor.load(args.previous)
+    real = dict(predictors)  # and the pack streamed: real sets only (a synthetic scene's stream is not the split)
     if args.stream > 0:
-        predictors[STREAMED] = StreamReplay(Predictor.load(args.model), args.stream)
+        real[STREAMED] = StreamReplay(predictors[PACK], args.stream)
     result: dict = {"model": str(args.model or "installed pack"), "real": {}, "synthetic": {}}
     for name, scenes in real_sets(REAL_SETS, args.max_scenes).items():
-        result["real"][name] = score_set(name, scenes, predictors)
-    predictors.pop(STREAMED, None)  # real sets only: a synthetic scene's stream is not what the split measures
+        result["real"][name] = score_set(name, scenes, real)
     if args.sparse:
         predictors["sparse TNT"] = Predictor.load(args.sparse)
     if args.synth_scenes > 0:

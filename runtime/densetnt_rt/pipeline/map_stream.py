@@ -101,13 +101,15 @@ class MapStore:
                 keys, values = cache.lattice_done(s)
                 old_k, old_v = self.contexts[s]
                 new = ~np.isin(keys, old_k)
-                k = np.concatenate([old_k, keys[new]])
-                v = np.concatenate([old_v.reshape(len(old_k), -1), values[new]]) if len(old_k) else values[new]
-                used = np.concatenate([self.context_used[s], np.full(int(new.sum()), self.frame)])
-                used[np.isin(k, cache.keys)] = self.frame  # every cell the frame asked for, kept or new
-                order = np.argsort(k, kind="stable")
-                self.contexts[s] = (k[order], np.ascontiguousarray(v[order]))
-                self.context_used[s] = used[order]
+                if new.any():  # merged and re-sorted only when the frame computed cells no frame had
+                    k = np.concatenate([old_k, keys[new]])
+                    v = np.concatenate([old_v.reshape(len(old_k), -1), values[new]]) if len(old_k) else values[new]
+                    used = np.concatenate([self.context_used[s], np.full(int(new.sum()), self.frame)])
+                    order = np.argsort(k, kind="stable")
+                    self.contexts[s] = (k[order], np.ascontiguousarray(v[order]))
+                    self.context_used[s] = used[order]
+                k, used = self.contexts[s][0], self.context_used[s]
+                used[np.isin(k, cache.keys, assume_unique=True)] = self.frame  # every cell asked for, kept or new
         self._pending = []
         self.frame += 1
         self._drop_older_than(self.frame - max(1, keep_frames))

@@ -20,10 +20,7 @@ def frames_at(scene: Scene, steps: Sequence[int], same_targets: bool = False) ->
     def valid(tid: str, c: int) -> bool:
         return bool(scene.track(tid).states[c, VALID] > 0.5)
 
-    every = tuple(t for t in scene.targets if all(valid(t, c) for c in steps))
-    return [
-        replace(
-            scene, current_index=c, targets=every if same_targets else tuple(t for t in scene.targets if valid(t, c))
-        )
-        for c in steps
-    ]
+    if same_targets:
+        every = tuple(t for t in scene.targets if all(valid(t, c) for c in steps))
+        return [replace(scene, current_index=c, targets=every) for c in steps]
+    return [replace(scene, current_index=c, targets=tuple(t for t in scene.targets if valid(t, c))) for c in steps]

@@ -1,13 +1,14 @@
-"""CPU latency of the runtime on two cores, per stage and end to end, against the same model and the same numpy
+"""CPU latency of the runtime on two cores, per stage and end to end, against the same models and the same numpy
 pipeline with eager PyTorch in place of onnxruntime, in one run.
 
     python benchmarks/latency.py [--bundle DIR | --checkpoint CKPT] [--set KEY=VALUE] [--runs 100] [--runs-multi N]
                                  [--throughput-scenes 500] [--out DIR] [--smoke]
 
-The model is the shipped pack's vehicle bundle (its torch weights come from the bundle's weights.npz), another
-bundle (--bundle), or a vehicle training checkpoint (--checkpoint); --smoke uses seeded random weights in a tiny
-architecture. This run exports it, so torch and onnxruntime run identical weights, and decodes with the
-bundle's (or the checkpoint config's) decode section plus --set overrides. Cases: the real Waymo fixture scene
+The models: the shipped pack as deployed (each target on its type's bundle; onnxruntime runs the bundles'
+graphs, eager torch the weights.npz they were exported from), or one model for every target: another bundle
+(--bundle) or a vehicle training checkpoint (--checkpoint), exported by this run so that torch and onnxruntime
+run identical weights; --smoke uses seeded random weights in a tiny version of the pack's vehicle architecture.
+Decoded with each source's decode section plus --set overrides. Cases: the real Waymo fixture scene
 (../shared/data, converted) when present, and
 a synthetic scene whose map is tiled to roughly 50, 200, 800 and 3000 lane polylines with 10 to 250 agents;
 1 target and 8 targets each. Reported per case and backend: end to end (in-memory scene to world-frame
@@ -72,11 +73,14 @@ def pin_two_cores() -> str:
 
 def build_backends(
     work: Path, checkpoint: Path | None, bundle: Path | None, smoke: bool, decode_sets: list[str] = ()
-) -> tuple[dict, object, Path]:
-    """{name: Predictor} for onnxruntime and eager torch with the same weights: those of
-    ``checkpoint`` (a vehicle training checkpoint) or ``bundle`` (a bundle folder with weights.npz; default the
-    shipped pack's vehicle bundle), or with ``smoke`` seeded random ones in a tiny architecture; decoded with the
-    source's decode section plus ``decode_sets``. Also returns the model and the fp32 bundle path."""
+) -> tuple[dict, dict, Path]:
+    """{name: Predictor} for onnxruntime and eager torch with the same weights, {agent type: torch model} and the
+    path `densetnt-rt predict --model` reads. Without ``checkpoint`` or ``bundle`` (and not ``smoke``): the
+    shipped pack, each target on its type's bundle (:func:`pack_backends`). Otherwise one model for every
+    target: ``checkpoint`` (a vehicle training checkpoint), ``bundle`` (a bundle folder with weights.npz) or,
+    with ``smoke``, seeded random weights in a tiny version of the pack's vehicle architecture, exported here so
+    that torch and onnxruntime run identical weights. Decoded with the source's decode section plus
+    ``decode_sets``."""
     import torch
 
     from densetnt.model import DenseTNT, ModelConfig
@@ -89,19 +93,18 @@ def build_backends(
     from densetnt_rt.model.manifest import read_manifest
     from densetnt_rt.predictor import Predictor
 
+    if checkpoint is None and bundle is None and not smoke:
+        return pack_backends(work, DEFAULT_PACK, decode_sets)
     if checkpoint is not None:
         model, cfg = model_from_checkpoint(checkpoint)
         bcfg = BundleConfig.from_train_config(cfg, list(decode_sets))
-        mcfg = model.config.to_dict()
     else:
         pack = read_manifest((bundle or PACK_MODEL.parent) / MANIFEST)
         if smoke:
-            mcfg = dict(pack.raw["model"], hidden_size=16, subgraph_depth=1)
             torch.manual_seed(0)
-            model = DenseTNT(ModelConfig.from_dict(mcfg))
+            model = DenseTNT(ModelConfig.from_dict(dict(pack.raw["model"], hidden_size=16, subgraph_depth=1)))
         else:
             model = model_from_bundle(pack.folder)
-            mcfg = model.config.to_dict()
         bcfg = BundleConfig.from_manifest(pack, list(decode_sets))
     model.eval()
     bundles = {"onnxruntime": export_bundle(model, bcfg, work / "fp32", overwrite=True).path}
@@ -109,8 +112,49 @@ def build_backends(
     data = DataConfig(agent_type="vehicle", vectoriser=bcfg.vectoriser, goals=bcfg.goals)
     # the same pipeline: targets side by side on 2 threads, as the onnxruntime predictor runs them
     predictors["torch eager"] = torch_predictor(model, data, bcfg.decode, target_threads=2)
-    torch.save({"model": mcfg, "state_dict": model.state_dict()}, work / "torch_model.pt")
-    return predictors, model, bundles["onnxruntime"]
+    save_torch_models(work, {"vehicle": model})
+    return predictors, {"vehicle": model}, bundles["onnxruntime"]
+
+
+def pack_backends(work: Path, pack: Path, decode_sets: list[str] = ()) -> tuple[dict, dict, Path]:
+    """:func:`build_backends` for a pack as shipped: onnxruntime loads its graphs, eager torch its bundles'
+    weights.npz (the weights the graphs were exported from and parity-checked against, `model.json` "parity"),
+    each agent type with its own bundle's vectoriser, goal and decode settings (plus ``decode_sets``)."""
+    from densetnt.train.config import DataConfig
+    from densetnt.train.evaluation import torch_spec
+    from densetnt_export.config import BundleConfig
+    from densetnt_export.weights import model_from_bundle
+    from densetnt_rt.model.manifest import read_manifest
+    from densetnt_rt.predictor import Predictor
+
+    ort = Predictor.load(pack, threads=2)
+    models, specs = {}, {}
+    for agent, spec in ort.models.items():
+        m = read_manifest(pack / agent / MANIFEST)
+        bcfg = BundleConfig.from_manifest(m, list(decode_sets))
+        models[agent] = model_from_bundle(m.folder).eval()
+        ort.models[agent] = replace(spec, decode=bcfg.decode)
+        data = DataConfig(agent_type=agent, vectoriser=bcfg.vectoriser, goals=bcfg.goals)
+        specs[agent] = torch_spec(models[agent], data, bcfg.decode)
+    save_torch_models(work, models)
+    return {"onnxruntime": ort, "torch eager": Predictor(specs, target_threads=ort.target_threads)}, models, pack
+
+
+def models_line(path: Path, models: dict, smoke: bool) -> str:
+    """What the run measured, in one line of the report."""
+    if smoke:
+        return "seeded random weights, a tiny version of the pack's vehicle architecture, for every target"
+    if len(models) > 1:
+        return f"the pack {path} as deployed: " + ", ".join(f"{a} targets on its {a} bundle" for a in models)
+    return f"one model for every target: {path}"
+
+
+def save_torch_models(work: Path, models: dict) -> None:
+    """work/torch_model.pt: {agent type: {"model": config, "state_dict": ...}} for the torch cold start."""
+    import torch
+
+    doc = {a: {"model": m.config.to_dict(), "state_dict": m.state_dict()} for a, m in models.items()}
+    torch.save(doc, work / "torch_model.pt")
 
 
 def percentiles(ms: list[float]) -> dict[str, float]:
@@ -192,42 +236,74 @@ def time_load(case: Case, runs: int, work: Path) -> dict[str, float]:
     return {**percentiles(ms), "bytes": path.stat().st_size}
 
 
-def graph_flops(model, predictor, case: Case) -> tuple[dict[str, float], dict[str, int]]:
-    """FLOPs of each graph call of one prediction, counted by torch from the shapes of the calls made, and the
-    shapes of the first target: polylines P, vectors per polyline V and candidates scored at 8 s G."""
+def graph_flops(models: dict, predictor, case: Case) -> tuple[dict[str, float], dict[str, int]]:
+    """FLOPs of each graph call of one prediction, counted by torch from the shapes of the calls made and summed
+    into the stages the timer names (the shared goal context's graphs into their stage's scorer, the map and
+    agent encoders into the encoder), over every model of the predictor (``models``: its torch models by agent
+    type); and the shapes of the first vehicle target: polylines P, vectors per polyline V and candidates scored
+    at 8 s G."""
     from torch.utils.flop_counter import FlopCounterMode
 
     from densetnt.model.torch_backend import TorchBackend
 
-    spec = predictor.models["vehicle"]
     counts: dict[str, float] = {}
     shapes: dict[str, int] = {}
 
+    def scorer(stage) -> str:
+        return f"scorer {(3, 5, 8)[int(stage[0])]}s"
+
     class Counting(TorchBackend):
+        def __init__(self, model, agent: str) -> None:
+            super().__init__(model)
+            self.agent = agent
+
         def _count(self, name, fn, *args):
             with FlopCounterMode(display=False) as fc:
                 out = fn(*args)
             counts[name] = counts.get(name, 0.0) + fc.get_total_flops()
             return out
 
+        def _shape(self, key: str, value: int) -> None:
+            if self.agent == "vehicle":
+                shapes.setdefault(key, value)
+
         def encode(self, *a):
-            shapes.setdefault("P", int(a[0].shape[1]))
-            shapes.setdefault("V", int(a[0].shape[2]))
+            self._shape("P", int(a[0].shape[1]))
+            self._shape("V", int(a[0].shape[2]))
             return self._count("encoder", super().encode, *a)
+
+        def encode_map(self, *a):
+            return self._count("encoder", super().encode_map, *a)
+
+        def encode_agents(self, *a):
+            return self._count("encoder", super().encode_agents, *a)
 
         def score_goals(self, stage, *a):
             if int(stage[0]) == 2:
-                shapes.setdefault("G", int(a[0].shape[1]))
-            return self._count(f"scorer {(3, 5, 8)[int(stage[0])]}s", super().score_goals, stage, *a)
+                self._shape("G", int(a[0].shape[1]))
+            return self._count(scorer(stage), super().score_goals, stage, *a)
+
+        def context_keys(self, stage, *a):
+            return self._count(scorer(stage), super().context_keys, stage, *a)
+
+        def goal_context(self, stage, *a):
+            return self._count(scorer(stage), super().goal_context, stage, *a)
+
+        def score_context(self, stage, *a):
+            if int(stage[0]) == 2:
+                self._shape("G", int(a[0].shape[1]))
+            return self._count(scorer(stage), super().score_context, stage, *a)
 
         def complete(self, *a):
             return self._count("completer", super().complete, *a)
 
-    predictor.models["vehicle"] = replace(spec, backend=Counting(model))
+    specs = dict(predictor.models)
+    for agent, spec in specs.items():
+        predictor.models[agent] = replace(spec, backend=Counting(models[agent], agent))
     try:
         predictor.predict(case.scene)
     finally:
-        predictor.models["vehicle"] = spec
+        predictor.models.update(specs)
     return counts, shapes
 
 
@@ -300,14 +376,19 @@ from pathlib import Path
 torch.set_num_threads(2)
 from densetnt.model import DenseTNT, ModelConfig
 from densetnt.train.config import DataConfig
-from densetnt.train.evaluation import torch_predictor
+from densetnt.train.evaluation import torch_spec
 from densetnt_rt.model.manifest import read_manifest
+from densetnt_rt.predictor import Predictor
 from densetnt_rt.scene import load_scene
-doc = torch.load(sys.argv[1], weights_only=True)
-model = DenseTNT(ModelConfig.from_dict(doc["model"])); model.load_state_dict(doc["state_dict"])
-m = read_manifest(Path(sys.argv[2]) / "model.json")
-p = torch_predictor(model.eval(), DataConfig(agent_type="vehicle", vectoriser=m.vectoriser, goals=m.goals), m.decode)
-p.predict(load_scene(sys.argv[3]))
+folder = Path(sys.argv[2])  # one bundle for every target, or a pack of one bundle per type
+specs = {}
+for agent, doc in torch.load(sys.argv[1], weights_only=True).items():
+    model = DenseTNT(ModelConfig.from_dict(doc["model"])); model.load_state_dict(doc["state_dict"])
+    one = folder / "model.json"
+    m = read_manifest(one if one.is_file() else folder / agent / "model.json")
+    data = DataConfig(agent_type=agent, vectoriser=m.vectoriser, goals=m.goals)
+    specs[agent] = torch_spec(model.eval(), data, m.decode)
+Predictor(specs).predict(load_scene(sys.argv[3]))
 """
 
 
@@ -408,9 +489,10 @@ def main() -> None:
     pinned = pin_two_cores()
     with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
         work = Path(tmp)
-        predictors, model, bundle = build_backends(work, args.checkpoint, args.bundle, args.smoke, args.sets)
+        predictors, models, bundle = build_backends(work, args.checkpoint, args.bundle, args.smoke, args.sets)
         cases = make_cases(real_data_root(), smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
+        result["models"] = models_line(bundle, models, args.smoke)
         rows = {c.name: {"info": c.info, "scene_load_ms": time_load(c, args.runs, work), "backends": {}} for c in cases}
         # backend by backend, onnxruntime first: torch's OpenMP threads spin for a while after each op and
         # would take the two cores from onnxruntime's threads if the two ran interleaved
@@ -423,14 +505,14 @@ def main() -> None:
         stream_cases = [c for c in cases if c.name.startswith(cases[0].name.split(",")[0])]  # the first scene's
         result["streaming"] = {c.name: time_stream(ort, c, min(args.runs, 30)) for c in stream_cases}
         for case in cases:
-            rows[case.name]["flops"], rows[case.name]["shapes"] = graph_flops(model, predictors["torch eager"], case)
+            rows[case.name]["flops"], rows[case.name]["shapes"] = graph_flops(models, predictors["torch eager"], case)
         result["cases"] = rows
         result["matmul_peak_gflops"] = matmul_peak_gflops()
-        first = rows[cases[0].name]
+        first = next(c.name for c in cases if {"P", "V", "G"} <= set(rows[c.name]["shapes"]))  # a vehicle's
         result["products"] = {
-            "case": cases[0].name,
-            "shapes": first["shapes"],
-            "rates": product_rates(first["shapes"], model.config.hidden_size),
+            "case": first,
+            "shapes": rows[first]["shapes"],
+            "rates": product_rates(rows[first]["shapes"], models["vehicle"].config.hidden_size),
         }
         result["cold_start"] = cold_start(bundle, work, cases[0], 1 if args.smoke else 3)
         result["throughput"] = throughput(bundle, work, args.throughput_scenes)

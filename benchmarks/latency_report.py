@@ -14,6 +14,7 @@ def render(result: dict, stages: tuple[str, ...]) -> str:
         f"Machine: {m['cpu']}, {m['cores_visible']} cores visible, {m['pinning']}; 2 threads; "
         f"onnxruntime {m['onnxruntime']}, torch {m['torch']}, numpy {m['numpy']}, Python {m['python']}.",
         "",
+        *([f"Models: {result['models']}.", ""] if result.get("models") else []),
         "End to end, in-memory scene to world-frame predictions (ms):",
         "",
         "| case | lanes | agents | backend | p50 | p90 | p99 | min | max | torch / this (p50) |",

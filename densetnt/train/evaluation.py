@@ -33,10 +33,18 @@ def torch_predictor(
 ) -> Predictor:
     """The runtime's :class:`Predictor` with eager torch in place of onnxruntime (``target_threads``: targets
     predicted side by side on that many threads, all on the one torch backend)."""
+    return Predictor({data.agent_type: torch_spec(model, data, decode, device)}, target_threads=target_threads)
+
+
+def torch_spec(
+    model: DenseTNT, data: DataConfig, decode: DecodeConfig, device: str | torch.device = "cpu"
+) -> ModelSpec:
+    """The :class:`ModelSpec` of ``model`` on eager torch, for one agent type of a :class:`Predictor` (several
+    such make a pack's predictor)."""
     from densetnt.model.torch_backend import TorchBackend
 
     c = model.config
-    spec = ModelSpec(
+    return ModelSpec(
         agent_type=data.agent_type,
         backend=TorchBackend(model, device),
         vectoriser=data.vectoriser,
@@ -49,7 +57,6 @@ def torch_predictor(
         goal_radius_m=c.goal_radius_m,
         map_only=c.map_context == "map",
     )
-    return Predictor({data.agent_type: spec}, target_threads=target_threads)
 
 
 def evaluate_scenes(

@@ -36,6 +36,10 @@ class ModelConfig:
     and a goal cell's context reads every element) or "map" (map polylines attend to map polylines only and a
     goal cell's context reads map elements only, so both depend on the map alone and a stream of frames of one
     map can keep them; agents still attend to everything).
+    goal_target: "add" (the target's context enters the scorer's hidden layer as one per-target bias) or "mlp"
+    (also a hidden layer of its own over [goal feature, target context] per candidate, its output weights starting
+    at zero so that warm-started weights start where they were: a goal's score can then depend on the target's
+    state in more than one shift per hidden unit, where the shared goal context reads no target at all).
     """
 
     hidden_size: int = 128
@@ -54,6 +58,7 @@ class ModelConfig:
     goal_context: str = "target"
     goal_bump: str = "softplus"
     map_context: str = "joint"
+    goal_target: str = "add"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -89,6 +94,8 @@ class ModelConfig:
             raise ConfigError(f"model: map_context must be 'joint' or 'map', got {self.map_context!r}")
         if self.map_context != "joint" and self.goal_context != "shared":
             raise ConfigError("model: map_context=map belongs to goal_context=shared")
+        if self.goal_target not in ("add", "mlp"):
+            raise ConfigError(f"model: goal_target must be 'add' or 'mlp', got {self.goal_target!r}")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

@@ -46,7 +46,7 @@ class DenseTNT(nn.Module):
             if c.goal_context == "shared"
             else None
         )
-        self.scorer = GoalScorer(s, c.num_slots, h, c.coord_scale)
+        self.scorer = GoalScorer(s, c.num_slots, h, c.coord_scale, target_mlp=c.goal_target == "mlp")
         self.completer = Completer(s, h, c.horizon_steps, c.future_steps, c.coord_scale)
         slot_stage = torch.arange(c.num_slots)[None, :] < torch.arange(s)[:, None]  # (S, C) slot c feeds stage s
         self.register_buffer("slot_used", slot_stage, persistent=False)

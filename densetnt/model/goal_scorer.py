@@ -3,6 +3,8 @@
 score(goal i | prefix m) = w2 . ReLU(W_f F_i + W_a A_i + W_c c + b1 + W_p E_m) + b2, the 2-layer MLP over
 [goal feature F_i, goal-to-map attention A_i, target context c, prefix embedding E_m]. Its first layer is
 linear, so the goal part (B, G, H) is computed once per call and the prefix part (B, M, H) is added inside it.
+With ``target_mlp`` (``model.goal_target: mlp``) the goal part also gets W_t ReLU(T_f F_i + T_c c + b_t), a hidden
+layer of its own over the goal and the target (W_t starts at zero).
 """
 
 from __future__ import annotations
@@ -18,7 +20,9 @@ class GoalScorer(nn.Module):
     """(F, A) of the goals from :class:`~densetnt.model.goal_encoder.GoalEncoder` -> log_probs (B, M, G) over
     the real candidates, in the branch picked by ``stage``."""
 
-    def __init__(self, branches: int, slots: int, hidden_size: int, coord_scale: float) -> None:
+    def __init__(
+        self, branches: int, slots: int, hidden_size: int, coord_scale: float, target_mlp: bool = False
+    ) -> None:
         super().__init__()
         self.coord_scale = coord_scale
         self.goal_in = BranchLinear(branches, hidden_size, hidden_size)
@@ -27,6 +31,7 @@ class GoalScorer(nn.Module):
         self.prefix_mlp = BranchMLP(branches, 3 * slots, hidden_size, norm=False)
         self.prefix_in = BranchLinear(branches, hidden_size, hidden_size, bias=False)
         self.out = BranchLinear(branches, hidden_size, 1)
+        self.target_goal = TargetGoal(branches, hidden_size) if target_mlp else None
 
     def prefix_features(self, prefixes: torch.Tensor, prefix_mask: torch.Tensor) -> torch.Tensor:
         """prefixes (B, M, C, 2), prefix_mask (B, M, C) -> (B, M, 3C): per slot (x, y, 1) when real, else zeros."""
@@ -47,6 +52,8 @@ class GoalScorer(nn.Module):
         """f, a: (B, G, H); goal_mask (B, G); target_context (B, H); prefixes (B, M, C, 2); prefix_mask (B, M, C)."""
         goal_part = self.goal_in.select(f, stage) + self.attn_in.select(a, stage)  # (B, G, H)
         goal_part = goal_part + self.context_in.select(target_context, stage).unsqueeze(1)
+        if self.target_goal is not None:
+            goal_part = goal_part + self.target_goal(stage, f, target_context)
         e = self.prefix_mlp.select(self.prefix_features(prefixes, prefix_mask), stage)  # (B, M, H)
         prefix_part = self.prefix_in.select(e, stage)  # (B, M, H)
         hidden = torch.relu(goal_part.unsqueeze(1) + prefix_part.unsqueeze(2))  # (B, M, G, H)
@@ -54,3 +61,19 @@ class GoalScorer(nn.Module):
         real = goal_mask.unsqueeze(1)  # (B, 1, G)
         logits = logits.masked_fill(~real, torch.finfo(logits.dtype).min)
         return torch.log_softmax(logits, dim=-1).masked_fill(~real, PADDED_LOG_PROB)
+
+
+class TargetGoal(nn.Module):
+    """W_t ReLU(T_f F + T_c c + b): (B, G, H) goal features F and (B, H) target contexts c -> (B, G, H), in the
+    branch picked by ``stage``; W_t starts at zero, so a model warm-started without it starts unchanged."""
+
+    def __init__(self, branches: int, hidden_size: int) -> None:
+        super().__init__()
+        self.goal = BranchLinear(branches, hidden_size, hidden_size)
+        self.target = BranchLinear(branches, hidden_size, hidden_size, bias=False)
+        self.out = BranchLinear(branches, hidden_size, hidden_size, bias=False)
+        nn.init.zeros_(self.out.weight)
+
+    def forward(self, stage: torch.Tensor, f: torch.Tensor, target_context: torch.Tensor) -> torch.Tensor:
+        hidden = self.goal.select(f, stage) + self.target.select(target_context, stage).unsqueeze(1)
+        return self.out.select(torch.relu(hidden), stage)

@@ -39,7 +39,10 @@ def _export(cfg: ModelConfig, folder):
     torch.manual_seed(0)
     bc = BundleConfig()
     bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
-    return export_bundle(DenseTNT(cfg).eval(), bc, folder / "b").path
+    model = DenseTNT(cfg).eval()
+    if model.scorer.target_goal is not None:  # its output starts at zero: make the layer count
+        torch.nn.init.normal_(model.scorer.target_goal.out.weight, 0.0, 0.5)
+    return export_bundle(model, bc, folder / "b").path
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +60,12 @@ def map_context_bundle(tmp_path_factory):
     return _export(replace(CFG, map_context="map"), tmp_path_factory.mktemp("map_context"))
 
 
-@pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle"])
+@pytest.fixture(scope="module")
+def goal_target_bundle(tmp_path_factory):
+    return _export(replace(CFG, goal_target="mlp"), tmp_path_factory.mktemp("goal_target"))
+
+
+@pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle", "goal_target_bundle"])
 def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
     bundle = request.getfixturevalue(bundle)
     doc = json.loads((bundle / "model.json").read_text())

@@ -1,6 +1,7 @@
 """How often a target's TRUE future leaves the reach pruning's disks: the 3 s position against the disk around the
-target, the 5 s one against the disk around the true 3 s position, the 8 s one around the true 5 s position, with
-the runtime's own radius and speed rules (densetnt_rt.pipeline.reach) and a bundle's decode config.
+target, the 5 s one against the disk around the true 3 s position, the 8 s one around the true 5 s position (with
+``reach_center=extrapolated``: the disks carried ahead by the true velocities, joined by ``reach_m`` around each
+start), with the runtime's own radius and speed rules (densetnt_rt.pipeline.reach) and a bundle's decode config.
 
     python benchmarks/reach_coverage.py --data DIR [--data DIR ...] [--agent-type vehicle] [--real]
         [--bundle BUNDLE] [--set KEY=VALUE ...]
@@ -22,14 +23,14 @@ import numpy as np
 from densetnt_rt.backend import DEFAULT_HORIZONS_S
 from densetnt_rt.model.pack import default_pack, find_manifests
 from densetnt_rt.pipeline import DecodeConfig
-from densetnt_rt.pipeline.reach import interval_speed_mps, reach_radius_m
+from densetnt_rt.pipeline.reach import extrapolated_centres, interval_speed_mps, reach_radius_m
 from densetnt_rt.scene import Scene, load_scene
 
 
-def true_stages(scenes: Iterable[Scene], agent_type: str) -> tuple[np.ndarray, np.ndarray]:
-    """Targets of ``agent_type`` with a valid current state and valid 3 / 5 / 8 s states: current speeds (T,) and
-    positions (T, 4, 2) now and at the three horizons."""
-    speeds, points = [], []
+def true_stages(scenes: Iterable[Scene], agent_type: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Targets of ``agent_type`` with a valid current state and valid 3 / 5 / 8 s states: current velocities
+    (T, 2), speeds (T,) and positions (T, 4, 2) now and at the three horizons (world frame)."""
+    velocities, points = [], []
     for scene in scenes:
         c = scene.current_index
         steps = [round(h / scene.dt_s) for h in DEFAULT_HORIZONS_S]
@@ -38,21 +39,27 @@ def true_stages(scenes: Iterable[Scene], agent_type: str) -> tuple[np.ndarray, n
             idx = [c] + [c + s for s in steps]
             if track.type != agent_type or idx[-1] >= len(track.states) or not track.valid[idx].all():
                 continue
-            speeds.append(float(np.hypot(*track.states[c, 3:5])))
+            velocities.append(track.states[c, 3:5])
             points.append(track.states[idx, :2])
-    return np.array(speeds).reshape(-1), np.array(points).reshape(-1, 4, 2)
+    vel = np.array(velocities).reshape(-1, 2)
+    return vel, np.linalg.norm(vel, axis=1), np.array(points).reshape(-1, 4, 2)
 
 
-def outside(speeds: np.ndarray, points: np.ndarray, cfg: DecodeConfig) -> dict[str, float]:
-    """Fraction of the targets whose true position leaves each stage's disk, and any of them."""
+def outside(velocities: np.ndarray, speeds: np.ndarray, points: np.ndarray, cfg: DecodeConfig) -> dict[str, float]:
+    """Fraction of the targets whose true position leaves each stage's reach, and any of them."""
     h = (0.0, *DEFAULT_HORIZONS_S)
-    out, any_stage, v = {}, np.zeros(len(speeds), bool), speeds
+    out, any_stage, v, vel = {}, np.zeros(len(speeds), bool), speeds, velocities
     for s in range(3):
         dt = h[s + 1] - h[s]
         if s > 0:
             v = interval_speed_mps(speeds, points[:, s - 1], points[:, s], h[s] - h[s - 1])
+            vel = (points[:, s] - points[:, s - 1]) / (h[s] - h[s - 1])
         radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, v, dt, cfg.reach_accel_mps2)
         miss = np.linalg.norm(points[:, s + 1] - points[:, s], axis=-1) > radius
+        if cfg.reach_center == "extrapolated":
+            ahead = extrapolated_centres(points[:, s], vel, dt)
+            miss = np.linalg.norm(points[:, s + 1] - ahead, axis=-1) > radius
+            miss &= np.linalg.norm(points[:, s + 1] - points[:, s], axis=-1) > cfg.reach_m
         out[f"{h[s + 1]:.0f}s"] = float(miss.mean()) if len(miss) else float("nan")
         any_stage |= miss
     out["any"] = float(any_stage.mean()) if len(any_stage) else float("nan")
@@ -75,13 +82,15 @@ def main() -> None:
         from densetnt.realdata import read_real_set
 
         sources["real Waymo"] = read_real_set("waymo")
+        sources["waymo_gd tune half"] = read_real_set("waymo_gd_tune")
     print(
         f"reach {cfg.reach_m} m + {cfg.reach_speed_factor} v dt + {cfg.reach_accel_mps2} / 2 dt^2 "
+        f"around the {'point ahead' if cfg.reach_center == 'extrapolated' else 'start'} "
         f"({args.agent_type})\n\n| scenes | targets | outside at 3s | 5s | 8s | any |\n|---|---|---|---|---|---|"
     )
     for name, scenes in sources.items():
-        speeds, points = true_stages(scenes, args.agent_type)
-        o = outside(speeds, points, cfg)
+        velocities, speeds, points = true_stages(scenes, args.agent_type)
+        o = outside(velocities, speeds, points, cfg)
         print(f"| {name} | {len(speeds)} | {o['3s']:.3f} | {o['5s']:.3f} | {o['8s']:.3f} | {o['any']:.3f} |")
 
 

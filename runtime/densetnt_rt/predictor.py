@@ -21,9 +21,10 @@ from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
 from densetnt_rt.pipeline.map_stream import KEEP_FRAMES, MapStore
 from densetnt_rt.pipeline.shared_context import TargetCells
 from densetnt_rt.scene import Scene
-from densetnt_rt.scene.model import VX
+from densetnt_rt.scene.model import HEADING, VX
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
+from densetnt_rt.vectorise.frame import TargetFrame
 from densetnt_rt.vectorise.prepared import MapGeometry, map_geometry
 from densetnt_rt.vectorise.scene_row import scene_row
 
@@ -206,11 +207,12 @@ class Predictor:
                     geometry = maps[spec.vectoriser] = map_geometry(scene, spec.vectoriser)
             prepared = prepare_scene(scene, spec.vectoriser, ids, geometry)
         rows = [prepared.agent_ids.index(t) for t in ids]
+        velocity = target_velocities(prepared.hist[rows, -1])  # (B, 2) in the target frames
         speed = np.linalg.norm(prepared.hist[rows, -1, VX : VX + 2], axis=1)
         cfg = spec.decode if self.k is None else _with_k(spec.decode, self.k)
         shared = spec.vectoriser.frame == "polyline" and self.share_scene
         if shared or self.batched:
-            return self._shared_tasks(scene, prepared, spec, ids, speed, cfg, shared, store)
+            return self._shared_tasks(scene, prepared, spec, ids, (speed, velocity), cfg, shared, store)
 
         def task(b: int) -> Task:
             def run(lanes: bool) -> list[TargetPrediction]:
@@ -220,7 +222,10 @@ class Predictor:
                 with timer.stage("goal sampling"):
                     gb = sample_goals(prepared, [ids[b]], spec.goals)
                 encoded = encode_rows(backend, vb, timer, spec.goal_radius_m, spec.map_only)
-                dec = decode(backend, None, gb, speed[b : b + 1], cfg, timer, spec.horizons_s, encoded=encoded)
+                one_v = velocity[b : b + 1]
+                dec = decode(
+                    backend, None, gb, speed[b : b + 1], cfg, timer, spec.horizons_s, encoded, velocity_mps=one_v
+                )
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, [ids[b]], vb.frames, gb, dec)
 
@@ -229,11 +234,12 @@ class Predictor:
         return [task(b) for b in range(len(ids))]
 
     def _shared_tasks(
-        self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], speed, cfg, shared: bool, store=None
+        self, scene: Scene, prepared, spec: ModelSpec, ids: list[str], motion, cfg, shared: bool, store=None
     ) -> list[Task]:
         """The targets vectorised and sampled as one batch and, for a scene model (``shared``), encoded once; then
         one decoding task per target, or (``batched``) one task for all of them in one padded call per graph."""
         timer = self.timer
+        speed, velocity = motion  # (B,) m/s, (B, 2) m/s in the target frames
         with timer.stage("vectorise"):
             if shared:
                 row = scene_row(prepared, ids)
@@ -262,7 +268,8 @@ class Predictor:
 
             def run_all(lanes: bool) -> list[TargetPrediction]:
                 h = spec.horizons_s
-                dec = decode(_backend(spec, lanes), None, gb, speed, cfg, timer, h, encoded=encoded, batched=True)
+                backend = _backend(spec, lanes)
+                dec = decode(backend, None, gb, speed, cfg, timer, h, encoded, batched=True, velocity_mps=velocity)
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, ids, frames, gb, dec)
 
@@ -271,7 +278,8 @@ class Predictor:
         def task(b: int) -> Task:
             def run(lanes: bool) -> list[TargetPrediction]:
                 g, one = gb.take(b), encoded[b : b + 1]
-                dec = decode(_backend(spec, lanes), None, g, speed[b : b + 1], cfg, timer, spec.horizons_s, encoded=one)
+                v, h = velocity[b : b + 1], spec.horizons_s
+                dec = decode(_backend(spec, lanes), None, g, speed[b : b + 1], cfg, timer, h, one, velocity_mps=v)
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, [ids[b]], frames[b : b + 1], g, dec)
 
@@ -369,3 +377,11 @@ def _target_cells(gb: GoalBatch, frames) -> list[TargetCells] | None:
         off_world = frame.to_world(gb.points[b, real][~on].astype(np.float64))
         out.append(TargetCells(gb.cells[b, real], on, off_world))
     return out
+
+
+def target_velocities(now: np.ndarray) -> np.ndarray:
+    """(B, 2) float64 each target's velocity in its own frame (:class:`TargetFrame`: heading along +y): now
+    (B, 6) its current states (``x, y, heading, vx, vy, valid``, world frame)."""
+    return np.array([TargetFrame(st[:2], float(st[HEADING])).dir_to_local(st[VX : VX + 2]) for st in now]).reshape(
+        -1, 2
+    )

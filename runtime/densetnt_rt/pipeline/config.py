@@ -7,6 +7,8 @@ from typing import Any
 
 from densetnt_rt.errors import ConfigError
 
+REACH_CENTERS = ("start", "extrapolated")
+
 
 @dataclass(frozen=True)
 class DecodeConfig:
@@ -24,6 +26,9 @@ class DecodeConfig:
     only the candidates within ``reach_m + reach_speed_factor * v * dt + reach_accel_mps2 / 2 * dt^2`` of the
     stage's start points (the target, then the previous stage's goals; :mod:`~densetnt_rt.pipeline.reach`); 0
     scores every candidate. Without the acceleration term a standing target cannot get past ``reach_m`` in 3 s.
+    ``reach_center`` "start" centres that disk on the start point (as above); "extrapolated" centres it where
+    the start point's velocity (the target's for the 3 s stage, the prefix's mean over its last interval later)
+    carries it in ``dt``, joined by a disk of ``reach_m`` around the start point itself (a target that stops).
     ``smooth_degree`` > 0 projects each completed trajectory onto polynomials of that degree in time through the
     current position and (weighted) its goal set (:mod:`~densetnt_rt.pipeline.smooth`); 0 keeps the completer's.
     ``coarse_stride`` > 1 scores, at each stage, only every ``coarse_stride``-th lattice cell along both axes (each
@@ -44,6 +49,7 @@ class DecodeConfig:
     reach_m: float = 5.0
     reach_speed_factor: float = 1.5
     reach_accel_mps2: float = 0.0
+    reach_center: str = "start"
     smooth_degree: int = 0
     coarse_stride: int = 1
 
@@ -66,6 +72,8 @@ class DecodeConfig:
             raise ConfigError(
                 f"decode: coarse_stride must be within 1-4 (1: every candidate), got {self.coarse_stride}"
             )
+        if self.reach_center not in REACH_CENTERS:
+            raise ConfigError(f"decode: reach_center must be one of {REACH_CENTERS}, got {self.reach_center!r}")
         if self.goal_score not in ("mass", "point"):
             raise ConfigError(f"decode: goal_score must be 'mass' or 'point', got {self.goal_score!r}")
         object.__setattr__(self, "nms_radius_m", tuple(float(r) for r in self.nms_radius_m))

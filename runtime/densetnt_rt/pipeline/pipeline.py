@@ -17,7 +17,15 @@ from densetnt_rt.pipeline.encode import Encoded, encode_rows, stack_encoded
 from densetnt_rt.pipeline.keys import cut_to_goals
 from densetnt_rt.pipeline.nms import keep_relevant, nms_goals, refine_goals
 from densetnt_rt.pipeline.ranking import joint_log_scores, mode_probabilities, top_k_sets
-from densetnt_rt.pipeline.reach import compact, interval_speed_mps, reach_cut, reach_radius_m, renormalise_rows, scatter
+from densetnt_rt.pipeline.reach import (
+    compact,
+    extrapolated_centres,
+    interval_speed_mps,
+    reach_cut,
+    reach_radius_m,
+    renormalise_rows,
+    scatter,
+)
 from densetnt_rt.pipeline.smooth import smooth_trajectories
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectorBatch
@@ -93,11 +101,13 @@ def _score_reachable(
     speed_mps: np.ndarray,
     dt_s: float,
     cfg: DecodeConfig,
+    velocity_mps: np.ndarray,
 ) -> _Stage:
     """One stage scored over the candidates in reach of ``starts`` (B, M, 2) at speeds ``speed_mps`` (B, M)
     over ``dt_s`` when ``cfg.reach_m`` > 0, else over all of them: one call over the union of the rows' disks,
     each row then normalised over its own disk. The rest count as zero probability and never enter NMS or
-    ranking (which work on the scored candidates only)."""
+    ranking (which work on the scored candidates only). velocity_mps (B, M, 2): each start's velocity, where
+    ``cfg.reach_center`` "extrapolated" centres its disk after ``dt_s``."""
     if cfg.reach_m <= 0:
         if (goals.mask[:, 1:] & ~goals.mask[:, :-1]).any():  # holes (a coarse decode's): score the rest only
             goals, index = compact(goals, goals.mask)
@@ -106,7 +116,8 @@ def _score_reachable(
         lp = _score(backend, stage, goals, index, enc, prefixes, pmask_prefix)
         return _Stage(lp, np.broadcast_to(goals.mask[:, None], lp.shape), goals, index)
     radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, speed_mps, dt_s, cfg.reach_accel_mps2)
-    sub, index, rows = reach_cut(goals, starts, radius)  # rows (B, M, G'): each row's own candidates
+    centres = extrapolated_centres(starts, velocity_mps, dt_s) if cfg.reach_center == "extrapolated" else None
+    sub, index, rows = reach_cut(goals, starts, radius, centres, cfg.reach_m)  # rows (B, M, G'): each row's own
     lp = _score(backend, stage, sub, index, enc, prefixes, pmask_prefix)
     return _Stage(renormalise_rows(lp, rows, PADDED_LOG_PROB), rows, sub, index)
 
@@ -121,10 +132,13 @@ def decode(
     horizons_s: tuple[float, ...] = DEFAULT_HORIZONS_S,
     encoded: list[Encoded] | None = None,
     batched: bool = False,
+    velocity_mps: np.ndarray | None = None,
 ) -> Decoded:
     """Run the whole algorithm for the B targets of ``vectors`` / ``goals``: per target one encoder call (unless
     ``encoded`` holds each target's encoder output already: a scene model encodes the scene once), one scorer
     call at 3 s and at 5 s, one or more at 8 s (:func:`_last_stage`) and one completer call. speed_mps: (B,) current speeds for the speed-scaled NMS radii and the reach;
+    velocity_mps: (B, 2) current velocities in the target frames (where an extrapolated 3 s reach is centred;
+    None: ``speed_mps`` along the frame's +y axis, the heading);
     ``timer`` (a :class:`~densetnt_rt.timing.StageTimer`) collects the time of each step; ``horizons_s``: the
     model's three goal horizons.
 
@@ -137,9 +151,18 @@ def decode(
             raise ValueError("decode needs the vectors or their encoder outputs")
         encoded = encode_rows(backend, vectors, timer)
     if batched and len(encoded) > 1:
-        return _decode_target(backend, stack_encoded(encoded), goals, speed_mps, cfg, timer, horizons_s)
+        return _decode_target(backend, stack_encoded(encoded), goals, speed_mps, cfg, timer, horizons_s, velocity_mps)
     parts = [
-        _decode_target(backend, encoded[b], goals.take(b), speed_mps[b : b + 1], cfg, timer, horizons_s)
+        _decode_target(
+            backend,
+            encoded[b],
+            goals.take(b),
+            speed_mps[b : b + 1],
+            cfg,
+            timer,
+            horizons_s,
+            None if velocity_mps is None else velocity_mps[b : b + 1],
+        )
         for b in range(len(encoded))
     ]
     return _concat(parts, goals.points.shape[1])
@@ -163,6 +186,7 @@ def _decode_target(
     cfg: DecodeConfig,
     timer,
     horizons_s: tuple[float, ...],
+    velocity_mps: np.ndarray | None = None,
 ) -> Decoded:
     """:func:`decode` of the targets of ``enc`` (one target trimmed to its own polylines and candidates, or a
     padded batch of them)."""
@@ -170,6 +194,9 @@ def _decode_target(
     h0, h1, _ = horizons_s
     scale = cfg.speed_scale(speed_mps)  # (B,)
     v0 = np.asarray(speed_mps, dtype=np.float64)
+    if velocity_mps is None:
+        velocity_mps = np.stack([np.zeros_like(v0), v0], axis=-1)  # along the heading, the frame's +y
+    vel0 = np.asarray(velocity_mps, dtype=np.float64)[:, None, :]  # (B, 1, 2)
     coarse = None
     if cfg.coarse_stride > 1 and goals.cells is not None:
         coarse = coarse_lattice(goals.cells, goals.mask, cfg.coarse_stride, goals.on_lattice)
@@ -177,7 +204,9 @@ def _decode_target(
 
     prefixes, slot = np.zeros((b, 1, NUM_SLOTS, 2)), np.zeros((b, 1, NUM_SLOTS), bool)
     with timer.stage("scorer 3s"):
-        st0 = _score_reachable(backend, 0, scoring, enc, prefixes, slot, np.zeros((b, 1, 2)), v0[:, None], h0, cfg)
+        st0 = _score_reachable(
+            backend, 0, scoring, enc, prefixes, slot, np.zeros((b, 1, 2)), v0[:, None], h0, cfg, vel0
+        )
     with timer.stage("nms + ranking"):
         sel0, s0, g0 = _select(st0, n, cfg.nms_radius_m[0] * scale, cfg)  # (B, 1, N), (B, 1, N), (B, 1, N, 2)
     sel0, s0, g0 = sel0[:, 0], s0[:, 0], g0[:, 0]  # (B, N), (B, N), (B, N, 2)
@@ -188,7 +217,7 @@ def _decode_target(
     slot[:, :, 0] = True
     v1 = interval_speed_mps(v0[:, None], 0.0, g0, h0)  # (B, N)
     with timer.stage("scorer 5s"):
-        st1 = _score_reachable(backend, 1, scoring, enc, prefixes, slot, g0, v1, h1 - h0, cfg)
+        st1 = _score_reachable(backend, 1, scoring, enc, prefixes, slot, g0, v1, h1 - h0, cfg, g0 / h0)
     with timer.stage("nms + ranking"):
         sel1, s1, g1 = _select(st1, n, cfg.nms_radius_m[1] * scale, cfg)  # (B, N, N), (B, N, N, 2)
 
@@ -306,7 +335,8 @@ def _score_prefixes(backend, goals: GoalBatch, enc: Encoded, prefixes, v0, cfg, 
     v2 = interval_speed_mps(v0[:, None], prefixes[:, :, 0], prefixes[:, :, 1], h1 - h0)  # (B, c)
     slot = np.ones(prefixes.shape[:3], bool)
     with timer.stage("scorer 8s"):
-        return _score_reachable(backend, 2, goals, enc, prefixes, slot, prefixes[:, :, 1], v2, h2 - h1, cfg)
+        vel = (prefixes[:, :, 1] - prefixes[:, :, 0]) / (h1 - h0)  # (B, c, 2) the prefix's last interval
+        return _score_reachable(backend, 2, goals, enc, prefixes, slot, prefixes[:, :, 1], v2, h2 - h1, cfg, vel)
 
 
 # s2 is a log of a probability mass <= 1, up to float rounding: the bound allows for that much above 0

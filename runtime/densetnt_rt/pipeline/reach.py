@@ -6,6 +6,11 @@ points, v the larger of the target's current speed and the prefix's mean speed o
 (:func:`interval_speed_mps`). The rest of the grid is never fed to the scorer (whose cost is linear in the candidate
 count), and counts as zero probability. Each prefix's distribution then covers the candidates in its own disk
 (:func:`reach_cut`, :func:`renormalise_rows`), so a prefix scores the same whichever prefixes share its call.
+
+With ``reach_center: extrapolated`` the disk is centred where the start point's velocity carries it in ``dt``
+(:func:`extrapolated_centres`) instead of on the start point, and a disk of ``reach_m`` around the start point joins
+it; the same radius then covers a far smaller area ahead of a moving target (docs/decisions.md, "Reach disks ahead
+of the target").
 """
 
 from __future__ import annotations
@@ -29,6 +34,11 @@ def interval_speed_mps(speed_mps: np.ndarray, start: np.ndarray | float, end: np
     """The v of the next stage's reach: the larger of the current speed ``speed_mps`` (broadcast) and the mean
     speed from ``start`` to ``end`` ((..., 2) points) over ``dt_s``. -> (...) float64 m/s."""
     return np.maximum(speed_mps, np.linalg.norm(np.asarray(end) - start, axis=-1) / dt_s)
+
+
+def extrapolated_centres(starts: np.ndarray, velocity_mps: np.ndarray, dt_s: float) -> np.ndarray:
+    """(B, M, 2) where each start point (B, M, 2) gets in ``dt_s`` at its velocity (B, M, 2) m/s."""
+    return np.asarray(starts, dtype=np.float64) + np.asarray(velocity_mps, dtype=np.float64) * dt_s
 
 
 def in_disks(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m: np.ndarray) -> np.ndarray:
@@ -64,14 +74,26 @@ def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m
     return _union(in_disks(points, mask, starts, radius_m), mask)
 
 
-def reach_cut(goals: GoalBatch, starts: np.ndarray, radius_m: np.ndarray) -> tuple[GoalBatch, np.ndarray, np.ndarray]:
+def reach_cut(
+    goals: GoalBatch,
+    starts: np.ndarray,
+    radius_m: np.ndarray,
+    centres: np.ndarray | None = None,
+    start_radius_m: float = 0.0,
+) -> tuple[GoalBatch, np.ndarray, np.ndarray]:
     """The candidates a stage scores and each of its rows' own: the union of the disks (:func:`reachable`) packed
     to the front (:func:`compact`: a (B, G') batch and its (B, G') indices into the grid), and rows (B, M, G')
     bool, each start's own disk within it. A row with none in its disk keeps every scored candidate, as a target
     with none keeps its grid (only the 3 s stage's one row can: a later start is a goal of the stage before,
     within ``refine_radius_m`` < ``reach_m`` of a candidate, so its own disk is never empty and its row never
-    depends on the other rows of its call)."""
-    disks = in_disks(goals.points, goals.mask, starts, radius_m)  # (B, M, G)
+    depends on the other rows of its call). ``centres`` (B, M, 2): each row's disk of ``radius_m`` around its
+    centre instead of its start, joined by the disk of ``start_radius_m`` (``reach_m``) around the start, which
+    keeps that guarantee."""
+    if centres is None:
+        disks = in_disks(goals.points, goals.mask, starts, radius_m)  # (B, M, G)
+    else:
+        disks = in_disks(goals.points, goals.mask, centres, radius_m)
+        disks |= in_disks(goals.points, goals.mask, starts, np.full(radius_m.shape, start_radius_m))
     sub, index = compact(goals, _union(disks, goals.mask))
     rows = np.take_along_axis(disks, index[:, None, :], axis=2) & sub.mask[:, None]  # (B, M, G')
     none = ~rows.any(axis=2)

@@ -271,7 +271,8 @@ class Trainer:
             tally.update({k: self.rank_state[k] for k in tally})
             self.rank_state = None
         total = None if self.streaming else len(self.sampler) * info.world_size
-        bar = Progress([], f"epoch {self.epoch + 1}/{cfg.epochs}", total=total, unit="samples", silent=not info.is_main)
+        label, done = f"epoch {self.epoch + 1}/{cfg.epochs}", tally["samples"] * info.world_size  # done: a resume's
+        bar = Progress([], label, total=total, unit="samples", silent=not info.is_main, done=done)
         start = window_start = time.perf_counter()
         window: list[LossOutput] = []
         window_n, wait_s = 0, 0.0

@@ -14,17 +14,24 @@ LOG_EVERY_S = 30.0
 
 class Progress(Generic[T]):
     """``for x in Progress(items, "converting"): ...``; ``.note`` sets a suffix (e.g. a loss); ``silent``
-    shows nothing (the other ranks of a distributed run)."""
+    shows nothing (the other ranks of a distributed run); ``done``: how many of ``total`` were done before (a
+    resumed run), counted in the position but not in the rate."""
 
     def __init__(
-        self, items: Iterable[T], label: str, total: int | None = None, unit: str = "it", silent: bool = False
+        self,
+        items: Iterable[T],
+        label: str,
+        total: int | None = None,
+        unit: str = "it",
+        silent: bool = False,
+        done: int = 0,
     ) -> None:
         self.items = items
         self.label = label
         self.total = total if total is not None else (len(items) if isinstance(items, Sized) else None)
         self.unit = unit
         self.note = ""
-        self.count = 0
+        self.count = self.done = done
         self.start = time.perf_counter()
         self._last_draw = 0.0
         self._last_log = self.start
@@ -46,7 +53,7 @@ class Progress(Generic[T]):
 
     @property
     def rate(self) -> float:
-        return self.count / max(time.perf_counter() - self.start, 1e-9)
+        return (self.count - self.done) / max(time.perf_counter() - self.start, 1e-9)
 
     def _line(self, bar: bool) -> str:
         if self.total:

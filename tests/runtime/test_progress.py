@@ -28,3 +28,12 @@ def test_a_log_gets_periodic_lines_on_long_work(capsys, monkeypatch):
 def test_silent_progress_writes_nothing(capsys):
     list(Progress(range(3), "rank 1", silent=True))
     assert capsys.readouterr().err == ""
+
+
+def test_a_resumed_bar_starts_where_the_run_stopped_and_rates_only_the_new_work(capsys):
+    bar = Progress([], "epoch 2/3", total=10, unit="samples", done=6)
+    bar.advance(4)
+    bar.start -= 2.0  # two seconds for the 4 new samples: 2 samples/s, not 10 / 2
+    assert abs(bar.rate - 2.0) < 0.1
+    bar.close()
+    assert capsys.readouterr().err.splitlines()[-1].startswith("epoch 2/3 10/10 2.0 samples/s")

@@ -91,6 +91,10 @@ def test_sigkill_mid_epoch_then_resume_gives_the_uninterrupted_weights(tmp_path)
     assert saved["epoch"] == 1 and saved["step"] == kill_at - kill_at % 2 and saved["mid_epoch"]
     resumed = _train(tmp_path, "steps", "--resume")
     assert resumed.wait(timeout=timeout_s(600)) == 0, resumed.stderr.read()
+    # the resumed epoch's bar goes on from the saved position and ends full, not short by what came before
+    last_line = [ln for ln in resumed.stderr.read().splitlines() if ln.startswith("epoch 2/3 ")][-1]
+    count, total = last_line.split()[2].split("/")
+    assert count == total, last_line
     c = load_checkpoint(tmp_path / "steps" / LAST)
     assert (c["epoch"], c["step"], c["metrics"]["train_loss"]) == (3, a["step"], a["metrics"]["train_loss"])
     for k in a["model"]:

@@ -1,11 +1,11 @@
 """CPU latency of the runtime on two cores, per stage and end to end, against the same models and the same numpy
 pipeline with eager PyTorch in place of onnxruntime, in one run.
 
-    python benchmarks/latency.py [--bundle DIR | --checkpoint CKPT] [--set KEY=VALUE] [--runs 100] [--runs-multi N]
-                                 [--throughput-scenes 500] [--out DIR] [--smoke]
+    python benchmarks/latency.py [--pack DIR | --bundle DIR | --checkpoint CKPT] [--set KEY=VALUE] [--runs 100]
+                                 [--runs-multi N] [--throughput-scenes 500] [--out DIR] [--smoke]
 
 The models: the shipped pack as deployed (each target on its type's bundle; onnxruntime runs the bundles'
-graphs, eager torch the weights.npz they were exported from), or one model for every target: another bundle
+graphs, eager torch the weights.npz they were exported from), another pack the same way (--pack), or one model for every target: another bundle
 (--bundle) or a vehicle training checkpoint (--checkpoint), exported by this run so that torch and onnxruntime
 run identical weights; --smoke uses seeded random weights in a tiny version of the pack's vehicle architecture.
 Decoded with each source's decode section plus --set overrides. Cases: the real Waymo fixture scene
@@ -309,6 +309,7 @@ def main() -> None:
     src = ap.add_mutually_exclusive_group()
     src.add_argument("--bundle", type=Path, help="a vehicle bundle with weights.npz (default: the shipped pack's)")
     src.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint instead of a bundle")
+    src.add_argument("--pack", type=Path, help="a pack timed as deployed, like the shipped one (default: that)")
     ap.add_argument(
         "--set",
         dest="sets",
@@ -329,7 +330,8 @@ def main() -> None:
     pinned = pin_two_cores()
     with tempfile.TemporaryDirectory(prefix="densetnt-latency-") as tmp:
         work = Path(tmp)
-        predictors, models, bundle = build_backends(work, args.checkpoint, args.bundle, args.smoke, args.sets)
+        sources = (args.checkpoint, args.bundle, args.smoke, args.sets, args.pack)
+        predictors, models, bundle = build_backends(work, *sources)
         cases = make_cases(real_data_root(), smoke=args.smoke)
         result = {"machine": machine(pinned), "args": {k: str(v) for k, v in vars(args).items()}, "cases": {}}
         result["models"] = models_line(bundle, models, args.smoke)

@@ -16,15 +16,20 @@ PACK_MODEL = DEFAULT_PACK / "vehicle" / MANIFEST
 
 
 def build_backends(
-    work: Path, checkpoint: Path | None, bundle: Path | None, smoke: bool, decode_sets: list[str] = ()
+    work: Path,
+    checkpoint: Path | None,
+    bundle: Path | None,
+    smoke: bool,
+    decode_sets: list[str] = (),
+    pack: Path | None = None,
 ) -> tuple[dict, dict, Path]:
     """{name: Predictor} for onnxruntime and eager torch with the same weights, {agent type: torch model} and the
     path `densetnt-rt predict --model` reads. Without ``checkpoint`` or ``bundle`` (and not ``smoke``): the
     shipped pack, each target on its type's bundle (:func:`pack_backends`). Otherwise one model for every
     target: ``checkpoint`` (a vehicle training checkpoint), ``bundle`` (a bundle folder with weights.npz) or,
     with ``smoke``, seeded random weights in a tiny version of the pack's vehicle architecture, exported here so
-    that torch and onnxruntime run identical weights. Decoded with the source's decode section plus
-    ``decode_sets``."""
+    that torch and onnxruntime run identical weights; ``pack``: another pack than the shipped one, as deployed.
+    Decoded with the source's decode section plus ``decode_sets``."""
     import torch
 
     from densetnt.model import DenseTNT, ModelConfig
@@ -38,7 +43,7 @@ def build_backends(
     from densetnt_rt.predictor import Predictor
 
     if checkpoint is None and bundle is None and not smoke:
-        return pack_backends(work, DEFAULT_PACK, decode_sets)
+        return pack_backends(work, pack or DEFAULT_PACK, decode_sets)
     if checkpoint is not None:
         model, cfg = model_from_checkpoint(checkpoint)
         bcfg = BundleConfig.from_train_config(cfg, list(decode_sets))

@@ -79,7 +79,7 @@ loss:
   goal_weight: 1.0
   completion_weight: 1.0
   smooth_l1_beta_m: 1.0
-epochs: 1
+epochs: 3
 batch_size: 32
 micro_batch_size: 16
 seed: 0

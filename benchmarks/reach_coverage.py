@@ -23,7 +23,7 @@ import numpy as np
 from densetnt_rt.backend import DEFAULT_HORIZONS_S
 from densetnt_rt.model.pack import default_pack, find_manifests
 from densetnt_rt.pipeline import DecodeConfig
-from densetnt_rt.pipeline.reach import extrapolated_centres, interval_speed_mps, reach_radius_m
+from densetnt_rt.pipeline.reach import extrapolated_centres, interval_speed_mps, reach_disks, reach_radius_m
 from densetnt_rt.scene import Scene, load_scene
 
 
@@ -55,11 +55,11 @@ def outside(velocities: np.ndarray, speeds: np.ndarray, points: np.ndarray, cfg:
             v = interval_speed_mps(speeds, points[:, s - 1], points[:, s], h[s] - h[s - 1])
             vel = (points[:, s] - points[:, s - 1]) / (h[s] - h[s - 1])
         radius = reach_radius_m(cfg.reach_m, cfg.reach_speed_factor, v, dt, cfg.reach_accel_mps2)
-        miss = np.linalg.norm(points[:, s + 1] - points[:, s], axis=-1) > radius
-        if cfg.reach_center == "extrapolated":
-            ahead = extrapolated_centres(points[:, s], vel, dt)
-            miss = np.linalg.norm(points[:, s + 1] - ahead, axis=-1) > radius
-            miss &= np.linalg.norm(points[:, s + 1] - points[:, s], axis=-1) > cfg.reach_m
+        ahead = extrapolated_centres(points[:, s], vel, dt) if cfg.reach_center == "extrapolated" else None
+        # each target's true position as the one candidate of its own row, through the runtime's reach rule
+        one = (points[:, s + 1, None], np.ones((len(speeds), 1), bool), points[:, s, None], radius[:, None])
+        centres = None if ahead is None else ahead[:, None]
+        miss = ~reach_disks(*one, centres, cfg.reach_m)[:, 0, 0]
         out[f"{h[s + 1]:.0f}s"] = float(miss.mean()) if len(miss) else float("nan")
         any_stage |= miss
     out["any"] = float(any_stage.mean()) if len(any_stage) else float("nan")

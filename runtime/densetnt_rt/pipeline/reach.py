@@ -74,6 +74,23 @@ def reachable(points: np.ndarray, mask: np.ndarray, starts: np.ndarray, radius_m
     return _union(in_disks(points, mask, starts, radius_m), mask)
 
 
+def reach_disks(
+    points: np.ndarray,
+    mask: np.ndarray,
+    starts: np.ndarray,
+    radius_m: np.ndarray,
+    centres: np.ndarray | None = None,
+    start_radius_m: float = 0.0,
+) -> np.ndarray:
+    """(B, M, G) bool: each row's reach over the candidates (points (B, G, 2), mask (B, G)): the disk of
+    ``radius_m`` (B, M) around its start (B, M, 2), or with ``centres`` (B, M, 2) around its centre joined by
+    the disk of ``start_radius_m`` around its start."""
+    if centres is None:
+        return in_disks(points, mask, starts, radius_m)
+    ahead = in_disks(points, mask, centres, radius_m)
+    return ahead | in_disks(points, mask, starts, np.full(np.shape(radius_m), start_radius_m))
+
+
 def reach_cut(
     goals: GoalBatch,
     starts: np.ndarray,
@@ -89,11 +106,7 @@ def reach_cut(
     depends on the other rows of its call). ``centres`` (B, M, 2): each row's disk of ``radius_m`` around its
     centre instead of its start, joined by the disk of ``start_radius_m`` (``reach_m``) around the start, which
     keeps that guarantee."""
-    if centres is None:
-        disks = in_disks(goals.points, goals.mask, starts, radius_m)  # (B, M, G)
-    else:
-        disks = in_disks(goals.points, goals.mask, centres, radius_m)
-        disks |= in_disks(goals.points, goals.mask, starts, np.full(radius_m.shape, start_radius_m))
+    disks = reach_disks(goals.points, goals.mask, starts, radius_m, centres, start_radius_m)  # (B, M, G)
     sub, index = compact(goals, _union(disks, goals.mask))
     rows = np.take_along_axis(disks, index[:, None, :], axis=2) & sub.mask[:, None]  # (B, M, G')
     none = ~rows.any(axis=2)

@@ -96,9 +96,8 @@ class Predictor:
     False encodes each target's own submap, as in training (slower; the two differ only through the context the
     global graph gives polylines within its radius of a submap's edge, and, for a shared-goal-context model with two
     or more targets, through the elements a goal cell near a submap's edge attends to). ``batched``: the targets of a model go
-    through each graph call together, padded to the largest (else one call per target; same trajectories and
-    probabilities; the 8 s heatmap covers the prefixes scored, which in one padded call are those all its targets
-    needed).
+    through each graph call together, padded to the largest, a shared-goal-context model's reading one context
+    cache (else one call per target; the same predictions: at 8 s a target leaves the calls once settled).
     ``target_threads`` > 1: the targets of a model are predicted that many at a time, each on its own thread
     with its model's ``lane_backend`` (a lone target still gets the multi-threaded ``backend``); the results are
     those of one target after another on the lane backend."""
@@ -257,7 +256,7 @@ class Predictor:
             # a stream's kept contexts pay even for one target; a lone cold target keeps its own calls
             many = len(ids) >= SHARE_CONTEXT_FROM_TARGETS or stream is not None
             lattice = spec.goals.lattice == "scene" and spec.goals.mode == "dense"
-            if shares_context(spec.backend) and lattice and many and not self.batched:
+            if shares_context(spec.backend) and lattice and many:
                 cells = _target_cells(gb, frames)
             encoded = encode_scene(
                 spec.backend, row, timer, spec.goal_radius_m, cells, spec.goals.spacing_m, spec.map_only, stream

@@ -179,6 +179,23 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     np.testing.assert_allclose(cache._values[0][extra], direct, atol=2e-5)
 
 
+def test_targets_batched_through_the_cache_predict_as_target_by_target(shared_bundle, monkeypatch) -> None:
+    """``batched``: a scene's targets go through each stage's scorer call together, their contexts read from the
+    one cache in one lookup (padded candidates get none); the same predictions as one target after another."""
+    caches: list = []
+    _counting_cache(monkeypatch, caches)
+    scene = generate_scene(300001, target_type="vehicle")
+    one_by_one = Predictor.load(shared_bundle)
+    alone = one_by_one.predict(scene)
+    together = Predictor(one_by_one.models, batched=True).predict(scene)
+    assert len(caches) == 2 and all(caches[1].asked)  # the batched prediction read its contexts from its cache
+    assert len(together) == len(alone) >= 3
+    for a, b in zip(alone, together):
+        assert a.track_id == b.track_id
+        np.testing.assert_allclose(b.probabilities, a.probabilities, atol=1e-5)
+        np.testing.assert_allclose(b.trajectories, a.trajectories, atol=1e-4)
+
+
 def test_candidates_off_the_lattice_keep_their_own_calls() -> None:
     """Sparse anchors are no lattice cells: the goal batch carries none, so no target shares contexts."""
     scene = generate_scene(300001, target_type="vehicle")

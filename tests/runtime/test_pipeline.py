@@ -206,3 +206,23 @@ def test_one_padded_call_per_stage_decodes_like_target_by_target():
     np.testing.assert_allclose(batched.goal_sets, one_by_one.goal_sets, atol=1e-5)
     np.testing.assert_allclose(batched.probabilities, one_by_one.probabilities, atol=1e-6)
     np.testing.assert_allclose(batched.trajectories, one_by_one.trajectories, atol=1e-4)
+
+
+def test_a_batch_scores_its_unsettled_targets_only_and_decodes_like_target_by_target():
+    """In one padded call per stage, a target whose top K is settled after the 8 s stage's first call drops out
+    of the next call (one target left), and every target still decodes as it does on its own."""
+    scene = replace(straight_road_scene(length_m=300.0), targets=("1", "2"))
+    vb, prepared = vectorise_scene(scene, VectoriserConfig())
+    gb = sample_goals(prepared, scene.targets, GoalConfig())
+    cfg = DecodeConfig(goals_per_stage=3, k=2)
+    speed = np.array([12.0, 0.5])
+    one_by_one = decode(GaussianBackend(), vb, gb, speed, cfg)
+    backend = GaussianBackend()
+    batched = decode(backend, vb, gb, speed, cfg, batched=True)
+    last = [shape for stage, shape in backend.calls if stage == 2]
+    assert [s[0] for s in last] == [2, 1]  # both targets, then the unsettled one alone
+    np.testing.assert_allclose(batched.goal_sets, one_by_one.goal_sets, atol=1e-5)
+    np.testing.assert_allclose(batched.probabilities, one_by_one.probabilities, atol=1e-6)
+    np.testing.assert_allclose(batched.heatmap, one_by_one.heatmap, atol=1e-6)
+    for a, b in zip(batched.stage_goals, one_by_one.stage_goals):
+        np.testing.assert_array_equal(a, b)

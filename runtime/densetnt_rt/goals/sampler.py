@@ -43,6 +43,12 @@ class GoalBatch:
         on = None if self.on_lattice is None else self.on_lattice[b : b + 1, :g]
         return GoalBatch(self.points[b : b + 1, :g], self.mask[b : b + 1, :g], self.fallback[b : b + 1], cells, on)
 
+    def subset(self, rows: np.ndarray) -> GoalBatch:
+        """The targets ``rows`` (R,) int64, in that order, keeping the batch's width: (R, G, 2)."""
+        cells = None if self.cells is None else self.cells[rows]
+        on = None if self.on_lattice is None else self.on_lattice[rows]
+        return GoalBatch(self.points[rows], self.mask[rows], self.fallback[rows], cells, on)
+
 
 @dataclass(frozen=True)
 class SceneMapCells:

@@ -20,12 +20,12 @@ from densetnt_rt.vectorise.scene_row import SceneRow
 
 @dataclass(frozen=True)
 class Encoded:
-    """One target's encoder output as the scorer and completer read it: feats (1, S, P, E) float32, pmask (1, P)
-    bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0: none), which lets each call take
-    only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a shared goal context: the
-    scene's ``cache`` and the rows of the target's candidates in it (``slots`` (G,) int64). ``goal_pmask`` (1, P)
-    bool: the elements the goal scorer reads (a ``map_context: map`` model's real map elements; None: ``pmask``);
-    the completer reads ``pmask``."""
+    """One target's encoder output as the scorer and completer read it (or a batch's, B for 1): feats
+    (1, S, P, E) float32, pmask (1, P) bool, ctx (1, S, H) float32; radius_m: the model's goal-to-map radius (0:
+    none), which lets each call take only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a
+    shared goal context: the scene's ``cache`` and the rows of the targets' candidates in it (``slots`` (1, G)
+    int64; padding: 0). ``goal_pmask`` (1, P) bool: the elements the goal scorer reads (a ``map_context: map``
+    model's real map elements; None: ``pmask``); the completer reads ``pmask``."""
 
     feats: np.ndarray
     pmask: np.ndarray
@@ -39,6 +39,12 @@ class Encoded:
     def scored_pmask(self) -> np.ndarray:
         """(B, P) bool: the elements the goal scorer reads."""
         return self.pmask if self.goal_pmask is None else self.goal_pmask
+
+    def subset(self, rows: np.ndarray) -> Encoded:
+        """The targets ``rows`` (R,) int64 of a batch, in that order."""
+        slots = None if self.slots is None else self.slots[rows]
+        own = None if self.goal_pmask is None else self.goal_pmask[rows]
+        return Encoded(self.feats[rows], self.pmask[rows], self.ctx[rows], self.radius_m, self.cache, slots, own)
 
 
 def goal_elements(vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, map_only: bool):
@@ -98,14 +104,15 @@ def encode_scene(
         f = feats[:, :, rows]  # (1, S, P_b, E), a copy: feats keeps the row's poses
         f[..., h:] = poses[None, None]
         ctx = np.ascontiguousarray(f[:, :, 0, :h])
-        slots = None if cache is None else cache.target_slots[b]
+        slots = None if cache is None else cache.target_slots[b][None]
         own = gmask[:, rows] if map_only else None
         out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, slots, own))
     return out
 
 
 def stack_encoded(parts: list[Encoded]) -> Encoded:
-    """Several targets' :class:`Encoded` as one batch, padded to the longest (padding masked)."""
+    """Several targets' :class:`Encoded` as one batch, padded to the longest (padding masked); targets of one
+    scene's context cache keep it, their slots stacked (B, G)."""
     b, (s, e), h = len(parts), (parts[0].feats.shape[1], parts[0].feats.shape[3]), parts[0].ctx.shape[2]
     p = max(x.feats.shape[2] for x in parts)
     feats = np.zeros((b, s, p, e), dtype=np.float32)
@@ -118,4 +125,12 @@ def stack_encoded(parts: list[Encoded]) -> Encoded:
         gmask[i, : x.pmask.shape[1]] = x.scored_pmask[0]
         ctx[i] = x.ctx[0]
     own = None if all(x.goal_pmask is None for x in parts) else gmask
-    return Encoded(feats, pmask, ctx, parts[0].radius_m, goal_pmask=own)
+    cache, slots = parts[0].cache, None
+    if cache is not None and all(x.cache is cache and x.slots is not None for x in parts):
+        slots = np.zeros((b, max(x.slots.shape[1] for x in parts if x.slots is not None)), np.int64)
+        for i, x in enumerate(parts):
+            assert x.slots is not None
+            slots[i, : x.slots.shape[1]] = x.slots[0]
+    else:
+        cache = None
+    return Encoded(feats, pmask, ctx, parts[0].radius_m, cache, slots, own)

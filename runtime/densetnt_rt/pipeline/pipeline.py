@@ -54,16 +54,16 @@ def _score(
     backend: Backend, stage: int, goals: GoalBatch, index: np.ndarray, enc: Encoded, prefixes, pmask_prefix
 ) -> np.ndarray:
     """(B, M, G) log-probabilities of the targets' candidates ``goals`` (``index`` (B, G) into their full
-    candidates) under each of their M prefixes: from the scene's shared goal contexts when the target has them
-    (:mod:`~densetnt_rt.pipeline.shared_context`, one target per call), else one scorer call over the elements
-    near the goals."""
+    candidates) under each of their M prefixes: from the scene's shared goal contexts when the targets have them
+    (:mod:`~densetnt_rt.pipeline.shared_context`; a batch's contexts read in one lookup), else one scorer call
+    over the elements near the goals."""
     stage_arr, prefixes = np.array([stage], dtype=np.int64), prefixes.astype(np.float32)
     tctx = np.ascontiguousarray(enc.ctx[:, stage])
     if enc.cache is not None and enc.slots is not None:
         shared = cast(SharedContext, backend)
-        real = goals.mask[0]
-        context = np.zeros((1, len(real), enc.cache.hidden), np.float32)  # (1, G, H); padded candidates: zeros
-        context[0, real] = enc.cache.lookup(shared, stage, enc.slots[index[0][real]])
+        bi, gi = np.nonzero(goals.mask)  # the real candidates; padded ones get zero contexts
+        context = np.zeros((*goals.mask.shape, enc.cache.hidden), np.float32)  # (B, G, H)
+        context[bi, gi] = enc.cache.lookup(shared, stage, enc.slots[bi, index[bi, gi]])
         return shared.score_context(stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
     feats, pmask = cut_to_goals(enc.feats, enc.scored_pmask, goals.points, enc.radius_m, goals.mask)
     return backend.score_goals(
@@ -300,7 +300,8 @@ def _last_stage(backend, goals: GoalBatch, enc: Encoded, g0, g1, s0, s1, v0, cfg
     every set through it. When the K sets the ranking keeps (none suppressed, none filled in) all score above
     the best unscored prefix's bound, scoring the rest would change nothing: the result equals scoring all
     N^2 prefixes. Each prefix is normalised over its own reach and its NMS does not depend on the other rows
-    (:func:`_nms`), so which call scores it does not matter (up to float rounding, and the NMS cut's 1.2e-7)."""
+    (:func:`_nms`), so which call scores it does not matter (up to float rounding, and the NMS cut's 1.2e-7).
+    A batch's targets go through the calls together until each is settled; the settled ones drop out."""
     b, n = g0.shape[:2]
     bound = (s0[:, :, None] + s1).reshape(b, n * n)  # (B, N^2) upper bound of each prefix's sets
     order = np.argsort(-bound, axis=1, kind="stable")
@@ -308,23 +309,39 @@ def _last_stage(backend, goals: GoalBatch, enc: Encoded, g0, g1, s0, s1, v0, cfg
     sel = np.full((b, n * n, n), -1, dtype=np.int64)
     s2 = np.full((b, n * n, n), -np.inf)
     g2 = np.zeros((b, n * n, n, 2))
+    sets, log_scores = np.zeros((b, cfg.k, 3, 2)), np.zeros((b, cfg.k))
+    chosen = np.zeros((b, cfg.k), dtype=np.int64)
     heat = _Heat(b, goals.points.shape[1], bound)
+    active = np.arange(b)  # the targets whose top K may still change, scored together
     done, size = 0, FIRST_PREFIXES
     while True:
-        rows = order[:, done : done + size]  # (B, c) prefixes of this call
-        prefixes = np.take_along_axis(prefixes_all, rows[:, :, None, None], axis=1)  # (B, c, 2, 2)
-        st = _score_prefixes(backend, goals, enc, prefixes, v0, cfg, horizons_s, timer)
+        rows = order[active, done : done + size]  # (A, c) prefixes of this call, the same ranks for every target
+        prefixes = np.take_along_axis(prefixes_all[active], rows[:, :, None, None], axis=1)  # (A, c, 2, 2)
+        sub, sub_enc = (goals, enc) if len(active) == b else (goals.subset(active), enc.subset(active))
+        st = _score_prefixes(backend, sub, sub_enc, prefixes, v0[active], cfg, horizons_s, timer)
         with timer.stage("nms + ranking"):
-            bi = np.arange(b)[:, None]
-            sel[bi, rows], s2[bi, rows], g2[bi, rows] = _select(st, n, cfg.nms_radius_m[2] * scale[:, None], cfg)
-            heat.add(st, rows)
+            ai = active[:, None]
+            radius = cfg.nms_radius_m[2] * scale[active, None]
+            sel[ai, rows], s2[ai, rows], g2[ai, rows] = _select(st, n, radius, cfg)
+            heat.add(st, rows, active)
             done += rows.shape[1]
-            sets, log_scores, kept, chosen = _rank(g0, g1, g2.reshape(b, n**3, 2), s0, s1, s2, cfg, scale)
+            ranked = _rank(
+                g0[active],
+                g1[active],
+                g2[active].reshape(-1, n**3, 2),
+                s0[active],
+                s1[active],
+                s2[active],
+                cfg,
+                scale[active],
+            )
+            sets[active], log_scores[active], kept, chosen[active] = ranked
             if done >= n * n:
                 break
-            next_bound = np.take_along_axis(bound, order[:, done : done + 1], axis=1)[:, 0]  # (B,)
-            if _settled(kept, log_scores, next_bound).all():
+            still = ~_settled(kept, ranked[1], bound[active, order[active, done]])
+            if not still.any():
                 break
+            active = active[still]
         size *= 2
     return _LastStage(sel, sets, log_scores, chosen, heat.result())
 
@@ -359,11 +376,12 @@ class _Heat:
         self.bound, self.top = bound, bound.max(axis=1, keepdims=True)
         self.sum, self.weight = np.zeros((b, num_goals)), np.zeros((b, 1))
 
-    def add(self, st: _Stage, rows: np.ndarray) -> None:
-        w = np.exp(np.take_along_axis(self.bound, rows, axis=1) - self.top)  # (B, c)
-        p = np.where(st.rows, np.exp(st.log_probs.astype(np.float64)), 0.0)  # (B, c, G')
-        self.sum += st.to_grid((w[:, :, None] * p).sum(axis=1), self.sum.shape[1], 0.0)
-        self.weight += w.sum(axis=1, keepdims=True)
+    def add(self, st: _Stage, rows: np.ndarray, targets: np.ndarray) -> None:
+        """The scored rows (A, c) of the targets ``targets`` (A,) int64."""
+        w = np.exp(np.take_along_axis(self.bound[targets], rows, axis=1) - self.top[targets])  # (A, c)
+        p = np.where(st.rows, np.exp(st.log_probs.astype(np.float64)), 0.0)  # (A, c, G')
+        self.sum[targets] += st.to_grid((w[:, :, None] * p).sum(axis=1), self.sum.shape[1], 0.0)
+        self.weight[targets] += w.sum(axis=1, keepdims=True)
 
     def result(self) -> np.ndarray:
         return self.sum / np.maximum(self.weight, 1e-300)

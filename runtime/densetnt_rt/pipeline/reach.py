@@ -127,13 +127,16 @@ def renormalise_rows(log_probs: np.ndarray, rows: np.ndarray, fill: float) -> np
 def compact(goals: GoalBatch, keep: np.ndarray) -> tuple[GoalBatch, np.ndarray]:
     """The kept candidates of every target packed to the front: a (B, G') batch and its (B, G') int64 indices
     into the full (B, G) grid (padding rows point at index 0 and are masked)."""
-    counts = keep.sum(axis=1)
+    bi, gi = np.nonzero(keep)  # kept candidates, target by target in grid order
+    counts = np.bincount(bi, minlength=len(keep))
     g = max(1, int(counts.max(initial=0)))
-    order = np.argsort(~keep, axis=1, kind="stable")[:, :g]  # kept indices first, in grid order
+    rank = np.arange(len(bi)) - np.repeat(np.cumsum(counts) - counts, counts)  # each one's place in its row
     sub_mask = np.arange(g)[None, :] < counts[:, None]
-    index = np.where(sub_mask, order, 0)
-    points = np.take_along_axis(goals.points, index[..., None], axis=1) * sub_mask[..., None]
-    return GoalBatch(points.astype(np.float32), sub_mask, goals.fallback), index
+    index = np.zeros((len(keep), g), np.int64)
+    index[bi, rank] = gi
+    points = np.zeros((len(keep), g, 2), np.float32)
+    points[bi, rank] = goals.points[bi, gi]
+    return GoalBatch(points, sub_mask, goals.fallback), index
 
 
 def scatter(

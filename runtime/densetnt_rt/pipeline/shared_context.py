@@ -131,7 +131,7 @@ class ContextCache:
             with changed:
                 pending = slots[state[slots] != DONE]
                 if len(pending) == 0:
-                    return self._values[stage][slots]
+                    return np.take(self._values[stage], slots, axis=0)
                 new = np.unique(pending[state[pending] == NEW])
                 if len(new) == 0:
                     changed.wait()
@@ -194,9 +194,10 @@ class ContextCache:
             e_rank = np.arange(len(t_i)) - np.searchsorted(t_i, t_i)
             keys = np.zeros((len(rows), max(1, int(counts[rows].max())), element_keys.shape[-1]), np.float32)
             mask = np.zeros(keys.shape[:2], bool)
-            keys[t_i, e_rank], mask[t_i, e_rank] = element_keys[e_i], True
+            keys[t_i, e_rank], mask[t_i, e_rank] = np.take(element_keys, e_i, axis=0), True
             context = backend.goal_context(np.array([stage], np.int64), goals, keys, mask)  # (T', G', H)
-            out[mine] = context[at[tile[mine]], rank[mine]]
+            flat = at[tile[mine]] * context.shape[1] + rank[mine]  # each point's row of the call, flattened
+            out[mine] = np.take(context.reshape(-1, self.hidden), flat, axis=0)
         return out
 
 

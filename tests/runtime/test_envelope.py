@@ -86,3 +86,13 @@ def test_the_submap_of_a_fast_car_reaches_its_8s_endpoint():
 def test_envelope_config_is_checked():
     with pytest.raises(Exception, match="multiple"):
         replace(ENVELOPE, envelope_spacing_m=1.5)
+
+
+@pytest.mark.parametrize("speed_mps", [0.0, 4.0, 12.0, 25.0])
+@pytest.mark.parametrize("box_m", [(-80.0, 80.0, -50.0, 110.0), (-3.1, 7.0, 0.0, 33.3), (40.0, 45.0, 0.0, 10.0)])
+def test_an_envelope_laid_out_in_a_box_is_the_full_envelope_cut_to_it(speed_mps, box_m):
+    full = envelope_cells(speed_mps, ENVELOPE)
+    pts = full * ENVELOPE.spacing_m
+    x0, x1, y0, y1 = box_m
+    within = (pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)
+    np.testing.assert_array_equal(envelope_cells(speed_mps, ENVELOPE, box_m), full[within])  # same cells, same order

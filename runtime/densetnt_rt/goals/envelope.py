@@ -37,9 +37,12 @@ def arc_length_and_curvature(points: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return s, kappa
 
 
-def envelope_cells(speed_mps: float, config: GoalConfig) -> np.ndarray:
+def envelope_cells(
+    speed_mps: float, config: GoalConfig, box_m: tuple[float, float, float, float] | None = None
+) -> np.ndarray:
     """(N, 2) int64 cells (multiples of ``config.spacing_m``) of the envelope, on the coarser
-    ``envelope_spacing_m`` lattice, sorted by (x, y)."""
+    ``envelope_spacing_m`` lattice, sorted by (x, y). ``box_m`` (x_min, x_max, y_min, y_max): only the envelope's
+    cells within it (the caller's submap: the others would be clipped), each the same as without it."""
     s_max = max_travel_m(speed_mps, config)
     k_max = max_curvature_per_m(speed_mps, config)
     margin_max = config.envelope_margin_m + config.envelope_margin_per_m * s_max
@@ -47,8 +50,13 @@ def envelope_cells(speed_mps: float, config: GoalConfig) -> np.ndarray:
     behind = min(s_max, 2.0 / k_max) + margin_max
     step = int(round(config.envelope_spacing_m / config.spacing_m))
     cell = config.spacing_m * step
-    xs = np.arange(-np.floor(lateral / cell), np.floor(lateral / cell) + 1) * cell
-    ys = np.arange(-np.floor(behind / cell), np.floor((s_max + margin_max) / cell) + 1) * cell
+    kx = [-np.floor(lateral / cell), np.floor(lateral / cell)]  # the grid's first and last column, in cells
+    ky = [-np.floor(behind / cell), np.floor((s_max + margin_max) / cell)]
+    if box_m is not None:
+        kx = [max(kx[0], np.ceil(box_m[0] / cell)), min(kx[1], np.floor(box_m[1] / cell))]
+        ky = [max(ky[0], np.ceil(box_m[2] / cell)), min(ky[1], np.floor(box_m[3] / cell))]
+    xs = np.arange(kx[0], kx[1] + 1) * cell
+    ys = np.arange(ky[0], ky[1] + 1) * cell
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     pts = np.stack([gx.ravel(), gy.ravel()], 1)
     s, kappa = arc_length_and_curvature(pts)

@@ -109,20 +109,29 @@ def _target_candidates(
         if len(pts):
             return pts, None, None, False
     else:
-        if scene_cells is None:
-            map_cells = _dense_cells(prepared, lat, [frame], config)
-        else:
-            map_cells = [scene_cells.for_target(lat, config)]
-        if any(
-            in_submap(_cell_points(c, lat, frame, config), prepared.config, frame.submap_extra_m).any()
-            for c in map_cells
-        ):
+        map_cells, any_inside = _map_cells(prepared, lat, frame, config, scene_cells)
+        if any_inside:
             pts, cells = _finish_cells([*map_cells, *free], lat, prepared, frame, config)
             return (*_with_own_position(pts, cells, lat is frame, config), False)
     pts, cells = _finish_cells(
         [_fallback_cells(prepared, target_id, lat, frame, config), *free], lat, prepared, frame, config
     )
     return (*_with_own_position(pts, cells, lat is frame, config), True)
+
+
+def _map_cells(
+    prepared: PreparedScene, lat: TargetFrame, frame: TargetFrame, config: GoalConfig, scene_cells: SceneMapCells | None
+) -> tuple[list[np.ndarray], bool]:
+    """A target's map cells (lists of (N_i, 2) int64 lattice cells, for :func:`_finish_cells`) and whether any lies
+    inside its submap: its own pass over the map, or the scene's cells cut to the submap at once (the rest would
+    only be clipped later: the same candidates)."""
+    if scene_cells is None:
+        cells = _dense_cells(prepared, lat, [frame], config)
+        inside = (in_submap(_cell_points(c, lat, frame, config), prepared.config, frame.submap_extra_m) for c in cells)
+        return cells, any(x.any() for x in inside)
+    mine = scene_cells.for_target(lat, config)
+    keep = in_submap(_cell_points(mine, lat, frame, config), prepared.config, frame.submap_extra_m)
+    return [np.take(mine, np.flatnonzero(keep), axis=0)], bool(keep.any())
 
 
 def _with_own_position(
@@ -187,12 +196,22 @@ def _envelope_cells(
     prepared: PreparedScene, target_id: str, lattice: TargetFrame, frame: TargetFrame, config: GoalConfig
 ) -> np.ndarray:
     """(N, 2) int64 lattice cells of the target's kinematic envelope (none when ``envelope_horizon_s`` is 0 or in
-    sparse mode); laid out in the target frame, snapped to the scene lattice's nearest cells there."""
+    sparse mode); laid out in the target frame, snapped to the scene lattice's nearest cells there. Only the cells
+    within the submap's bounding box (plus two cells, more than a snap moves one) are laid out: every candidate
+    is clipped to the submap (:func:`_finish_cells`), so the others never count."""
     if config.mode != "dense" or config.envelope_horizon_s <= 0:
         return np.zeros((0, 2), dtype=np.int64)
     i = prepared.agent_ids.index(target_id)
     speed_mps = float(np.hypot(*prepared.hist[i, -1, VX : VX + 2]))
-    cells = envelope_cells(speed_mps, config)
+    vcfg, pad = prepared.config, 2.0 * config.spacing_m
+    ahead = vcfg.center_ahead_m + frame.submap_extra_m
+    box = (
+        -vcfg.radius_m - pad,
+        vcfg.radius_m + pad,
+        vcfg.center_ahead_m - vcfg.radius_m - pad,
+        ahead + vcfg.radius_m + pad,
+    )
+    cells = envelope_cells(speed_mps, config, box)
     if lattice is frame:
         return cells
     return np.round(_to_lattice(cells * config.spacing_m, lattice, frame) / config.spacing_m).astype(np.int64)
@@ -295,6 +314,6 @@ def _finish_cells(
         return np.zeros((0, 2), dtype=np.float32), np.zeros((0, 2), dtype=np.int64)
     unique = unique_cells(np.concatenate(cells))
     pts = _cell_points(unique, lattice, frame, config)
-    inside = in_submap(pts, prepared.config, frame.submap_extra_m)
+    inside = np.flatnonzero(in_submap(pts, prepared.config, frame.submap_extra_m))
     shift = 0 if lattice is frame else np.round(lattice.origin / config.spacing_m).astype(np.int64)
-    return pts[inside].astype(np.float32), unique[inside] + shift
+    return np.take(pts, inside, axis=0).astype(np.float32), np.take(unique, inside, axis=0) + shift

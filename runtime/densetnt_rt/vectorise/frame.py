@@ -23,9 +23,17 @@ class TargetFrame:
         c, s = np.cos(a), np.sin(a)
         return np.array([[c, -s], [s, c]])
 
+    @property
+    def axis_aligned(self) -> bool:
+        """Whether the frame is the world's axes shifted (heading exactly +y, R the identity), as the scene
+        lattice's frames are: its transforms are then a shift alone, equal to the product with R bit for bit."""
+        return self.heading_rad == np.pi / 2
+
     def to_local(self, points: np.ndarray) -> np.ndarray:
         """(..., 2) world points -> (..., 2) float64 local points."""
         pts = np.asarray(points, dtype=np.float64)
+        if self.axis_aligned:
+            return pts - self.origin
         return ((pts.reshape(-1, 2) - self.origin) @ self.rotation.T).reshape(pts.shape)  # one 2-D product
 
     def dir_to_local(self, vectors: np.ndarray) -> np.ndarray:
@@ -36,6 +44,8 @@ class TargetFrame:
     def to_world(self, points: np.ndarray) -> np.ndarray:
         """(..., 2) local points -> (..., 2) float64 world points."""
         pts = np.asarray(points, dtype=np.float64)
+        if self.axis_aligned:
+            return pts + self.origin
         return (pts.reshape(-1, 2) @ self.rotation + self.origin).reshape(pts.shape)
 
     def heading_to_local(self, heading_rad: np.ndarray) -> np.ndarray:

@@ -371,10 +371,11 @@ def _target_cells(gb: GoalBatch, frames) -> list[TargetCells] | None:
         return None
     out = []
     for b, frame in enumerate(frames):
-        real = gb.mask[b]
-        on = gb.on_lattice[b, real]
-        off_world = frame.to_world(gb.points[b, real][~on].astype(np.float64))
-        out.append(TargetCells(gb.cells[b, real], on, off_world))
+        real = np.flatnonzero(gb.mask[b])
+        on = np.take(gb.on_lattice[b], real)
+        off = np.take(real, np.flatnonzero(~on))  # the candidates off the lattice (its own position), in order
+        off_world = frame.to_world(np.take(gb.points[b], off, axis=0).astype(np.float64))
+        out.append(TargetCells(np.take(gb.cells[b], real, axis=0), on, off_world))
     return out
 
 

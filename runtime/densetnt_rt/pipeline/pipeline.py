@@ -436,7 +436,7 @@ def _nms(lp: np.ndarray, pts: np.ndarray, rows_mask: np.ndarray, n: int, radius:
             idx[t], score[t] = nms_goals(rows_lp, points, rows_in, n, radius[t], cfg.goal_score)
             continue
         r = np.arange(m)[:, None]
-        cut = (rows_lp[r, keep], points[0][keep], rows_in[r, keep], n, radius[t], cfg.goal_score)
+        cut = (rows_lp[r, keep], np.take(points[0], keep, axis=0), rows_in[r, keep], n, radius[t], cfg.goal_score)
         i, score[t], redo = nms_goals(*cut, with_ran_out=True)  # redo (M,): the cut was too narrow for the row
         idx[t] = np.take_along_axis(keep, i, axis=1)
         if redo.any():

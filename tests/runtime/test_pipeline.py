@@ -192,17 +192,21 @@ def test_refined_goals_move_towards_a_peak_between_grid_points():
     np.testing.assert_allclose(same[0, 0], xy[0, pick])
 
 
-def test_one_padded_call_per_stage_decodes_like_target_by_target():
+def _two_targets_both_ways(cfg: DecodeConfig, speed: np.ndarray):
+    """Two targets of a straight road decoded target by target and in one padded call per stage: (one by one,
+    batched, the batched backend's calls (stage, prefix shape))."""
     scene = replace(straight_road_scene(length_m=300.0), targets=("1", "2"))
     vb, prepared = vectorise_scene(scene, VectoriserConfig())
     gb = sample_goals(prepared, scene.targets, GoalConfig())
-    cfg = DecodeConfig(goals_per_stage=4, k=5)
-    speed = np.array([10.0, 5.0])
     one_by_one = decode(GaussianBackend(), vb, gb, speed, cfg)
     backend = GaussianBackend()
-    batched = decode(backend, vb, gb, speed, cfg, batched=True)
-    stages = [c[0] for c in backend.calls]
-    assert stages[:3] == [0, 1, 2] and set(stages[3:]) <= {2} and all(c[1][0] == 2 for c in backend.calls)
+    return one_by_one, decode(backend, vb, gb, speed, cfg, batched=True), backend.calls
+
+
+def test_one_padded_call_per_stage_decodes_like_target_by_target():
+    one_by_one, batched, calls = _two_targets_both_ways(DecodeConfig(goals_per_stage=4, k=5), np.array([10.0, 5.0]))
+    stages = [c[0] for c in calls]
+    assert stages[:3] == [0, 1, 2] and set(stages[3:]) <= {2} and all(c[1][0] == 2 for c in calls)
     np.testing.assert_allclose(batched.goal_sets, one_by_one.goal_sets, atol=1e-5)
     np.testing.assert_allclose(batched.probabilities, one_by_one.probabilities, atol=1e-6)
     np.testing.assert_allclose(batched.trajectories, one_by_one.trajectories, atol=1e-4)
@@ -211,15 +215,8 @@ def test_one_padded_call_per_stage_decodes_like_target_by_target():
 def test_a_batch_scores_its_unsettled_targets_only_and_decodes_like_target_by_target():
     """In one padded call per stage, a target whose top K is settled after the 8 s stage's first call drops out
     of the next call (one target left), and every target still decodes as it does on its own."""
-    scene = replace(straight_road_scene(length_m=300.0), targets=("1", "2"))
-    vb, prepared = vectorise_scene(scene, VectoriserConfig())
-    gb = sample_goals(prepared, scene.targets, GoalConfig())
-    cfg = DecodeConfig(goals_per_stage=3, k=2)
-    speed = np.array([12.0, 0.5])
-    one_by_one = decode(GaussianBackend(), vb, gb, speed, cfg)
-    backend = GaussianBackend()
-    batched = decode(backend, vb, gb, speed, cfg, batched=True)
-    last = [shape for stage, shape in backend.calls if stage == 2]
+    one_by_one, batched, calls = _two_targets_both_ways(DecodeConfig(goals_per_stage=3, k=2), np.array([12.0, 0.5]))
+    last = [shape for stage, shape in calls if stage == 2]
     assert [s[0] for s in last] == [2, 1]  # both targets, then the unsettled one alone
     np.testing.assert_allclose(batched.goal_sets, one_by_one.goal_sets, atol=1e-5)
     np.testing.assert_allclose(batched.probabilities, one_by_one.probabilities, atol=1e-6)

@@ -97,7 +97,7 @@ decode:
   reach_speed_factor: 1.0
   reach_accel_mps2: 2.0
 tensorboard: false
-init_weights: /work/scratch/p13e3.pt
+init_weights: checkpoints/pack13/vehicle/best.pt
 precision: fp32
 checkpoint_every_steps: 40
 max_steps: 0

@@ -126,11 +126,11 @@ def stack_encoded(parts: list[Encoded]) -> Encoded:
         ctx[i] = x.ctx[0]
     own = None if all(x.goal_pmask is None for x in parts) else gmask
     cache, slots = parts[0].cache, None
-    if cache is not None and all(x.cache is cache and x.slots is not None for x in parts):
-        slots = np.zeros((b, max(x.slots.shape[1] for x in parts if x.slots is not None)), np.int64)
-        for i, x in enumerate(parts):
-            assert x.slots is not None
-            slots[i, : x.slots.shape[1]] = x.slots[0]
+    rows = [x.slots[0] for x in parts if x.cache is cache and x.slots is not None]
+    if cache is not None and len(rows) == b:
+        slots = np.zeros((b, max(len(r) for r in rows)), np.int64)
+        for i, r in enumerate(rows):
+            slots[i, : len(r)] = r
     else:
         cache = None
     return Encoded(feats, pmask, ctx, parts[0].radius_m, cache, slots, own)

@@ -76,7 +76,7 @@ class ContextCache:
         self.feats, self.pmask, self.frame = feats, pmask, frame
         self.spacing_m, self.radius_m = spacing_m, radius_m
         self.hidden = feats.shape[-1] - 4
-        on = [np.take(t.cells, np.flatnonzero(t.on_lattice), axis=0) for t in targets]
+        on = [np.take(t.cells, np.flatnonzero(t.on_lattice), axis=0) for t in targets]  # per target, read once
         self.keys = np.unique(cell_keys(np.concatenate(on))) if on else np.zeros(0, np.int64)  # (U,) sorted
         self.cells = cells_of_keys(self.keys)  # (U, 2)
         world = np.concatenate([self.cells * spacing_m, *(t.off_world for t in targets)])
@@ -99,9 +99,9 @@ class ContextCache:
             self._values[stage][hit] = values[pos[hit]]
             self._state[stage][hit] = DONE
         self.target_slots, extra = [], len(self.keys)
-        for t in targets:
+        for t, cells_on in zip(targets, on):
             rows = np.empty(len(t.on_lattice), np.int64)
-            rows[t.on_lattice] = self.slots(np.take(t.cells, np.flatnonzero(t.on_lattice), axis=0))
+            rows[t.on_lattice] = self.slots(cells_on)
             rows[~t.on_lattice] = extra + np.arange(len(t.off_world))
             extra += len(t.off_world)
             self.target_slots.append(rows)

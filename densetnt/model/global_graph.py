@@ -24,6 +24,7 @@ class GlobalGraph(nn.Module):
 
     def forward(self, x: torch.Tensor, polyline_mask: torch.Tensor) -> torch.Tensor:
         q, k, v = (split_heads(t, self.heads) for t in self.qkv.every_shared(x).chunk(3, dim=-1))  # (B, S, nh, P, hs)
-        att = merge_heads(masked_attention(q, k, v, polyline_mask[:, None, None, :]))  # (B, S, P, H)
+        # the mask folded into q k^T: no pass over the (P, P) scores, and the export's fused attention applies
+        att = merge_heads(masked_attention(q, k, v, polyline_mask[:, None, None, :], fold_mask=True))  # (B, S, P, H)
         y = self.norm.every(x.unsqueeze(1) + att)  # (B, S, P, H)
         return y * polyline_mask[:, None, :, None].to(y.dtype)

@@ -16,10 +16,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import onnx
-
 from densetnt.model import DenseTNT, TorchBackend
 from densetnt_export.config import BundleConfig
+from densetnt_export.fuse_attention import fuse_attention
 from densetnt_export.manifest import build_manifest, graph_entry, identifiers, model_id, stamp, write_manifest
 from densetnt_export.onnx_export import OPSET, ExportedGraph, export_graph
 from densetnt_export.parity import ParityReport, Tolerances, check_onnx, check_parity
@@ -54,13 +53,15 @@ def export_bundle(
     exporter: str = "auto",
     tolerances: Tolerances = Tolerances(),
     overwrite: bool = False,
+    fuse_attentions: bool = True,
     source: dict | None = None,
     log: Callable[[str], None] = lambda _: None,
 ) -> ExportResult:
     """Export ``model`` for ``config.agent_type`` into ``out_dir``.
 
     scenes: (name, scene) pairs checked for parity besides the synthetic batches and the built-in probe scenes;
-    source: what the weights came from (recorded as is). Raises ParityError when onnxruntime and torch differ
+    source: what the weights came from (recorded as is); fuse_attentions: run the graphs' plain attentions as
+    onnxruntime's fused kernel (:mod:`densetnt_export.fuse_attention`). Raises ParityError when onnxruntime and torch differ
     beyond ``tolerances``, FileExistsError when ``out_dir`` exists and not ``overwrite``.
     """
     out = Path(out_dir)
@@ -70,7 +71,14 @@ def export_bundle(
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
         job = _Job(
-            model, config, list(scenes) + [(s.scenario_id, s) for s in probe_scenes()], opset, tolerances, source, log
+            model,
+            config,
+            list(scenes) + [(s.scenario_id, s) for s in probe_scenes()],
+            opset,
+            tolerances,
+            source,
+            log,
+            fuse_attentions,
         )
         doc, parity = _build(job, tmp, exporter)
         _install(tmp, out)
@@ -92,6 +100,7 @@ class _Job:
     tolerances: Tolerances
     source: dict | None
     log: Callable[[str], None]
+    fuse: bool = True
     mid: str = ""
     exported: dict[str, ExportedGraph] | None = None
 
@@ -100,15 +109,18 @@ class _Job:
             self.model.config, self.config, self.mid, graphs, precision=PRECISION, source=self.source, **extra
         )
 
-    def write_graphs(self, folder: Path, protos: dict[str, onnx.ModelProto]) -> dict[str, dict]:
-        """Stamp and write each graph as ``<name>.onnx``; returns the model.json ``graphs`` section."""
+    def write_graphs(self, folder: Path) -> dict[str, dict]:
+        """Fuse the attentions of each exported graph (unless ``fuse`` is off), stamp and write it as
+        ``<name>.onnx``; returns the model.json ``graphs`` section."""
         sigs, entries = graph_signatures(self.model.config), {}
-        for name, proto in protos.items():
-            file, e = f"{name}.onnx", self.exported[name]
+        for name, e in self.exported.items():
+            proto, fused = fuse_attention(e.model) if self.fuse else (e.model, 0)
+            self.log(f"{name}: {fused} attention(s) fused")
+            file = f"{name}.onnx"
             stamped = stamp(proto, identifiers(name, self.config, self.mid, PRECISION))
             atomic_write_bytes(folder / file, stamped.SerializeToString())
             entries[name] = graph_entry(
-                sigs[name], file, sha256_file(folder / file), self.opset, e.exporter, e.fallback_reason
+                sigs[name], file, sha256_file(folder / file), self.opset, e.exporter, e.fallback_reason, fused
             )
         return entries
 
@@ -142,7 +154,7 @@ def _build(job: _Job, tmp: Path, exporter: str):
         job.exported[name] = e = export_graph(mods[name], sigs[name], job.opset, exporter)
         timings[f"export_{name}"] = e.seconds
         job.log(f"exported {name} with the {e.exporter} exporter in {e.seconds:.1f} s")
-    graphs = job.write_graphs(tmp, {n: e.model for n, e in job.exported.items()})
+    graphs = job.write_graphs(tmp)
     write_manifest(tmp, job.manifest(graphs))
     t = time.perf_counter()
     parity = job.parity(tmp)

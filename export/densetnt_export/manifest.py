@@ -66,14 +66,22 @@ def stamp(proto: onnx.ModelProto, props: dict[str, str]) -> onnx.ModelProto:
 
 
 def graph_entry(
-    sig: GraphSignature, file: str, sha256: str, opset: int, exporter: str, fallback_reason: str | None = None
+    sig: GraphSignature,
+    file: str,
+    sha256: str,
+    opset: int,
+    exporter: str,
+    fallback_reason: str | None = None,
+    fused_attentions: int = 0,
 ) -> dict[str, Any]:
-    """``graphs.<name>`` of model.json: file, sha256, opset, exporter and the signature (symbolic dims as names)."""
+    """``graphs.<name>`` of model.json: file, sha256, opset, exporter, how many attentions run as onnxruntime's
+    fused kernel (:mod:`densetnt_export.fuse_attention`) and the signature (symbolic dims as names)."""
     entry: dict[str, Any] = {
         "file": file,
         "sha256": sha256,
         "opset": opset,
         "exporter": exporter,
+        "fused_attentions": fused_attentions,
         "inputs": [t.to_dict() for t in sig.inputs],
         "outputs": [t.to_dict() for t in sig.outputs],
     }

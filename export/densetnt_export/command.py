@@ -71,6 +71,13 @@ def _recorded_scenes() -> list:
     help="auto: dynamo, falling back to TorchScript when dynamo fails.",
 )
 @click.option("--opset", default=18, show_default=True, type=click.IntRange(18, 23), help="ONNX opset.")
+@click.option(
+    "--fused-attention/--no-fused-attention",
+    default=True,
+    show_default=True,
+    help="Run the plain attentions as onnxruntime's MultiHeadAttention (its flash kernel on the CPU); off: "
+    "standard ONNX operators only, for runtimes other than onnxruntime.",
+)
 @click.option("--force", is_flag=True, help="Replace an existing bundle at BUNDLE_DIR.")
 @click.option("--threads", type=click.IntRange(1), help="torch CPU threads.")
 def command(
@@ -83,6 +90,7 @@ def command(
     sets,
     exporter,
     opset,
+    fused_attention,
     force,
     threads,
 ) -> None:
@@ -121,6 +129,7 @@ def command(
             opset=opset,
             exporter=exporter,
             overwrite=force,
+            fuse_attentions=fused_attention,
             source=source,
             log=click.echo,
         )

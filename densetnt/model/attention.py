@@ -35,6 +35,7 @@ def masked_attention(
     key_mask: torch.Tensor,
     fold_mask: bool = False,
     floor: bool = False,
+    zero_empty: bool = True,
 ) -> torch.Tensor:
     """softmax(q k^T / sqrt(d)) v over the keys where ``key_mask`` is True.
 
@@ -46,23 +47,28 @@ def masked_attention(
     (Nq, Nk) scores in the q k^T product; ``fold_mask`` instead appends it to every key as one more feature,
     matched by a 1 appended to every query, so q' k'^T is the biased scores with no separate pass over them.
     That costs a copy of q and k and pays where the scores are much larger than q and k (many keys: attention
-    over the polylines of a submap), not over a few keys (the vectors of one polyline). ``floor`` applies
-    :func:`floor_logits` (where padding is common: the vectors of a polyline).
+    over the polylines of a submap), not over a few keys (the vectors of one polyline); without it the scale
+    1/sqrt(d) multiplies the scores in the product (onnxruntime folds it into the MatMul) instead of q.
+    ``floor`` applies :func:`floor_logits` (where padding is common: the vectors of a polyline). ``zero_empty``
+    False skips the guard where the caller drops the rows with no real key anyway (the padded vectors of an
+    all-padding polyline, which the max-pool ignores): they are then a finite mean of the values, not zero.
     """
     lead, nq, nk, d = q.shape[:-2], q.shape[-2], k.shape[-2], q.shape[-1]
     bias = torch.zeros(key_mask.shape, dtype=q.dtype, device=q.device).masked_fill(~key_mask, MASKED_LOGIT)
     bias = bias.unsqueeze(-2).expand(*lead, 1, nk).reshape(-1, 1, nk)  # (N, 1, Nk)
-    q3 = (q * (1.0 / math.sqrt(d))).reshape(-1, nq, d)
     k3 = k.reshape(-1, nk, d)
     if fold_mask:
+        q3 = (q * (1.0 / math.sqrt(d))).reshape(-1, nq, d)
         q3 = torch.cat([q3, torch.ones_like(q3[..., :1])], dim=-1)  # (N, Nq, D + 1)
         k3 = torch.cat([k3, bias.transpose(1, 2)], dim=-1)  # (N, Nk, D + 1)
         scores = torch.bmm(q3, k3.transpose(1, 2))  # (N, Nq, Nk)
     else:
-        scores = torch.baddbmm(bias, q3, k3.transpose(1, 2))  # (N, Nq, Nk)
+        scores = torch.baddbmm(bias, q.reshape(-1, nq, d), k3.transpose(1, 2), alpha=1.0 / math.sqrt(d))
     if floor:
         scores = floor_logits(scores)
     out = torch.bmm(torch.softmax(scores, dim=-1), v.reshape(-1, nk, v.shape[-1]))  # (N, Nq, Dv)
+    if not zero_empty:
+        return out.reshape(*lead, nq, v.shape[-1])
     has_key = key_mask.any(dim=-1, keepdim=True).unsqueeze(-1).expand(*lead, 1, 1).reshape(-1, 1, 1)
     return (out * has_key.to(out.dtype)).reshape(*lead, nq, v.shape[-1])
 
@@ -80,7 +86,12 @@ def merge_heads(x: torch.Tensor) -> torch.Tensor:
 
 
 class SelfAttention(nn.Module):
-    """Multi-head self-attention with padding: (..., N, H), mask (..., N) -> (..., N, H)."""
+    """Multi-head self-attention with padding: (..., N, H), mask (..., N) -> (..., N, H); rows whose keys are
+    all padding are a finite mean of the values (the sub-graph's max-pool drops them).
+
+    Head h reads columns [h hs, (h + 1) hs) of each of q, k and v, as :func:`split_heads` lays them out, but as
+    column slices of the one qkv product: no head axis is transposed in and out (the graph's largest tensors,
+    (B, P, V, H), would be copied four times per block)."""
 
     def __init__(self, hidden_size: int, heads: int) -> None:
         super().__init__()
@@ -88,6 +99,10 @@ class SelfAttention(nn.Module):
         self.qkv = nn.Linear(hidden_size, 3 * hidden_size)
 
     def forward(self, x: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        q, k, v = (split_heads(t, self.heads) for t in linear_2d(self.qkv, x).chunk(3, dim=-1))  # (..., nh, N, hs)
-        out = masked_attention(q, k, v, mask.unsqueeze(-2), floor=True)  # (..., nh, N, hs): padding is common
-        return merge_heads(out)
+        parts = linear_2d(self.qkv, x).chunk(3 * self.heads, dim=-1)  # q heads, k heads, v heads: (..., N, hs)
+        nh = self.heads
+        heads = [
+            masked_attention(parts[h], parts[nh + h], parts[2 * nh + h], mask, floor=True, zero_empty=False)
+            for h in range(nh)
+        ]  # (..., N, hs) each: padding is common
+        return torch.cat(heads, dim=-1)

@@ -7,10 +7,10 @@ import math
 import pytest
 import torch
 
-from densetnt.model.attention import masked_attention
+from densetnt.model.attention import SelfAttention, masked_attention, merge_heads, split_heads
 from densetnt.model.branch import BranchLinear, BranchMLP
 from densetnt.model.completer import interpolation_weights
-from densetnt.model.layers import masked_max_pool
+from densetnt.model.layers import linear_2d, masked_max_pool
 
 
 @pytest.mark.parametrize("fold_mask", [False, True])
@@ -48,6 +48,29 @@ def test_folding_the_mask_into_the_keys_changes_no_result():
     b = masked_attention(q, k, v, mask[:, None, :], fold_mask=True)
     torch.testing.assert_close(a, b, atol=1e-6, rtol=1e-5)
     assert torch.all(b[2] == 0)
+
+
+def test_without_the_empty_row_guard_a_row_with_no_real_key_is_a_finite_mean_of_the_values():
+    q, k, v = torch.randn(2, 4, 8), torch.randn(2, 5, 8), torch.randn(2, 5, 8)
+    mask = torch.tensor([[True, False, True, True, False], [False] * 5])
+    out = masked_attention(q, k, v, mask, floor=True, zero_empty=False)
+    torch.testing.assert_close(out[0], masked_attention(q, k, v, mask)[0], atol=1e-6, rtol=0)
+    torch.testing.assert_close(out[1], v[1].mean(0).expand(4, 8), atol=1e-5, rtol=0)
+
+
+def test_self_attention_reads_its_heads_as_column_slices_of_the_split_head_layout():
+    """Same result as split_heads -> attention over the head axis -> merge_heads, on every polyline with a real
+    vector (an all-padding polyline's rows are left to the max-pool, which drops them)."""
+    torch.manual_seed(0)
+    sa = SelfAttention(64, 2)
+    x, mask = torch.randn(2, 30, 10, 64), torch.rand(2, 30, 10) < 0.8
+    mask[0, 3] = False
+    q, k, v = (split_heads(t, 2) for t in linear_2d(sa.qkv, x).chunk(3, dim=-1))  # (B, P, nh, V, hs)
+    want = merge_heads(masked_attention(q, k, v, mask.unsqueeze(-2), floor=True))
+    got = sa(x, mask)
+    real = mask.any(-1)
+    torch.testing.assert_close(got[real], want[real], atol=1e-6, rtol=0)
+    assert torch.isfinite(got).all()
 
 
 def test_masked_max_pool():

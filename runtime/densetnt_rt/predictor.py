@@ -33,8 +33,16 @@ from densetnt_rt.vectorise.scene_row import scene_row
 SHARE_CONTEXT_FROM_TARGETS = 2
 DT_TOLERANCE = 0.02  # relative difference between a scene's step and the model's that is predicted as is
 FALLBACK_ROUTE = {"other": "vehicle", "cyclist": "vehicle", "pedestrian": "vehicle"}
-# a unit of prediction work: run(lanes) -> its targets' predictions; lanes: it runs beside others on a lane backend
-Task = Callable[[bool], list["TargetPrediction"]]
+
+
+@dataclass(frozen=True)
+class Task:
+    """A unit of prediction work. run(lanes) -> its targets' predictions (lanes: it runs beside others, on a lane
+    backend); cost: what it is expected to take, relative to the others (its targets' speed in m/s: a faster
+    target's submap reaches farther ahead and more of its goal candidates are reachable, so it scores more)."""
+
+    run: Callable[[bool], list[TargetPrediction]]
+    cost: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -178,13 +186,16 @@ class Predictor:
 
     def _run(self, tasks: list[Task]) -> list[list[TargetPrediction]]:
         """Every task's predictions, in order: side by side on the lane backends when there are several tasks and
-        ``target_threads`` > 1, else one after another on the models' own backends."""
+        ``target_threads`` > 1 (taken costliest first), else one after another on the models' own backends."""
         if self.target_threads > 1 and len(tasks) > 1:
             with self._pool_lock:  # predict() may itself be called from several threads
                 if self._pool is None:
                     self._pool = ThreadPoolExecutor(self.target_threads, thread_name_prefix="densetnt-target")
-            return list(self._pool.map(lambda task: task(True), tasks))
-        return [task(False) for task in tasks]
+            # costliest first, so that no thread is left with a long task while the others have run out of work
+            order = sorted(range(len(tasks)), key=lambda i: -tasks[i].cost)
+            done = dict(zip(order, self._pool.map(lambda i: tasks[i].run(True), order)))
+            return [done[i] for i in range(len(tasks))]
+        return [task.run(False) for task in tasks]
 
     def _group_tasks(
         self,
@@ -228,7 +239,7 @@ class Predictor:
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, [ids[b]], vb.frames, gb, dec)
 
-            return run
+            return Task(run, float(speed[b]))
 
         return [task(b) for b in range(len(ids))]
 
@@ -272,7 +283,7 @@ class Predictor:
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, ids, frames, gb, dec)
 
-            return [run_all]
+            return [Task(run_all, float(speed.sum()))]
 
         def task(b: int) -> Task:
             def run(lanes: bool) -> list[TargetPrediction]:
@@ -282,7 +293,7 @@ class Predictor:
                 with timer.stage("back-transform"):
                     return self._to_world(scene, spec, [ids[b]], frames[b : b + 1], g, dec)
 
-            return run
+            return Task(run, float(speed[b]))
 
         return [task(b) for b in range(len(ids))]
 

@@ -12,7 +12,7 @@ import pytest
 from densetnt_rt.errors import ModelError
 from densetnt_rt.goals import GoalConfig
 from densetnt_rt.pipeline import DecodeConfig
-from densetnt_rt.predictor import ModelSpec, Predictor
+from densetnt_rt.predictor import ModelSpec, Predictor, Task
 from densetnt_rt.scene import Scene
 from densetnt_rt.vectorise import VectoriserConfig
 from tests.runtime.test_pipeline import GaussianBackend
@@ -134,3 +134,25 @@ def test_a_lone_target_runs_on_the_models_own_backend():
 def test_target_threads_must_be_positive():
     with pytest.raises(ModelError, match="target_threads"):
         Predictor({"vehicle": _spec("vehicle", GaussianBackend(), None)}, target_threads=0)
+
+
+def test_side_by_side_the_costliest_tasks_start_first_and_results_keep_the_task_order():
+    """The two threads first take the two costliest tasks (the fastest targets), so that no thread is left with
+    a long task at the end while the other has nothing to do; the results still come back in task order."""
+    side = Predictor({"vehicle": _spec("vehicle", GaussianBackend(), GaussianBackend())}, target_threads=2)
+    rendezvous, started, lock = Rendezvous(2), [], threading.Lock()
+
+    def task(name: str):
+        def run(lanes: bool):
+            assert lanes
+            with lock:
+                started.append(name)
+            rendezvous.arrive()
+            return [name]
+
+        return run
+
+    costs = {"parked": 0.0, "fast": 13.6, "slow": 1.2, "mid": 9.6, "still": 0.1}
+    out = side._run([Task(task(name), cost) for name, cost in costs.items()])
+    assert out == [[name] for name in costs]
+    assert set(started[:2]) == {"fast", "mid"} and len(started) == len(costs)

@@ -61,8 +61,9 @@ def export_bundle(
 
     scenes: (name, scene) pairs checked for parity besides the synthetic batches and the built-in probe scenes;
     source: what the weights came from (recorded as is); fuse_attentions: run the graphs' plain attentions as
-    onnxruntime's fused kernel (:mod:`densetnt_export.fuse_attention`). Raises ParityError when onnxruntime and torch differ
-    beyond ``tolerances``, FileExistsError when ``out_dir`` exists and not ``overwrite``.
+    onnxruntime's fused kernel (:mod:`densetnt_export.fuse_attention`; parity is checked on the fused graphs).
+    Raises ParityError when onnxruntime and torch differ beyond ``tolerances``, FileExistsError when ``out_dir``
+    exists and not ``overwrite``.
     """
     out = Path(out_dir)
     if out.exists() and not (overwrite and out.is_dir()):

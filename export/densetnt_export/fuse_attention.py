@@ -37,13 +37,13 @@ class _Match:
 
 def fuse_attention(model: onnx.ModelProto) -> tuple[onnx.ModelProto, int]:
     """``model`` with every ``MatMul(q, Transpose(k)) -> Softmax(last axis) -> MatMul(., v)`` on 3-D tensors
-    replaced by one ``MultiHeadAttention`` (one head, scale 1); returns (new model, number fused). The input is
-    not changed; a graph with no such pattern comes back as a copy with 0."""
+    replaced by one ``MultiHeadAttention`` (one head, scale 1), where shape inference shows q, k and v with one
+    batch size; returns (new model, number fused). The input is not changed; a graph with no such pattern comes
+    back as a copy with 0."""
     out = onnx.ModelProto()
     out.CopyFrom(model)
     graph = out.graph
-    ranks = _ranks(out)
-    matches = _matches(graph, ranks)
+    matches = _matches(graph, _shapes(out))
     if not matches:
         return out, 0
     drop = {id(n) for m in matches for n in (m.scores, m.softmax, m.out)}
@@ -72,7 +72,7 @@ def fuse_attention(model: onnx.ModelProto) -> tuple[onnx.ModelProto, int]:
     return out, len(matches)
 
 
-def _matches(graph: onnx.GraphProto, ranks: dict[str, int]) -> list[_Match]:
+def _matches(graph: onnx.GraphProto, shapes: dict[str, tuple[int | str | None, ...]]) -> list[_Match]:
     producer = {o: n for n in graph.node for o in n.output}
     consumers: dict[str, list[onnx.NodeProto]] = {}
     for n in graph.node:
@@ -98,21 +98,24 @@ def _matches(graph: onnx.GraphProto, ranks: dict[str, int]) -> list[_Match]:
         if pv is None or pv.op_type != "MatMul" or pv.input[0] != sm.output[0]:
             continue
         q, k, v = mm.input[0], tr.input[0], pv.input[1]
-        if all(ranks.get(t) == 3 for t in (q, k, v)):
-            found.append(_Match(mm, sm, pv, q, k, v))
+        dims = [shapes.get(t) for t in (q, k, v)]
+        # MultiHeadAttention takes (N, S, D) inputs of one batch N: no MatMul broadcasting over it
+        if all(d is not None and len(d) == 3 for d in dims) and dims[0][0] is not None:
+            if dims[0][0] == dims[1][0] == dims[2][0]:
+                found.append(_Match(mm, sm, pv, q, k, v))
     return found
 
 
-def _ranks(model: onnx.ModelProto) -> dict[str, int]:
-    """Tensor name -> rank, from ONNX shape inference (names it cannot place are absent)."""
-    inferred = onnx.shape_inference.infer_shapes(model)
-    g = inferred.graph
-    ranks = {}
+def _shapes(model: onnx.ModelProto) -> dict[str, tuple[int | str | None, ...]]:
+    """Tensor name -> its dims from ONNX shape inference (a size, a symbol, or None when unknown); names it
+    cannot place are absent."""
+    g = onnx.shape_inference.infer_shapes(model).graph
+    shapes = {}
     for v in list(g.value_info) + list(g.input) + list(g.output):
         t = v.type.tensor_type
         if t.HasField("shape"):
-            ranks[v.name] = len(t.shape.dim)
-    return ranks
+            shapes[v.name] = tuple(d.dim_param or (d.dim_value or None) for d in t.shape.dim)
+    return shapes
 
 
 def _live(nodes: list[onnx.NodeProto], outputs: list[str]) -> list[onnx.NodeProto]:

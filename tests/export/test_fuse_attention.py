@@ -98,6 +98,36 @@ def test_scores_read_by_anything_else_are_not_fused(folded):
     assert fuse_attention(model)[1] == 0
 
 
+def test_keys_broadcast_over_the_query_batch_are_not_fused():
+    """MatMul broadcasts a batch of 1 over q's; MultiHeadAttention would not, so such a pattern stays as it is."""
+    h = onnx.helper
+    f = onnx.TensorProto.FLOAT
+    graph = h.make_graph(
+        [
+            h.make_node("Transpose", ["k"], ["kt"], perm=[0, 2, 1]),
+            h.make_node("MatMul", ["q", "kt"], ["s"]),
+            h.make_node("Softmax", ["s"], ["p"], axis=-1),
+            h.make_node("MatMul", ["p", "v"], ["y"]),
+        ],
+        "g",
+        [
+            h.make_tensor_value_info("q", f, ["n", "nq", 8]),
+            h.make_tensor_value_info("k", f, [1, "nk", 8]),
+            h.make_tensor_value_info("v", f, [1, "nk", 8]),
+        ],
+        [h.make_tensor_value_info("y", f, None)],
+    )
+    model = h.make_model(graph, opset_imports=[h.make_opsetid("", 18)])
+    assert fuse_attention(model)[1] == 0
+    same = h.make_graph(
+        graph.node,
+        "g",
+        [h.make_tensor_value_info(n, f, ["n", s, 8]) for n, s in (("q", "nq"), ("k", "nk"), ("v", "nk"))],
+        [h.make_tensor_value_info("y", f, None)],
+    )
+    assert fuse_attention(h.make_model(same, opset_imports=[h.make_opsetid("", 18)]))[1] == 1
+
+
 def test_bundles_record_their_fused_attentions_and_can_go_without(bundle, tmp_path, model):
     from densetnt_export.bundle import export_bundle
     from densetnt_export.config import BundleConfig

@@ -1,5 +1,6 @@
 """``densetnt export CHECKPOINT -o BUNDLE_DIR``: a training checkpoint -> a checked float32 bundle (int8 does not
-pay on the CPUs measured: benchmarks/int8_static.py, docs/decisions.md).
+pay on the CPUs measured: benchmarks/int8_static.py, docs/decisions.md). CHECKPOINT may also be a bundle folder:
+its weights.npz and model.json are exported again with this code (new graphs, the same weights and configs).
 
 The ``densetnt`` CLI finds this command through the ``densetnt.commands`` entry point of this package, so the
 training package never imports the export package (dependencies point one way: runtime <- densetnt <- export)."""
@@ -41,8 +42,20 @@ def _recorded_scenes() -> list:
     return out
 
 
+def _from_bundle(folder: Path, decode_overrides: list[str]):
+    """(model, bundle config, source) of a bundle folder: its weights.npz in its model config, its model.json's
+    configs with ``decode_overrides``, and the source it records (the checkpoint it came from), plus the bundle."""
+    from densetnt_export.config import BundleConfig
+    from densetnt_export.weights import model_from_bundle
+    from densetnt_rt.model.manifest import MANIFEST, read_manifest
+
+    manifest = read_manifest(folder / MANIFEST)
+    source = {**(manifest.raw.get("source") or {}), "bundle": {"model_id": manifest.raw.get("model_id")}}
+    return model_from_bundle(folder), BundleConfig.from_manifest(manifest, decode_overrides), source
+
+
 @click.command("export")
-@click.argument("checkpoint", type=click.Path(exists=True, dir_okay=False))
+@click.argument("checkpoint", type=click.Path(exists=True))
 @click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="Bundle folder to write.")
 @click.option(
     "--scenes",
@@ -95,7 +108,8 @@ def command(
     threads,
 ) -> None:
     """Export CHECKPOINT's encoder, goal scorer and completer to ONNX, check onnxruntime against torch, and write
-    the bundle (three graphs + model.json) that `densetnt-rt predict --model` loads."""
+    the bundle (three graphs + model.json) that `densetnt-rt predict --model` loads. CHECKPOINT may be a bundle
+    folder instead (its weights and configs, exported again)."""
     import torch
 
     from densetnt.train.checkpoint import load_checkpoint, model_from_checkpoint
@@ -109,18 +123,21 @@ def command(
         torch.set_num_threads(threads)
     start = time.perf_counter()
     try:
-        doc = load_checkpoint(checkpoint)
-        model, cfg = model_from_checkpoint(doc)
         extra = [f"k={k}"] * (k is not None) + [f"goals_per_stage={goals_per_stage}"] * (goals_per_stage is not None)
-        bundle_cfg = BundleConfig.from_train_config(cfg, extra + list(sets))
+        if Path(checkpoint).is_dir():
+            model, bundle_cfg, source = _from_bundle(Path(checkpoint), extra + list(sets))
+        else:
+            doc = load_checkpoint(checkpoint)
+            model, cfg = model_from_checkpoint(doc)
+            bundle_cfg = BundleConfig.from_train_config(cfg, extra + list(sets))
+            source = {
+                "checkpoint": str(checkpoint),
+                "sha256": sha256_file(Path(checkpoint)),
+                "epoch": doc.get("epoch"),
+                "step": doc.get("step"),
+                "metrics": doc.get("metrics", {}),
+            }
         scenes = _recorded_scenes() + _load_scenes(parity_scenes, max_scenes)
-        source = {
-            "checkpoint": str(checkpoint),
-            "sha256": sha256_file(Path(checkpoint)),
-            "epoch": doc.get("epoch"),
-            "step": doc.get("step"),
-            "metrics": doc.get("metrics", {}),
-        }
         res = export_bundle(
             model,
             bundle_cfg,

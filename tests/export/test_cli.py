@@ -90,3 +90,28 @@ def test_export_from_a_checkpoint_writes_a_checked_bundle(checkpoint, bundle, tm
     for p in Predictor.load(out).predict(scene):
         assert p.trajectories.shape == (4, 80, 2) and np.isfinite(p.trajectories).all()
         assert p.probabilities.sum() == pytest.approx(1.0)
+
+
+def test_a_bundle_folder_is_exported_again_with_its_own_weights_and_configs(bundle, tmp_path, monkeypatch):
+    """``densetnt export BUNDLE_DIR``: the same model id, weights and decode settings, the bundle it came from in
+    ``source``; the graphs the session fixture exported stand in for the dynamo export, as above."""
+    import densetnt_export.bundle as b
+
+    monkeypatch.setattr(
+        b,
+        "export_graph",
+        lambda module, sig, opset, exporter: ExportedGraph(
+            sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0
+        ),
+    )
+    out = tmp_path / "again"
+    res = CliRunner().invoke(main, ["export", str(bundle), "-o", str(out), "--goals-per-stage", "5"])
+    assert res.exit_code == 0, res.output
+    old, new = (json.loads((d / "model.json").read_text()) for d in (bundle, out))
+    assert new["model_id"] == old["model_id"] and new["weights"]["sha256"] == old["weights"]["sha256"]
+    assert new["decode"] == {**old["decode"], "goals_per_stage": 5} and new["goals"] == old["goals"]
+    assert new["source"]["bundle"] == {"model_id": old["model_id"]}
+    bad = tmp_path / "empty"
+    bad.mkdir()
+    res = CliRunner().invoke(main, ["export", str(bad), "-o", str(tmp_path / "x")])
+    assert res.exit_code == 1 and "model.json" in res.output and not (tmp_path / "x").exists()

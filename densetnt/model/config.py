@@ -40,6 +40,12 @@ class ModelConfig:
     (also a hidden layer of its own over [goal feature, target context] per candidate, its output weights starting
     at zero so that warm-started weights start where they were: a goal's score can then depend on the target's
     state in more than one shift per hidden unit, where the shared goal context reads no target at all).
+    goal_route (shared context only): "none" or "element": the target also scores every map element of its
+    submap, from the element's scene feature, its pose in the target frame and the target's context, as the
+    place its goal at that horizon lies near (a softmax over the elements, trained against the elements near the
+    true goal); a candidate reads that distribution smoothed around itself (:mod:`densetnt.model.route`), so a
+    far cell learns whether the target heads for its road at all, which a 12 m cell context and a 50 m target
+    context cannot see (docs/decisions.md, "The scene model's far misses").
     """
 
     hidden_size: int = 128
@@ -59,6 +65,7 @@ class ModelConfig:
     goal_bump: str = "softplus"
     map_context: str = "joint"
     goal_target: str = "add"
+    goal_route: str = "none"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "horizons_s", tuple(float(h) for h in self.horizons_s))
@@ -96,6 +103,10 @@ class ModelConfig:
             raise ConfigError("model: map_context=map belongs to goal_context=shared")
         if self.goal_target not in ("add", "mlp"):
             raise ConfigError(f"model: goal_target must be 'add' or 'mlp', got {self.goal_target!r}")
+        if self.goal_route not in ("none", "element"):
+            raise ConfigError(f"model: goal_route must be 'none' or 'element', got {self.goal_route!r}")
+        if self.goal_route != "none" and self.goal_context != "shared":
+            raise ConfigError("model: goal_route=element belongs to goal_context=shared")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

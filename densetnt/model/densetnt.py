@@ -12,6 +12,7 @@ from densetnt.model.global_graph import GlobalGraph
 from densetnt.model.goal_context import SharedGoalContext
 from densetnt.model.goal_encoder import GoalEncoder
 from densetnt.model.goal_scorer import GoalScorer
+from densetnt.model.route import GoalRoute, element_targets
 from densetnt.model.scene_graph import RelativeGlobalGraph
 from densetnt.model.subgraph import SubGraph
 from densetnt_rt.vectorise import features as F
@@ -46,7 +47,10 @@ class DenseTNT(nn.Module):
             if c.goal_context == "shared"
             else None
         )
-        self.scorer = GoalScorer(s, c.num_slots, h, c.coord_scale, target_mlp=c.goal_target == "mlp")
+        self.route = GoalRoute(s, h, c.coord_scale) if c.goal_route == "element" else None
+        self.scorer = GoalScorer(
+            s, c.num_slots, h, c.coord_scale, target_mlp=c.goal_target == "mlp", route=self.route is not None
+        )
         self.completer = Completer(s, h, c.horizon_steps, c.future_steps, c.coord_scale)
         slot_stage = torch.arange(c.num_slots)[None, :] < torch.arange(s)[:, None]  # (S, C) slot c feeds stage s
         self.register_buffer("slot_used", slot_stage, persistent=False)
@@ -140,7 +144,9 @@ class DenseTNT(nn.Module):
             f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
             return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
         context = self.goal_context_of(stage, goals, element_features, polyline_mask)
-        return self.score_context(stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
+        return self.score_context(
+            stage, goals, goal_mask, context, target_context, prefixes, prefix_mask, element_features, polyline_mask
+        )
 
     def goal_context_of(
         self, stage: torch.Tensor, goals: torch.Tensor, element_features: torch.Tensor, polyline_mask: torch.Tensor
@@ -175,10 +181,19 @@ class DenseTNT(nn.Module):
         target_context: torch.Tensor,
         prefixes: torch.Tensor,
         prefix_mask: torch.Tensor,
+        element_features: torch.Tensor | None = None,
+        element_mask: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """-> log_probs (B, M, G) from the goals in the target frame and their shared context (B, G, H)."""
+        """-> log_probs (B, M, G) from the goals in the target frame and their shared context (B, G, H).
+        element_features (B, P, E) of branch ``stage`` (poses in the target frame) and element_mask (B, P) the
+        real map elements: read by a ``goal_route`` model only."""
         f = self.goal_encoder.features(stage, goals)
-        return self.scorer(stage, f, context, goal_mask, target_context, prefixes, prefix_mask)
+        route = None
+        if self.route is not None:
+            if element_features is None or element_mask is None:
+                raise ValueError("a goal_route model scores goals from its target's elements too")
+            route = self.route.feature(stage, goals, element_features, element_mask, target_context)
+        return self.scorer(stage, f, context, goal_mask, target_context, prefixes, prefix_mask, route)
 
     def complete(
         self,
@@ -206,7 +221,9 @@ class DenseTNT(nn.Module):
         the completer on the true positions of all three.
 
         true_goals: (B, S, 2) true positions at the horizons (gaps already filled); true_goal_valid: (B, S) bool;
-        poses: (B, P, 4) in the target frame. Returns log_probs (B, S, G) and trajectories (B, T, 2).
+        poses: (B, P, 4) in the target frame. Returns log_probs (B, S, G) and trajectories (B, T, 2); a
+        ``goal_route`` model also (B, S) the cross-entropy of each horizon's element distribution against the
+        elements around the true goal (:func:`~densetnt.model.route.element_targets`).
         """
         elements, context = self.encode(vectors, vector_mask, polyline_mask, poses)
         goal_pmask = self.context_mask(vectors, vector_mask, polyline_mask)
@@ -221,4 +238,21 @@ class DenseTNT(nn.Module):
             )
             stages.append(lp[:, 0])
         traj = self.complete(true_goals.unsqueeze(1), elements, polyline_mask, context)  # (B, 1, T, 2)
-        return torch.stack(stages, dim=1), traj[:, 0]
+        if self.route is None:
+            return torch.stack(stages, dim=1), traj[:, 0]
+        return torch.stack(stages, dim=1), traj[:, 0], self.route_nll(elements, goal_pmask, context, true_goals)
+
+    def route_nll(
+        self, elements: torch.Tensor, element_mask: torch.Tensor, context: torch.Tensor, true_goals: torch.Tensor
+    ) -> torch.Tensor:
+        """elements (B, S, P, E), element_mask (B, P), context (B, S, H), true_goals (B, S, 2) -> (B, S) the
+        cross-entropy of each horizon's element distribution against the kernel around its true goal."""
+        assert self.route is not None
+        h = self.config.hidden_size
+        target = element_targets(true_goals, elements[:, 0, :, h : h + 2], element_mask)  # (B, S, P)
+        out = []
+        for s in range(self.config.num_stages):
+            stage = torch.full((1,), s, dtype=torch.long, device=elements.device)
+            lp = self.route.element_log_probs(stage, elements[:, s], element_mask, context[:, s])  # (B, P)
+            out.append(-(target[:, s] * lp).sum(-1))
+        return torch.stack(out, 1)

@@ -4,7 +4,9 @@ score(goal i | prefix m) = w2 . ReLU(W_f F_i + W_a A_i + W_c c + b1 + W_p E_m) +
 [goal feature F_i, goal-to-map attention A_i, target context c, prefix embedding E_m]. Its first layer is
 linear, so the goal part (B, G, H) is computed once per call and the prefix part (B, M, H) is added inside it.
 With ``target_mlp`` (``model.goal_target: mlp``) the goal part also gets W_t ReLU(T_f F_i + T_c c + b_t), a hidden
-layer of its own over the goal and the target (W_t starts at zero).
+layer of its own over the goal and the target (W_t starts at zero). With ``route`` (``model.goal_route: element``)
+it also gets W_r r_i, the target's element distribution read at the goal (:mod:`densetnt.model.route`; W_r starts
+at zero).
 """
 
 from __future__ import annotations
@@ -21,7 +23,13 @@ class GoalScorer(nn.Module):
     the real candidates, in the branch picked by ``stage``."""
 
     def __init__(
-        self, branches: int, slots: int, hidden_size: int, coord_scale: float, target_mlp: bool = False
+        self,
+        branches: int,
+        slots: int,
+        hidden_size: int,
+        coord_scale: float,
+        target_mlp: bool = False,
+        route: bool = False,
     ) -> None:
         super().__init__()
         self.coord_scale = coord_scale
@@ -32,6 +40,9 @@ class GoalScorer(nn.Module):
         self.prefix_in = BranchLinear(branches, hidden_size, hidden_size, bias=False)
         self.out = BranchLinear(branches, hidden_size, 1)
         self.target_goal = TargetGoal(branches, hidden_size) if target_mlp else None
+        self.route_in = BranchLinear(branches, 1, hidden_size, bias=False) if route else None
+        if self.route_in is not None:
+            nn.init.zeros_(self.route_in.weight)
 
     def prefix_features(self, prefixes: torch.Tensor, prefix_mask: torch.Tensor) -> torch.Tensor:
         """prefixes (B, M, C, 2), prefix_mask (B, M, C) -> (B, M, 3C): per slot (x, y, 1) when real, else zeros."""
@@ -48,12 +59,18 @@ class GoalScorer(nn.Module):
         target_context: torch.Tensor,
         prefixes: torch.Tensor,
         prefix_mask: torch.Tensor,
+        route: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """f, a: (B, G, H); goal_mask (B, G); target_context (B, H); prefixes (B, M, C, 2); prefix_mask (B, M, C)."""
+        """f, a: (B, G, H); goal_mask (B, G); target_context (B, H); prefixes (B, M, C, 2); prefix_mask (B, M, C);
+        route (B, G, 1) with ``route`` (:meth:`densetnt.model.route.GoalRoute.feature`)."""
         goal_part = self.goal_in.select(f, stage) + self.attn_in.select(a, stage)  # (B, G, H)
         goal_part = goal_part + self.context_in.select(target_context, stage).unsqueeze(1)
         if self.target_goal is not None:
             goal_part = goal_part + self.target_goal(stage, f, target_context)
+        if self.route_in is not None:
+            if route is None:
+                raise ValueError("a goal_route model's scorer needs the route feature")
+            goal_part = goal_part + self.route_in.select(route, stage)
         e = self.prefix_mlp.select(self.prefix_features(prefixes, prefix_mask), stage)  # (B, M, H)
         prefix_part = self.prefix_in.select(e, stage)  # (B, M, H)
         hidden = torch.relu(goal_part.unsqueeze(1) + prefix_part.unsqueeze(2))  # (B, M, G, H)

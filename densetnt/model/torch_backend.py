@@ -98,10 +98,17 @@ class TorchBackend:
         target_context: np.ndarray,
         prefixes: np.ndarray,
         prefix_mask: np.ndarray,
+        element_features: np.ndarray | None = None,
+        element_mask: np.ndarray | None = None,
     ) -> np.ndarray:
         st = self._t(np.asarray(stage, dtype=np.int64).reshape(1))
         args = (self._t(goals), self._t(goal_mask), self._t(context), self._t(target_context))
-        return self._np(self.model.score_context(st, *args, self._t(prefixes), self._t(prefix_mask)))
+        elements = () if element_features is None else (self._t(element_features), self._t(element_mask))
+        return self._np(self.model.score_context(st, *args, self._t(prefixes), self._t(prefix_mask), *elements))
+
+    @property
+    def context_reads_elements(self) -> bool:
+        return self.model.route is not None
 
     @torch.no_grad()
     def complete(

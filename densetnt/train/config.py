@@ -85,10 +85,12 @@ class DataConfig:
 @dataclass(frozen=True)
 class OptimConfig:
     """Adam (the paper; "sgd" with ``momentum`` for ablations); the learning rate is multiplied by ``lr_gamma``
-    every ``lr_step_epochs`` epochs."""
+    every ``lr_step_epochs`` epochs. ``route_lr_factor``: a ``goal_route`` model's own weights (its route head and
+    the scorer's route input, new in a warm start) learn at lr times this."""
 
     name: Literal["adam", "sgd"] = "adam"
     lr: float = 1e-3
+    route_lr_factor: float = 1.0
     momentum: float = 0.0
     lr_step_epochs: int = 5
     lr_gamma: float = 0.3
@@ -98,9 +100,11 @@ class OptimConfig:
 
 @dataclass(frozen=True)
 class LossConfig:
-    """Total = goal_weight * sum of the three stage cross-entropies + completion_weight * smooth-L1."""
+    """Total = goal_weight * sum of the three stage cross-entropies + completion_weight * smooth-L1 (+ route_weight *
+    the sum of the three element-distribution cross-entropies of a ``goal_route`` model)."""
 
     goal_weight: float = 1.0
+    route_weight: float = 1.0
     completion_weight: float = 1.0
     smooth_l1_beta_m: float = 1.0
 

@@ -52,14 +52,21 @@ def completion_loss(
     return (per_step * w).sum(), w.sum()
 
 
-def densetnt_loss(log_probs: torch.Tensor, traj: torch.Tensor, batch, cfg: LossConfig) -> LossOutput:
-    """log_probs (B, S, G), traj (B, T, 2) from :meth:`DenseTNT.forward`; batch a :class:`~densetnt.train.data.Batch`.
+def densetnt_loss(
+    log_probs: torch.Tensor, traj: torch.Tensor, batch, cfg: LossConfig, route_nll: torch.Tensor | None = None
+) -> LossOutput:
+    """log_probs (B, S, G), traj (B, T, 2) (and a ``goal_route`` model's route_nll (B, S)) from
+    :meth:`DenseTNT.forward`; batch a :class:`~densetnt.train.data.Batch`.
 
-    total = goal_weight * sum_s mean CE_s + completion_weight * mean smooth-L1 per valid step.
+    total = goal_weight * sum_s mean CE_s + completion_weight * mean smooth-L1 per valid step (+ route_weight *
+    sum_s mean route CE_s over the same targets as the goal CE).
     """
     goal_sum, goal_n = goal_losses(log_probs, batch.goals, batch.goal_mask, batch.true_goals, batch.true_goal_valid)
     comp_sum, comp_n = completion_loss(traj, batch.future, batch.future_valid, cfg.smooth_l1_beta_m)
     goal = goal_sum / goal_n.clamp(min=1.0)  # (S,)
     completion = comp_sum / comp_n.clamp(min=1.0)
     total = cfg.goal_weight * goal.sum() + cfg.completion_weight * completion
+    if route_nll is not None:
+        w = batch.true_goal_valid.to(route_nll.dtype)
+        total = total + cfg.route_weight * ((route_nll * w).sum(0) / goal_n.clamp(min=1.0)).sum()
     return LossOutput(total, goal.detach(), completion.detach(), goal_n, comp_n)

@@ -39,7 +39,16 @@ def make_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Opti
     o = cfg.optim
     if o.name == "sgd":
         return torch.optim.SGD(model.parameters(), lr=o.lr, momentum=o.momentum, weight_decay=o.weight_decay)
-    return torch.optim.Adam(model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
+    own = [p for n, p in model.named_parameters() if n.startswith(ROUTE_PARAMS)]
+    if not own or o.route_lr_factor == 1.0:
+        return torch.optim.Adam(model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
+    ids = {id(p) for p in own}
+    rest = [p for p in model.parameters() if id(p) not in ids]
+    groups = [{"params": rest}, {"params": own, "lr": o.lr * o.route_lr_factor}]
+    return torch.optim.Adam(groups, lr=o.lr, weight_decay=o.weight_decay)
+
+
+ROUTE_PARAMS = ("route.", "scorer.route_in.")  # a goal_route model's own weights (optim.route_lr_factor)
 
 
 def initial_state(path: str | Path) -> dict[str, torch.Tensor]:
@@ -220,8 +229,9 @@ class Trainer:
         bf16 = self.cfg.precision == "bf16"
         with ctx:
             with torch.autocast(self.info.device.type, dtype=torch.bfloat16, enabled=bf16):
-                lp, traj = self.net(*batch.model_inputs())
-                out = densetnt_loss(lp.float(), traj.float(), batch, self.cfg.loss)
+                lp, traj, *route = self.net(*batch.model_inputs())
+                route_nll = route[0].float() if route else None
+                out = densetnt_loss(lp.float(), traj.float(), batch, self.cfg.loss, route_nll)
             (out.total / self.accum).backward()
         return out
 

@@ -52,7 +52,7 @@ def validate(
     total = {**{k: zeros(len(horizons_s)) for k in PER_STAGE}, **{k: zeros() for k in SCALARS}}
     for batch in loader:  # a rank with no batch still joins the all-reduce below
         batch = batch.to(info.device)
-        lp, traj = model(*batch.model_inputs())
+        lp, traj, *_ = model(*batch.model_inputs())  # a goal_route model's route CE is not in val_loss
         for k, v in batch_stats(lp, traj, batch, loss).items():
             total[k] += v.double()
     model.train(was_training)

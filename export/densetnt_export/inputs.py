@@ -69,7 +69,7 @@ def synthetic_inputs(
             out[spec.name] = np.broadcast_to(np.arange(shape[-1]) < stage, shape).copy()
         elif spec.name in ("goals", "prefixes", "goal_sets"):
             out[spec.name] = _coords(rng, shape)
-        elif spec.name == "map_mask":
+        elif spec.name in ("map_mask", "element_mask"):
             out[spec.name] = _prefix_mask(b, shape[1], rng)
         elif spec.name in ("poses", "map_poses"):  # (B, P, 4): x, y in metres, then the cos and sin of a heading
             angle = rng.uniform(-np.pi, np.pi, size=shape[:-1])

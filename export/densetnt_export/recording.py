@@ -67,8 +67,16 @@ class RecordingBackend:
     def goal_context(self, stage, goals, keys, polyline_mask):
         return self._record("goal_context", (stage, goals, keys, polyline_mask))
 
-    def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):
-        return self._record("context_scorer", (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask))
+    def score_context(
+        self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask, element_features=None, element_mask=None
+    ):
+        args = (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
+        elements = () if element_features is None else (element_features, element_mask)
+        return self._record("context_scorer", (*args, *elements))
+
+    @property
+    def context_reads_elements(self) -> bool:
+        return bool(getattr(self.inner, "context_reads_elements", False))
 
     @property
     def has_map_stream(self) -> bool:

@@ -102,6 +102,11 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     }
     if config.goal_context == "shared":
         k = config.context_key_size
+        route = (
+            (ts("element_features", "float32", ("B", "P", e)), ts("element_mask", "bool", ("B", "P")))
+            if config.goal_route == "element"
+            else ()
+        )
         sigs["context_keys"] = GraphSignature(
             "context_keys",
             (ts("stage", "int64", (1,)), ts("element_features", "float32", ("B", "P", e))),
@@ -127,6 +132,7 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
                 ts("target_context", "float32", ("B", h)),
                 ts("prefixes", "float32", ("B", "M", c, 2)),
                 ts("prefix_mask", "bool", ("B", "M", c)),
+                *route,
             ),
             (ts("log_probs", "float32", ("B", "M", "G")),),
         )

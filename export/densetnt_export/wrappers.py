@@ -126,8 +126,12 @@ class ContextScorerGraph(nn.Module):
         target_context: torch.Tensor,
         prefixes: torch.Tensor,
         prefix_mask: torch.Tensor,
+        element_features: torch.Tensor | None = None,
+        element_mask: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        return self.model.score_context(stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
+        return self.model.score_context(
+            stage, goals, goal_mask, context, target_context, prefixes, prefix_mask, element_features, element_mask
+        )
 
 
 class MapEncoderGraph(nn.Module):

@@ -30,7 +30,8 @@ context_keys(stage (1,), element_features (B, P, E) of that branch)
 goal_context(stage (1,), goals (B, G, 2), keys (B, P, K), polyline_mask (B, P))
     -> context (B, G, H): the goals' map context, no target in it; goals and element poses in any one frame.
 score_context(stage (1,), goals (B, G, 2) in the target frame, goal_mask (B, G), context (B, G, H),
-              target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C))
+              target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C)
+              [, element_features (B, P, E), element_mask (B, P): a goal_route model's target elements])
     -> log_probs (B, M, G), equal to score_goals on the same goals.
 
 A ``map_context: map`` model (map polylines see the map alone) has two calls more, the encoder split so that a
@@ -104,7 +105,15 @@ class SharedContext(Protocol):
         target_context: np.ndarray,
         prefixes: np.ndarray,
         prefix_mask: np.ndarray,
+        element_features: np.ndarray | None = None,
+        element_mask: np.ndarray | None = None,
     ) -> np.ndarray: ...
+
+    @property
+    def context_reads_elements(self) -> bool:
+        """Whether score_context reads the target's element_features (B, P, E) of that branch and its map
+        element_mask (B, P) (a ``goal_route`` model: docs/decisions.md)."""
+        ...
 
 
 class MapStream(Protocol):

@@ -123,10 +123,28 @@ class OrtBackend:
         (context,) = self._run("goal_context", stage, goals, np.ascontiguousarray(keys), polyline_mask)
         return context
 
-    def score_context(self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask):
+    def score_context(
+        self,
+        stage,
+        goals,
+        goal_mask,
+        context,
+        target_context,
+        prefixes,
+        prefix_mask,
+        element_features=None,
+        element_mask=None,
+    ):
         args = (stage, goals, goal_mask, np.ascontiguousarray(context), np.ascontiguousarray(target_context))
-        (lp,) = self._run("context_scorer", *args, prefixes, prefix_mask)
+        elements = () if element_features is None else (np.ascontiguousarray(element_features), element_mask)
+        (lp,) = self._run("context_scorer", *args, prefixes, prefix_mask, *elements)
         return lp
+
+    @property
+    def context_reads_elements(self) -> bool:
+        """Whether the context scorer reads the target's elements (a ``goal_route`` model's)."""
+        spec = self.manifest.graphs.get("context_scorer")
+        return spec is not None and any(name == "element_features" for name, _ in spec.inputs)
 
     def complete(self, goal_sets, element_features, polyline_mask, target_context):
         (traj,) = self._run("completer", goal_sets, element_features, polyline_mask, target_context)

@@ -64,7 +64,10 @@ def _score(
         bi, gi = np.nonzero(goals.mask)  # the real candidates; padded ones get zero contexts
         context = np.zeros((*goals.mask.shape, enc.cache.hidden), np.float32)  # (B, G, H)
         context[bi, gi] = enc.cache.lookup(shared, stage, enc.slots[bi, index[bi, gi]])
-        return shared.score_context(stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
+        args = (stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
+        if getattr(shared, "context_reads_elements", False):
+            return shared.score_context(*args, np.ascontiguousarray(enc.feats[:, stage]), enc.scored_pmask)
+        return shared.score_context(*args)
     feats, pmask = cut_to_goals(enc.feats, enc.scored_pmask, goals.points, enc.radius_m, goals.mask)
     return backend.score_goals(
         stage_arr, goals.points, goals.mask, feats[:, stage], pmask, tctx, prefixes, pmask_prefix

@@ -1,0 +1,108 @@
+"""``model.goal_route: element``: the target's distribution over its map elements, read at each candidate through
+a Gaussian around it. It starts silent (a warm start from a model without it scores as before), reaches the
+scores once trained, the kernel is the softmax it says, the training target peaks at the element nearest the true
+goal, and the config guards it."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+import torch
+
+from densetnt.model.route import SIGMA_M, element_targets, kernel_log_weights
+from densetnt.train.trainer import load_initial
+from densetnt_rt.errors import ConfigError
+from densetnt_rt.vectorise import features as F
+from tests.model.inputs import goal_inputs, scene_inputs, tiny_model
+
+SHARED = dict(
+    subgraph_depth=1, encoder="scene", global_radius_m=50.0, goal_radius_m=12.0, goal_context="shared", goal_heads=2
+)
+
+
+def _scores(model, stage: int = 1):
+    vectors, vmask, pmask = scene_inputs(b=2, p=6)
+    poses = torch.randn(2, 6, 4, generator=torch.Generator().manual_seed(5)) * 5.0
+    elements, target_context = model.encode(vectors, vmask, pmask, poses)  # (B, S, P, E), (B, S, H)
+    elements, target_context = elements[:, stage], target_context[:, stage]
+    goals, goal_mask, prefixes, prefix_mask = goal_inputs(b=2, g_count=12, m=3)
+    st = torch.tensor([stage])
+    whole = model.score_goals(st, goals, goal_mask, elements, pmask, target_context, prefixes, prefix_mask)
+    context = model.goal_context_of(st, goals, elements, pmask)
+    split = model.score_context(st, goals, goal_mask, context, target_context, prefixes, prefix_mask, elements, pmask)
+    return whole, split
+
+
+def test_a_warm_start_without_the_route_scores_as_before():
+    plain = tiny_model(**SHARED)
+    route = tiny_model(seed=1, goal_route="element", **SHARED)
+    load_initial(route, plain.state_dict(), "plain")
+    assert route.route is not None and plain.route is None
+    for a, b in zip(_scores(plain), _scores(route)):
+        torch.testing.assert_close(a, b, atol=0, rtol=0)
+
+
+def test_the_trained_route_changes_the_scores_in_every_scoring_path():
+    plain = tiny_model(**SHARED)
+    route = tiny_model(seed=1, goal_route="element", **SHARED)
+    load_initial(route, plain.state_dict(), "plain")
+    with torch.no_grad():
+        route.scorer.route_in.weight.normal_(0.0, 0.5, generator=torch.Generator().manual_seed(9))
+    whole, split = _scores(route)
+    torch.testing.assert_close(whole, split, atol=1e-5, rtol=1e-5)
+    before, _ = _scores(plain)
+    real = torch.isfinite(before) & (before > -1e4)
+    assert (whole[real] - before[real]).abs().max() > 1e-2
+
+
+def test_a_route_model_needs_the_elements():
+    route = tiny_model(goal_route="element", **SHARED)
+    goals, goal_mask, prefixes, prefix_mask = goal_inputs(b=2, g_count=4, m=1)
+    context = torch.zeros(2, 4, route.config.hidden_size)
+    with pytest.raises(ValueError, match="elements"):
+        route.score_context(torch.tensor([0]), goals, goal_mask, context, context[:, 0], prefixes, prefix_mask)
+
+
+def test_the_kernel_is_a_softmax_of_the_squared_distance_over_real_elements():
+    g = torch.Generator().manual_seed(0)
+    points, centres = torch.randn(2, 7, 2, generator=g) * 10, torch.randn(2, 5, 2, generator=g) * 10
+    mask = torch.tensor([[True, True, False, True, True], [True, False, False, False, True]])
+    got = kernel_log_weights(points, centres, mask)
+    d2 = ((points[:, :, None] - centres[:, None]) ** 2).sum(-1)
+    want = torch.log_softmax((-d2 / (2 * SIGMA_M**2)).masked_fill(~mask[:, None], float("-inf")), -1)
+    torch.testing.assert_close(got.exp(), want.exp(), atol=1e-6, rtol=0)
+    assert got.exp()[~mask[:, None].expand_as(got)].max() == 0
+
+
+def test_the_training_target_peaks_at_the_element_nearest_the_true_goal():
+    centres = torch.tensor([[[0.0, 0.0], [0.0, 10.0], [0.0, 20.0], [0.0, 30.0]]])
+    mask = torch.tensor([[True, True, True, False]])
+    true = torch.tensor([[[0.5, 9.0], [0.0, 31.0], [40.0, 0.0]]])  # near 1; near the padded 3 (real 2); far
+    t = element_targets(true, centres, mask)  # (1, 3, 4)
+    torch.testing.assert_close(t.sum(-1), torch.ones(1, 3))
+    assert t[0, 0].argmax() == 1 and t[0, 1].argmax() == 2 and t[0, :, 3].max() == 0
+    assert t[0, 0, 1] > 0.9
+
+
+def test_the_route_loss_trains_the_route_head():
+    model = tiny_model(goal_route="element", **SHARED)
+    vectors, vmask, pmask = scene_inputs(b=2, p=6)
+    vectors[..., F.KIND] = 0.0  # every polyline a map element
+    poses = torch.randn(2, 6, 4, generator=torch.Generator().manual_seed(5)) * 5.0
+    elements, context = model.encode(vectors, vmask, pmask, poses)
+    emask = model.context_mask(vectors, vmask, pmask)
+    true = torch.randn(2, 3, 2, generator=torch.Generator().manual_seed(3)) * 5.0
+    nll = model.route_nll(elements, emask, context, true)  # (B, S)
+    assert nll.shape == (2, 3) and torch.isfinite(nll).all()
+    nll.sum().backward()
+    assert model.route.out.weight.grad.abs().sum() > 0
+
+
+def test_the_config_guards_goal_route():
+    from densetnt.model import ModelConfig
+
+    with pytest.raises(ConfigError, match="goal_route must be"):
+        replace(ModelConfig(), goal_route="lane")
+    with pytest.raises(ConfigError, match="goal_route=element belongs to goal_context=shared"):
+        replace(ModelConfig(), goal_route="element")

@@ -68,7 +68,16 @@ class RecordingBackend:
         return self._record("goal_context", (stage, goals, keys, polyline_mask))
 
     def score_context(
-        self, stage, goals, goal_mask, context, target_context, prefixes, prefix_mask, element_features=None, element_mask=None
+        self,
+        stage,
+        goals,
+        goal_mask,
+        context,
+        target_context,
+        prefixes,
+        prefix_mask,
+        element_features=None,
+        element_mask=None,
     ):
         args = (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
         elements = () if element_features is None else (element_features, element_mask)

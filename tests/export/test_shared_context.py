@@ -42,6 +42,8 @@ def _export(cfg: ModelConfig, folder):
     model = DenseTNT(cfg).eval()
     if model.scorer.target_goal is not None:  # its output starts at zero: make the layer count
         torch.nn.init.normal_(model.scorer.target_goal.out.weight, 0.0, 0.5)
+    if model.scorer.route_in is not None:  # the same for the route feature
+        torch.nn.init.normal_(model.scorer.route_in.weight, 0.0, 2.0)
     return export_bundle(model, bc, folder / "b").path
 
 
@@ -65,9 +67,14 @@ def goal_target_bundle(tmp_path_factory):
     return _export(replace(CFG, goal_target="mlp"), tmp_path_factory.mktemp("goal_target"))
 
 
-@pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle", "goal_target_bundle"])
+@pytest.fixture(scope="module")
+def route_bundle(tmp_path_factory):
+    return _export(replace(CFG, goal_route="element"), tmp_path_factory.mktemp("route"))
+
+
+@pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle", "goal_target_bundle", "route_bundle"])
 def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
-    bundle = request.getfixturevalue(bundle)
+    name, bundle = bundle, request.getfixturevalue(bundle)
     doc = json.loads((bundle / "model.json").read_text())
     assert set(doc["graphs"]) == {"encoder", "goal_scorer", "completer", *SHARED_GRAPHS}
     backend = Predictor.load(bundle).models["vehicle"].backend
@@ -77,10 +84,10 @@ def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) 
     whole = backend.score_goals(*x.values())
     keys = backend.context_keys(x["stage"], x["element_features"])
     context = backend.goal_context(x["stage"], x["goals"], keys, x["polyline_mask"])
-    split = backend.score_context(
-        x["stage"], x["goals"], x["goal_mask"], context, x["target_context"], x["prefixes"], x["prefix_mask"]
-    )
-    np.testing.assert_allclose(split, whole, atol=1e-5)
+    args = (x["stage"], x["goals"], x["goal_mask"], context, x["target_context"], x["prefixes"], x["prefix_mask"])
+    assert backend.context_reads_elements == (name == "route_bundle")
+    elements = (x["element_features"], x["polyline_mask"]) if backend.context_reads_elements else ()
+    np.testing.assert_allclose(backend.score_context(*args, *elements), whole, atol=1e-5)
 
 
 def _counting_cache(monkeypatch, caches: list):
@@ -112,7 +119,7 @@ def _counting_cache(monkeypatch, caches: list):
     monkeypatch.setattr(encode_module, "ContextCache", Counting)
 
 
-@pytest.mark.parametrize("bundle", ["shared_bundle", "map_context_bundle"])
+@pytest.mark.parametrize("bundle", ["shared_bundle", "map_context_bundle", "route_bundle"])
 def test_one_target_predicts_the_same_with_and_without_the_cache(bundle, monkeypatch, request) -> None:
     """With one target the scene row is its own submap, so the cache (tiles, row frame) and the per-call context
     (the call's elements, the target frame) must agree; a map_context=map model's cache and calls both read the
@@ -179,13 +186,14 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     np.testing.assert_allclose(cache._values[0][extra], direct, atol=2e-5)
 
 
-def test_targets_batched_through_the_cache_predict_as_target_by_target(shared_bundle, monkeypatch) -> None:
+@pytest.mark.parametrize("bundle", ["shared_bundle", "route_bundle"])
+def test_targets_batched_through_the_cache_predict_as_target_by_target(bundle, monkeypatch, request) -> None:
     """``batched``: a scene's targets go through each stage's scorer call together, their contexts read from the
     one cache in one lookup (padded candidates get none); the same predictions as one target after another."""
     caches: list = []
     _counting_cache(monkeypatch, caches)
     scene = generate_scene(300001, target_type="vehicle")
-    one_by_one = Predictor.load(shared_bundle)
+    one_by_one = Predictor.load(request.getfixturevalue(bundle))
     alone = one_by_one.predict(scene)
     together = Predictor(one_by_one.models, batched=True).predict(scene)
     assert len(caches) == 2 and all(caches[1].asked)  # the batched prediction read its contexts from its cache

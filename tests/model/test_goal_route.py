@@ -106,3 +106,16 @@ def test_the_config_guards_goal_route():
         replace(ModelConfig(), goal_route="lane")
     with pytest.raises(ConfigError, match="goal_route=element belongs to goal_context=shared"):
         replace(ModelConfig(), goal_route="element")
+
+
+def test_the_route_loss_leaves_the_encoder_alone():
+    """The route head reads the encoder's features detached: its loss moves no weight the goal scores share."""
+    model = tiny_model(goal_route="element", **SHARED)
+    vectors, vmask, pmask = scene_inputs(b=2, p=6)
+    vectors[..., F.KIND] = 0.0
+    poses = torch.randn(2, 6, 4, generator=torch.Generator().manual_seed(5)) * 5.0
+    elements, context = model.encode(vectors, vmask, pmask, poses)
+    true = torch.randn(2, 3, 2, generator=torch.Generator().manual_seed(3)) * 5.0
+    model.route_nll(elements, model.context_mask(vectors, vmask, pmask), context, true).sum().backward()
+    moved = {n for n, p in model.named_parameters() if p.grad is not None and p.grad.abs().sum() > 0}
+    assert moved and all(n.startswith("route.") for n in moved)

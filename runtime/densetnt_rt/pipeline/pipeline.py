@@ -68,7 +68,9 @@ def _score(
         if getattr(shared, "context_reads_elements", False):
             return shared.score_context(*args, np.ascontiguousarray(enc.feats[:, stage]), enc.scored_pmask)
         return shared.score_context(*args)
-    feats, pmask = cut_to_goals(enc.feats, enc.scored_pmask, goals.points, enc.radius_m, goals.mask)
+    # a goal_route model's scorer also reads the target's distribution over all its map elements: no cut
+    radius_m = 0.0 if getattr(backend, "context_reads_elements", False) else enc.radius_m
+    feats, pmask = cut_to_goals(enc.feats, enc.scored_pmask, goals.points, radius_m, goals.mask)
     return backend.score_goals(
         stage_arr, goals.points, goals.mask, feats[:, stage], pmask, tctx, prefixes, pmask_prefix
     )

@@ -36,3 +36,19 @@ def goal_inputs(b: int = 2, g_count: int = 12, m: int = 3, seed: int = 2):
     prefixes = torch.randn(b, m, 2, 2, generator=g) * 15
     prefix_mask = torch.rand(b, m, 2, generator=g) > 0.3
     return goals, goal_mask, prefixes, prefix_mask
+
+
+def scores_both_ways(model: DenseTNT, stage: int = 1):
+    """A scene-encoder model's log-probs (B, M, G) of random goals scored whole (score_goals) and split (its shared
+    goal context, then score_context; a goal_route model's with the target's elements)."""
+    vectors, vmask, pmask = scene_inputs(b=2, p=6)
+    poses = torch.randn(2, 6, 4, generator=torch.Generator().manual_seed(5)) * 5.0
+    elements, target_context = model.encode(vectors, vmask, pmask, poses)  # (B, S, P, E), (B, S, H)
+    elements, target_context = elements[:, stage], target_context[:, stage]
+    goals, goal_mask, prefixes, prefix_mask = goal_inputs(b=2, g_count=12, m=3)
+    st = torch.tensor([stage])
+    whole = model.score_goals(st, goals, goal_mask, elements, pmask, target_context, prefixes, prefix_mask)
+    context = model.goal_context_of(st, goals, elements, pmask)
+    route = (elements, pmask) if model.route is not None else ()
+    split = model.score_context(st, goals, goal_mask, context, target_context, prefixes, prefix_mask, *route)
+    return whole, split

@@ -14,24 +14,11 @@ from densetnt.model.route import SIGMA_M, element_targets, kernel_log_weights
 from densetnt.train.trainer import load_initial
 from densetnt_rt.errors import ConfigError
 from densetnt_rt.vectorise import features as F
-from tests.model.inputs import goal_inputs, scene_inputs, tiny_model
+from tests.model.inputs import goal_inputs, scene_inputs, scores_both_ways, tiny_model
 
 SHARED = dict(
     subgraph_depth=1, encoder="scene", global_radius_m=50.0, goal_radius_m=12.0, goal_context="shared", goal_heads=2
 )
-
-
-def _scores(model, stage: int = 1):
-    vectors, vmask, pmask = scene_inputs(b=2, p=6)
-    poses = torch.randn(2, 6, 4, generator=torch.Generator().manual_seed(5)) * 5.0
-    elements, target_context = model.encode(vectors, vmask, pmask, poses)  # (B, S, P, E), (B, S, H)
-    elements, target_context = elements[:, stage], target_context[:, stage]
-    goals, goal_mask, prefixes, prefix_mask = goal_inputs(b=2, g_count=12, m=3)
-    st = torch.tensor([stage])
-    whole = model.score_goals(st, goals, goal_mask, elements, pmask, target_context, prefixes, prefix_mask)
-    context = model.goal_context_of(st, goals, elements, pmask)
-    split = model.score_context(st, goals, goal_mask, context, target_context, prefixes, prefix_mask, elements, pmask)
-    return whole, split
 
 
 def test_a_warm_start_without_the_route_scores_as_before():
@@ -39,7 +26,7 @@ def test_a_warm_start_without_the_route_scores_as_before():
     route = tiny_model(seed=1, goal_route="element", **SHARED)
     load_initial(route, plain.state_dict(), "plain")
     assert route.route is not None and plain.route is None
-    for a, b in zip(_scores(plain), _scores(route)):
+    for a, b in zip(scores_both_ways(plain), scores_both_ways(route)):
         torch.testing.assert_close(a, b, atol=0, rtol=0)
 
 
@@ -49,9 +36,9 @@ def test_the_trained_route_changes_the_scores_in_every_scoring_path():
     load_initial(route, plain.state_dict(), "plain")
     with torch.no_grad():
         route.scorer.route_in.weight.normal_(0.0, 0.5, generator=torch.Generator().manual_seed(9))
-    whole, split = _scores(route)
+    whole, split = scores_both_ways(route)
     torch.testing.assert_close(whole, split, atol=1e-5, rtol=1e-5)
-    before, _ = _scores(plain)
+    before, _ = scores_both_ways(plain)
     real = torch.isfinite(before) & (before > -1e4)
     assert (whole[real] - before[real]).abs().max() > 1e-2
 

@@ -7,8 +7,8 @@ scores every map element of its submap at once, at any distance: logit_p = w . R
 W_c c + b), from the element's scene feature e_p, its pose in the target frame and the target's context c, a
 softmax over the real map elements, trained against the elements around the true goal of that horizon
 (:func:`element_targets`) on the encoder's features as they are (detached: the route's loss moves this head only,
-so the goal scores lose nothing to it). A candidate g reads that distribution through a Gaussian of ``SIGMA_M`` around it:
-r(g) = log sum_p softmax_p(-|g - m_p|^2 / 2 sigma^2) p_p, with m_p the element's centre, so the scorer learns
+so the goal scores lose nothing to it). A candidate g reads that distribution through a Gaussian of ``SIGMA_M``
+around it: r(g) = log sum_p softmax_p(-|g - m_p|^2 / 2 sigma^2) p_p, with m_p the element's centre, so the scorer learns
 how likely the target is to end near g's road whatever the distance. Everything is per target: one (P, H)
 pass and a (G, P) product per scorer call.
 """

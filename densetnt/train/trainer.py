@@ -35,20 +35,25 @@ from densetnt_rt.progress import Progress
 KILL_AT_STEP_ENV = "DENSETNT_FAULT_KILL_AT_STEP"
 
 
+ROUTE_PARAMS = ("route.", "scorer.route_in.")  # a goal_route model's own weights (optim.route_lr_factor)
+
+
 def make_optimizer(model: torch.nn.Module, cfg: TrainConfig) -> torch.optim.Optimizer:
     o = cfg.optim
+    params = _param_groups(model, o.lr * o.route_lr_factor)
     if o.name == "sgd":
-        return torch.optim.SGD(model.parameters(), lr=o.lr, momentum=o.momentum, weight_decay=o.weight_decay)
-    own = [p for n, p in model.named_parameters() if n.startswith(ROUTE_PARAMS)]
-    if not own or o.route_lr_factor == 1.0:
-        return torch.optim.Adam(model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
-    ids = {id(p) for p in own}
-    rest = [p for p in model.parameters() if id(p) not in ids]
-    groups = [{"params": rest}, {"params": own, "lr": o.lr * o.route_lr_factor}]
-    return torch.optim.Adam(groups, lr=o.lr, weight_decay=o.weight_decay)
+        return torch.optim.SGD(params, lr=o.lr, momentum=o.momentum, weight_decay=o.weight_decay)
+    return torch.optim.Adam(params, lr=o.lr, weight_decay=o.weight_decay)
 
 
-ROUTE_PARAMS = ("route.", "scorer.route_in.")  # a goal_route model's own weights (optim.route_lr_factor)
+def _param_groups(model: torch.nn.Module, route_lr: float) -> list[dict]:
+    """One group of every weight, or (a ``goal_route`` model) two: the rest at the optimiser's rate, the route's
+    own weights at ``route_lr``."""
+    route = [p for n, p in model.named_parameters() if n.startswith(ROUTE_PARAMS)]
+    if not route:
+        return [{"params": list(model.parameters())}]
+    rest = [p for n, p in model.named_parameters() if not n.startswith(ROUTE_PARAMS)]
+    return [{"params": rest}, {"params": route, "lr": route_lr}]
 
 
 def initial_state(path: str | Path) -> dict[str, torch.Tensor]:

@@ -106,3 +106,22 @@ def test_the_route_loss_leaves_the_encoder_alone():
     model.route_nll(elements, model.context_mask(vectors, vmask, pmask), context, true).sum().backward()
     moved = {n for n, p in model.named_parameters() if p.grad is not None and p.grad.abs().sum() > 0}
     assert moved and all(n.startswith("route.") for n in moved)
+
+
+def test_the_route_weights_learn_at_their_own_rate():
+    from densetnt.train.config import TrainConfig
+    from densetnt.train.trainer import ROUTE_PARAMS, make_optimizer
+
+    route = tiny_model(goal_route="element", **SHARED)
+    cfg = TrainConfig()
+    cfg = replace(cfg, optim=replace(cfg.optim, lr=1e-4, route_lr_factor=30.0))
+    for name in ("adam", "sgd"):
+        opt = make_optimizer(route, replace(cfg, optim=replace(cfg.optim, name=name)))
+        rest, own = opt.param_groups
+        names = {id(p): n for n, p in route.named_parameters()}
+        assert {names[id(p)].startswith(ROUTE_PARAMS) for p in own["params"]} == {True}
+        assert not any(names[id(p)].startswith(ROUTE_PARAMS) for p in rest["params"])
+        assert len(own["params"]) + len(rest["params"]) == len(list(route.parameters()))
+        assert rest["lr"] == 1e-4 and own["lr"] == pytest.approx(3e-3)
+    (plain,) = make_optimizer(tiny_model(**SHARED), cfg).param_groups  # no route: one group at the rate
+    assert plain["lr"] == 1e-4

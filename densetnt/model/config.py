@@ -45,7 +45,10 @@ class ModelConfig:
     place its goal at that horizon lies near (a softmax over the elements, trained against the elements near the
     true goal); a candidate reads that distribution smoothed around itself (:mod:`densetnt.model.route`), so a
     far cell learns whether the target heads for its road at all, which a 12 m cell context and a 50 m target
-    context cannot see (docs/decisions.md, "The scene model's far misses").
+    context cannot see (docs/decisions.md, "The scene model's far misses"). "lane": the same, with each
+    element's relation to the target's lane over the lane graph among the route's inputs (reachable, distance
+    along the route, lanes entered, lane change: :mod:`densetnt_rt.vectorise.lane_route`; needs
+    ``vectoriser.lane_route``).
     """
 
     hidden_size: int = 128
@@ -103,10 +106,10 @@ class ModelConfig:
             raise ConfigError("model: map_context=map belongs to goal_context=shared")
         if self.goal_target not in ("add", "mlp"):
             raise ConfigError(f"model: goal_target must be 'add' or 'mlp', got {self.goal_target!r}")
-        if self.goal_route not in ("none", "element"):
-            raise ConfigError(f"model: goal_route must be 'none' or 'element', got {self.goal_route!r}")
+        if self.goal_route not in ("none", "element", "lane"):
+            raise ConfigError(f"model: goal_route must be 'none', 'element' or 'lane', got {self.goal_route!r}")
         if self.goal_route != "none" and self.goal_context != "shared":
-            raise ConfigError("model: goal_route=element belongs to goal_context=shared")
+            raise ConfigError(f"model: goal_route={self.goal_route} belongs to goal_context=shared")
         if self.dt_s <= 0 or self.coord_scale <= 0:
             raise ConfigError("model: dt_s and coord_scale must be positive")
 

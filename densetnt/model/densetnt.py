@@ -47,7 +47,7 @@ class DenseTNT(nn.Module):
             if c.goal_context == "shared"
             else None
         )
-        self.route = GoalRoute(s, h, c.coord_scale) if c.goal_route == "element" else None
+        self.route = GoalRoute(s, h, c.coord_scale, lanes=c.goal_route == "lane") if c.goal_route != "none" else None
         self.scorer = GoalScorer(
             s, c.num_slots, h, c.coord_scale, target_mlp=c.goal_target == "mlp", route=self.route is not None
         )
@@ -138,14 +138,25 @@ class DenseTNT(nn.Module):
         target_context: torch.Tensor,
         prefixes: torch.Tensor,
         prefix_mask: torch.Tensor,
+        element_routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """-> log_probs (B, M, G); element_features (B, P, E) and target_context (B, H) of branch ``stage``."""
+        """-> log_probs (B, M, G); element_features (B, P, E) and target_context (B, H) of branch ``stage``;
+        element_routes (B, P, R): a ``goal_route: lane`` model's lane route features."""
         if self.goal_context is None:
             f, a = self.goal_encoder.select(stage, goals, element_features, polyline_mask)  # (B, G, H) each
             return self.scorer(stage, f, a, goal_mask, target_context, prefixes, prefix_mask)
         context = self.goal_context_of(stage, goals, element_features, polyline_mask)
         return self.score_context(
-            stage, goals, goal_mask, context, target_context, prefixes, prefix_mask, element_features, polyline_mask
+            stage,
+            goals,
+            goal_mask,
+            context,
+            target_context,
+            prefixes,
+            prefix_mask,
+            element_features,
+            polyline_mask,
+            element_routes,
         )
 
     def goal_context_of(
@@ -183,16 +194,17 @@ class DenseTNT(nn.Module):
         prefix_mask: torch.Tensor,
         element_features: torch.Tensor | None = None,
         element_mask: torch.Tensor | None = None,
+        element_routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """-> log_probs (B, M, G) from the goals in the target frame and their shared context (B, G, H).
         element_features (B, P, E) of branch ``stage`` (poses in the target frame) and element_mask (B, P) the
-        real map elements: read by a ``goal_route`` model only."""
+        real map elements: read by a ``goal_route`` model only; element_routes (B, P, R) by a ``lane`` one."""
         f = self.goal_encoder.features(stage, goals)
         route = None
         if self.route is not None:
             if element_features is None or element_mask is None:
                 raise ValueError("a goal_route model scores goals from its target's elements too")
-            route = self.route.feature(stage, goals, element_features, element_mask, target_context)
+            route = self.route.feature(stage, goals, element_features, element_mask, target_context, element_routes)
         return self.scorer(stage, f, context, goal_mask, target_context, prefixes, prefix_mask, route)
 
     def complete(
@@ -216,12 +228,14 @@ class DenseTNT(nn.Module):
         true_goals: torch.Tensor,
         true_goal_valid: torch.Tensor,
         poses: torch.Tensor | None = None,
+        routes: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Teacher-forced training pass: stage s is conditioned on the true positions of the earlier horizons,
         the completer on the true positions of all three.
 
         true_goals: (B, S, 2) true positions at the horizons (gaps already filled); true_goal_valid: (B, S) bool;
-        poses: (B, P, 4) in the target frame. Returns log_probs (B, S, G) and trajectories (B, T, 2); a
+        poses: (B, P, 4) in the target frame; routes (B, P, R): a ``goal_route: lane`` model's lane route
+        features. Returns log_probs (B, S, G) and trajectories (B, T, 2); a
         ``goal_route`` model also (B, S) the cross-entropy of each horizon's element distribution against the
         elements around the true goal (:func:`~densetnt.model.route.element_targets`).
         """
@@ -234,25 +248,32 @@ class DenseTNT(nn.Module):
             stage = torch.full((1,), s, dtype=torch.long, device=vectors.device)
             prefix_mask = (true_goal_valid[:, :slots] & self.slot_used[s]).unsqueeze(1)  # (B, 1, C)
             lp = self.score_goals(
-                stage, goals, goal_mask, elements[:, s], goal_pmask, context[:, s], prefixes, prefix_mask
+                stage, goals, goal_mask, elements[:, s], goal_pmask, context[:, s], prefixes, prefix_mask, routes
             )
             stages.append(lp[:, 0])
         traj = self.complete(true_goals.unsqueeze(1), elements, polyline_mask, context)  # (B, 1, T, 2)
         if self.route is None:
             return torch.stack(stages, dim=1), traj[:, 0]
-        return torch.stack(stages, dim=1), traj[:, 0], self.route_nll(elements, goal_pmask, context, true_goals)
+        nll = self.route_nll(elements, goal_pmask, context, true_goals, routes)
+        return torch.stack(stages, dim=1), traj[:, 0], nll
 
     def route_nll(
-        self, elements: torch.Tensor, element_mask: torch.Tensor, context: torch.Tensor, true_goals: torch.Tensor
+        self,
+        elements: torch.Tensor,
+        element_mask: torch.Tensor,
+        context: torch.Tensor,
+        true_goals: torch.Tensor,
+        routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """elements (B, S, P, E), element_mask (B, P), context (B, S, H), true_goals (B, S, 2) -> (B, S) the
-        cross-entropy of each horizon's element distribution against the kernel around its true goal."""
+        """elements (B, S, P, E), element_mask (B, P), context (B, S, H), true_goals (B, S, 2), routes (B, P, R)
+        (a ``lane`` model's) -> (B, S) the cross-entropy of each horizon's element distribution against the
+        kernel around its true goal."""
         assert self.route is not None
         h = self.config.hidden_size
         target = element_targets(true_goals, elements[:, 0, :, h : h + 2], element_mask)  # (B, S, P)
         out = []
         for s in range(self.config.num_stages):
             stage = torch.full((1,), s, dtype=torch.long, device=elements.device)
-            lp = self.route.element_log_probs(stage, elements[:, s], element_mask, context[:, s])  # (B, P)
+            lp = self.route.element_log_probs(stage, elements[:, s], element_mask, context[:, s], routes)  # (B, P)
             out.append(-(target[:, s] * lp).sum(-1))
         return torch.stack(out, 1)

@@ -10,7 +10,10 @@ softmax over the real map elements, trained against the elements around the true
 so the goal scores lose nothing to it). A candidate g reads that distribution through a Gaussian of ``SIGMA_M``
 around it: r(g) = log sum_p softmax_p(-|g - m_p|^2 / 2 sigma^2) p_p, with m_p the element's centre, so the scorer learns
 how likely the target is to end near g's road whatever the distance. Everything is per target: one (P, H)
-pass and a (G, P) product per scorer call.
+pass and a (G, P) product per scorer call. With ``lanes`` (``goal_route: lane``) the element's relation to the
+target's lane over the lane graph (routes (P, R), :mod:`densetnt_rt.vectorise.lane_route`) enters its hidden
+layer too, through weights that start at zero (a warm start from an ``element`` model scores as before): what
+the element features, which see 50 m of map, cannot say about a road 100 m ahead.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import torch
 from torch import nn
 
 from densetnt.model.branch import BranchLinear
+from densetnt_rt.vectorise.lane_route import NUM_ROUTE_FEATURES
 
 SIGMA_M = 3.0  # width of the candidate's and the true goal's kernel over element centres
 MASK = -1.0e4  # logit of an element that is not a real map element (exp underflows, no inf - inf)
@@ -29,25 +33,39 @@ SCALE = 1.0  # r(g) enters the scorer as SCALE * r (Adam moves the zero-started 
 class GoalRoute(nn.Module):
     """Per-branch element distribution of a target and its reading at the candidates."""
 
-    def __init__(self, branches: int, hidden_size: int, coord_scale: float) -> None:
+    def __init__(self, branches: int, hidden_size: int, coord_scale: float, lanes: bool = False) -> None:
         super().__init__()
         self.hidden_size, self.coord_scale = hidden_size, coord_scale
         self.element = BranchLinear(branches, hidden_size, hidden_size)
         self.pose = BranchLinear(branches, 4, hidden_size, bias=False)
         self.target = BranchLinear(branches, hidden_size, hidden_size, bias=False)
         self.out = BranchLinear(branches, hidden_size, 1)
+        self.lane = None
+        if lanes:
+            self.lane = BranchLinear(branches, NUM_ROUTE_FEATURES, hidden_size, bias=False)
+            nn.init.zeros_(self.lane.weight)
 
     def element_log_probs(
-        self, stage: torch.Tensor, elements: torch.Tensor, element_mask: torch.Tensor, target_context: torch.Tensor
+        self,
+        stage: torch.Tensor,
+        elements: torch.Tensor,
+        element_mask: torch.Tensor,
+        target_context: torch.Tensor,
+        routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """elements (B, P, H + 4) of branch ``stage`` (poses in the target frame), element_mask (B, P) the real
-        map elements, target_context (B, H) -> (B, P) log-probabilities over the real ones (MASK-level elsewhere)."""
+        map elements, target_context (B, H), routes (B, P, R) (a ``lanes`` head's) -> (B, P) log-probabilities
+        over the real ones (MASK-level elsewhere)."""
         # detached: the route's own loss trains this head, never the encoder the goal scores share
         e, pose = elements[..., : self.hidden_size].detach(), elements[..., self.hidden_size :]
         target_context = target_context.detach()
         pf = torch.cat([pose[..., :2] * self.coord_scale, pose[..., 2:4]], -1)  # (B, P, 4)
         hidden = self.element.select(e, stage) + self.pose.select(pf, stage)
         hidden = hidden + self.target.select(target_context, stage).unsqueeze(1)
+        if self.lane is not None:
+            if routes is None:
+                raise ValueError("a goal_route=lane head reads the elements' lane route features")
+            hidden = hidden + self.lane.select(routes, stage)
         logits = self.out.select(torch.relu(hidden), stage).squeeze(-1)  # (B, P)
         return torch.log_softmax(logits.masked_fill(~element_mask, MASK), -1)
 
@@ -58,9 +76,10 @@ class GoalRoute(nn.Module):
         elements: torch.Tensor,
         element_mask: torch.Tensor,
         target_context: torch.Tensor,
+        routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """goals (B, G, 2) in the target frame -> (B, G, 1): SCALE * max(r(g), FLOOR)."""
-        lp = self.element_log_probs(stage, elements, element_mask, target_context)  # (B, P)
+        lp = self.element_log_probs(stage, elements, element_mask, target_context, routes)  # (B, P)
         kernel = kernel_log_weights(goals, elements[..., self.hidden_size : self.hidden_size + 2], element_mask)
         r = torch.logsumexp(kernel + lp.unsqueeze(1), -1)  # (B, G)
         return (torch.clamp(r, min=FLOOR) * SCALE).unsqueeze(-1)

@@ -62,6 +62,7 @@ class TorchBackend:
         target_context: np.ndarray,
         prefixes: np.ndarray,
         prefix_mask: np.ndarray,
+        element_routes: np.ndarray | None = None,
     ) -> np.ndarray:
         out = self.model.score_goals(
             self._t(np.asarray(stage, dtype=np.int64).reshape(1)),
@@ -72,6 +73,7 @@ class TorchBackend:
             self._t(target_context),
             self._t(prefixes),
             self._t(prefix_mask),
+            None if element_routes is None else self._t(element_routes),
         )
         return self._np(out)
 
@@ -100,15 +102,22 @@ class TorchBackend:
         prefix_mask: np.ndarray,
         element_features: np.ndarray | None = None,
         element_mask: np.ndarray | None = None,
+        element_routes: np.ndarray | None = None,
     ) -> np.ndarray:
         st = self._t(np.asarray(stage, dtype=np.int64).reshape(1))
         args = (self._t(goals), self._t(goal_mask), self._t(context), self._t(target_context))
         elements = () if element_features is None else (self._t(element_features), self._t(element_mask))
-        return self._np(self.model.score_context(st, *args, self._t(prefixes), self._t(prefix_mask), *elements))
+        routes = () if element_routes is None else (self._t(element_routes),)
+        out = self.model.score_context(st, *args, self._t(prefixes), self._t(prefix_mask), *elements, *routes)
+        return self._np(out)
 
     @property
     def context_reads_elements(self) -> bool:
         return self.model.route is not None
+
+    @property
+    def reads_routes(self) -> bool:
+        return self.model.route is not None and self.model.route.lane is not None
 
     @torch.no_grad()
     def complete(

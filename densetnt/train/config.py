@@ -158,6 +158,8 @@ class TrainConfig:
             raise ConfigError(
                 f"model.encoder={self.model.encoder} reads vectors in {frame} frames: set data.vectoriser.frame={frame}"
             )
+        if (self.model.goal_route == "lane") != self.data.vectoriser.lane_route:
+            raise ConfigError("model.goal_route=lane reads lane route features: set data.vectoriser.lane_route=true")
 
     def per_rank_batch(self, world_size: int) -> tuple[int, int]:
         """(micro-batch size, micro-batches per optimizer step) of one of ``world_size`` ranks."""

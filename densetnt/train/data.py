@@ -96,7 +96,8 @@ class SynthDataset(Dataset):
 class Batch:
     """Padded tensors: vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses (B, P, 4),
     goals (B, G, 2),
-    goal_mask (B, G), future (B, T, 2), future_valid (B, T), true_goals (B, S, 2), true_goal_valid (B, S)."""
+    goal_mask (B, G), future (B, T, 2), future_valid (B, T), true_goals (B, S, 2), true_goal_valid (B, S);
+    routes (B, P, R) the polylines' lane route features (a ``lane_route`` vectoriser's samples), else None."""
 
     vectors: torch.Tensor
     vector_mask: torch.Tensor
@@ -108,16 +109,19 @@ class Batch:
     future_valid: torch.Tensor
     true_goals: torch.Tensor
     true_goal_valid: torch.Tensor
+    routes: torch.Tensor | None = None
 
     @property
     def size(self) -> int:
         return int(self.vectors.shape[0])
 
     def to(self, device: torch.device | str) -> Batch:
-        return Batch(**{f.name: getattr(self, f.name).to(device, non_blocking=True) for f in fields(self)})
+        return Batch(
+            **{f.name: _maybe(getattr(self, f.name), lambda t: t.to(device, non_blocking=True)) for f in fields(self)}
+        )
 
     def pin_memory(self) -> Batch:
-        return Batch(**{f.name: getattr(self, f.name).pin_memory() for f in fields(self)})
+        return Batch(**{f.name: _maybe(getattr(self, f.name), lambda t: t.pin_memory()) for f in fields(self)})
 
     def model_inputs(self) -> tuple[torch.Tensor, ...]:
         """The arguments of :meth:`DenseTNT.forward`."""
@@ -130,7 +134,12 @@ class Batch:
             self.true_goals,
             self.true_goal_valid,
             self.poses,
+            self.routes,
         )
+
+
+def _maybe(t: torch.Tensor | None, f):
+    return None if t is None else f(t)
 
 
 def _pad(arrays: list[np.ndarray], dtype) -> torch.Tensor:
@@ -155,7 +164,17 @@ def collate(samples: list[Sample]) -> Batch:
         future_valid=torch.from_numpy(np.stack([s.future_valid for s in samples])),
         true_goals=torch.from_numpy(np.stack([s.true_goals for s in samples])),
         true_goal_valid=torch.from_numpy(np.stack([s.true_goal_valid for s in samples])),
+        routes=_routes(samples),
     )
+
+
+def _routes(samples: list[Sample]) -> torch.Tensor | None:
+    """(B, P, R) the samples' lane route features padded like their polylines, or None if they have none."""
+    if all(s.routes is None for s in samples):
+        return None
+    if any(s.routes is None for s in samples):
+        raise ValueError("a batch mixes samples with and without lane route features")
+    return _pad([s.routes for s in samples], np.float32)
 
 
 class ShardSampler(Sampler[int]):

@@ -4,7 +4,8 @@ A scene's samples are one flat mapping of arrays, the layout of the cache's ``.n
 members per target b (so reading one sample decompresses only its own arrays): ``vectors_b`` (P_b, V, F)
 float32, ``vector_mask_b`` (P_b, V) bool, ``poses_b`` (P_b, 4) float32 (every polyline's x, y, cos, sin in the
 target frame), ``goals_b`` (G_b, 2) float32, ``future_b`` (T, 2) float32 in the
-target's frame, ``future_valid_b`` (T,) bool; plus ``target_ids`` (B,) str and ``scene_id`` () str.
+target's frame, ``future_valid_b`` (T,) bool; with a ``lane_route`` vectoriser also ``routes_b`` (P_b, R)
+float32 (:mod:`densetnt_rt.vectorise.lane_route`); plus ``target_ids`` (B,) str and ``scene_id`` () str.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from densetnt_rt.vectorise.frame import TargetFrame
 class Sample:
     """One target. vectors (P, V, F) float32, vector_mask (P, V) bool, poses (P, 4) float32, goals (G, 2) float32,
     future (T, 2) float32 and future_valid (T,) bool in the target frame, true_goals (S, 2) float32 (gaps filled
-    from the nearest valid step), true_goal_valid (S,) bool (the horizon step itself is valid)."""
+    from the nearest valid step), true_goal_valid (S,) bool (the horizon step itself is valid); routes (P, R)
+    float32 the polylines' lane route features (a ``lane_route`` vectoriser's), else None."""
 
     vectors: np.ndarray
     vector_mask: np.ndarray
@@ -42,6 +44,7 @@ class Sample:
     true_goal_valid: np.ndarray
     scene_id: str = ""
     target_id: str = ""
+    routes: np.ndarray | None = None
 
 
 def training_targets(scene: Scene, agent_type: str) -> list[str]:
@@ -97,6 +100,8 @@ def scene_samples(scene: Scene, data: DataConfig, model: ModelConfig) -> dict[st
             f"future_{b}": future,
             f"future_valid_{b}": valid,
         }
+        if row.routes is not None:
+            out[f"routes_{b}"] = row.routes[0]
     return out
 
 
@@ -119,6 +124,7 @@ def sample_at(arrays: Mapping[str, np.ndarray], b: int, model: ModelConfig) -> S
         true_goal_valid=goal_valid,
         scene_id=str(arrays["scene_id"]),
         target_id=str(arrays["target_ids"][b]),
+        routes=arrays[f"routes_{b}"] if f"routes_{b}" in arrays else None,
     )
 
 

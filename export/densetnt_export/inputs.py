@@ -69,6 +69,8 @@ def synthetic_inputs(
             out[spec.name] = np.broadcast_to(np.arange(shape[-1]) < stage, shape).copy()
         elif spec.name in ("goals", "prefixes", "goal_sets"):
             out[spec.name] = _coords(rng, shape)
+        elif spec.name == "element_routes":  # (B, P, R): flags, distances / 100 m, hop counts
+            out[spec.name] = rng.uniform(0.0, 1.5, size=shape).astype(np.float32)
         elif spec.name in ("map_mask", "element_mask"):
             out[spec.name] = _prefix_mask(b, shape[1], rng)
         elif spec.name in ("poses", "map_poses"):  # (B, P, 4): x, y in metres, then the cos and sin of a heading

@@ -47,12 +47,19 @@ class RecordingBackend:
         return self._record("encoder", (vectors, vector_mask, polyline_mask, poses))
 
     def score_goals(
-        self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask
+        self,
+        stage,
+        goals,
+        goal_mask,
+        element_features,
+        polyline_mask,
+        target_context,
+        prefixes,
+        prefix_mask,
+        element_routes=None,
     ):
-        return self._record(
-            "goal_scorer",
-            (stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask),
-        )
+        args = (stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask)
+        return self._record("goal_scorer", (*args, *(() if element_routes is None else (element_routes,))))
 
     def complete(self, goal_sets, element_features, polyline_mask, target_context):
         return self._record("completer", (goal_sets, element_features, polyline_mask, target_context))
@@ -78,14 +85,20 @@ class RecordingBackend:
         prefix_mask,
         element_features=None,
         element_mask=None,
+        element_routes=None,
     ):
         args = (stage, goals, goal_mask, context, target_context, prefixes, prefix_mask)
         elements = () if element_features is None else (element_features, element_mask)
-        return self._record("context_scorer", (*args, *elements))
+        routes = () if element_routes is None else (element_routes,)
+        return self._record("context_scorer", (*args, *elements, *routes))
 
     @property
     def context_reads_elements(self) -> bool:
         return bool(getattr(self.inner, "context_reads_elements", False))
+
+    @property
+    def reads_routes(self) -> bool:
+        return bool(getattr(self.inner, "reads_routes", False))
 
     @property
     def has_map_stream(self) -> bool:

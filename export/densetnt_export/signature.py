@@ -12,6 +12,7 @@ from typing import Final
 
 from densetnt.model.config import ModelConfig
 from densetnt_rt.backend import NUM_SLOTS, NUM_STAGES
+from densetnt_rt.vectorise.lane_route import NUM_ROUTE_FEATURES
 
 DYNAMIC_DIMS: Final = ("B", "P", "V", "G", "M", "Z")
 Dim = int | str
@@ -64,6 +65,7 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     e = config.element_size
     ts = TensorSpec
     poses = (ts("poses", "float32", ("B", "P", 4)),) if config.encoder == "scene" else ()  # read by "scene" only
+    lanes = (ts("element_routes", "float32", ("B", "P", NUM_ROUTE_FEATURES)),) if config.goal_route == "lane" else ()
     sigs = {
         "encoder": GraphSignature(
             "encoder",
@@ -86,6 +88,7 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
                 ts("target_context", "float32", ("B", h)),
                 ts("prefixes", "float32", ("B", "M", c, 2)),
                 ts("prefix_mask", "bool", ("B", "M", c)),
+                *lanes,
             ),
             (ts("log_probs", "float32", ("B", "M", "G")),),
         ),
@@ -103,8 +106,8 @@ def graph_signatures(config: ModelConfig) -> dict[str, GraphSignature]:
     if config.goal_context == "shared":
         k = config.context_key_size
         route = (
-            (ts("element_features", "float32", ("B", "P", e)), ts("element_mask", "bool", ("B", "P")))
-            if config.goal_route == "element"
+            (ts("element_features", "float32", ("B", "P", e)), ts("element_mask", "bool", ("B", "P")), *lanes)
+            if config.goal_route != "none"
             else ()
         )
         sigs["context_keys"] = GraphSignature(

@@ -45,7 +45,8 @@ class SceneEncoderGraph(nn.Module):
 
 class GoalScorerGraph(nn.Module):
     """stage (1,) int64, goals (B, G, 2), goal_mask (B, G), element_features (B, P, E), polyline_mask (B, P),
-    target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C) -> log_probs (B, M, G)."""
+    target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C) [, element_routes (B, P, R): a
+    ``goal_route: lane`` model's] -> log_probs (B, M, G)."""
 
     def __init__(self, model: DenseTNT) -> None:
         super().__init__()
@@ -61,9 +62,18 @@ class GoalScorerGraph(nn.Module):
         target_context: torch.Tensor,
         prefixes: torch.Tensor,
         prefix_mask: torch.Tensor,
+        element_routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
         return self.model.score_goals(
-            stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask
+            stage,
+            goals,
+            goal_mask,
+            element_features,
+            polyline_mask,
+            target_context,
+            prefixes,
+            prefix_mask,
+            element_routes,
         )
 
 
@@ -111,7 +121,8 @@ class GoalContextGraph(nn.Module):
 
 class ContextScorerGraph(nn.Module):
     """stage (1,), goals (B, G, 2), goal_mask (B, G), context (B, G, H), target_context (B, H),
-    prefixes (B, M, C, 2), prefix_mask (B, M, C) -> log_probs (B, M, G)."""
+    prefixes (B, M, C, 2), prefix_mask (B, M, C) [, element_features (B, P, E), element_mask (B, P): a
+    ``goal_route`` model's; element_routes (B, P, R): a ``lane`` one's] -> log_probs (B, M, G)."""
 
     def __init__(self, model: DenseTNT) -> None:
         super().__init__()
@@ -128,9 +139,19 @@ class ContextScorerGraph(nn.Module):
         prefix_mask: torch.Tensor,
         element_features: torch.Tensor | None = None,
         element_mask: torch.Tensor | None = None,
+        element_routes: torch.Tensor | None = None,
     ) -> torch.Tensor:
         return self.model.score_context(
-            stage, goals, goal_mask, context, target_context, prefixes, prefix_mask, element_features, element_mask
+            stage,
+            goals,
+            goal_mask,
+            context,
+            target_context,
+            prefixes,
+            prefix_mask,
+            element_features,
+            element_mask,
+            element_routes,
         )
 
 

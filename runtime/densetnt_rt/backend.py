@@ -16,7 +16,7 @@ encode(vectors (B, P, V, F), vector_mask (B, P, V), polyline_mask (B, P), poses 
 
 score_goals(stage (1,), goals (B, G, 2), goal_mask (B, G), element_features (B, P, E) of that branch,
             polyline_mask (B, P), target_context (B, H) of that branch,
-            prefixes (B, M, C, 2), prefix_mask (B, M, C))
+            prefixes (B, M, C, 2), prefix_mask (B, M, C) [, element_routes (B, P, R)])
     -> log_probs (B, M, G): log-softmax over the G real candidates (padded ones get a large negative).
     Stage 0 uses M = 1 with an all-False prefix_mask; stage 1 conditions on slot 0 (the 3 s goal); stage 2 on
     slots 0 and 1 (3 s and 5 s goals). The goal features and goal-to-map attention are computed once per call
@@ -31,8 +31,11 @@ goal_context(stage (1,), goals (B, G, 2), keys (B, P, K), polyline_mask (B, P))
     -> context (B, G, H): the goals' map context, no target in it; goals and element poses in any one frame.
 score_context(stage (1,), goals (B, G, 2) in the target frame, goal_mask (B, G), context (B, G, H),
               target_context (B, H), prefixes (B, M, C, 2), prefix_mask (B, M, C)
-              [, element_features (B, P, E), element_mask (B, P): a goal_route model's target elements])
+              [, element_features (B, P, E), element_mask (B, P): a goal_route model's target elements]
+              [, element_routes (B, P, R)])
     -> log_probs (B, M, G), equal to score_goals on the same goals.
+A ``goal_route: lane`` model's scorers also read element_routes (B, P, R), the elements' lane route features
+(:mod:`densetnt_rt.vectorise.lane_route`); such a backend says so with ``reads_routes``.
 
 A ``map_context: map`` model (map polylines see the map alone) has two calls more, the encoder split so that a
 stream of frames of one map can keep the map's part (:class:`MapStream`):
@@ -73,6 +76,7 @@ class Backend(Protocol):
         target_context: np.ndarray,
         prefixes: np.ndarray,
         prefix_mask: np.ndarray,
+        element_routes: np.ndarray | None = None,
     ) -> np.ndarray: ...
 
     def complete(
@@ -107,6 +111,7 @@ class SharedContext(Protocol):
         prefix_mask: np.ndarray,
         element_features: np.ndarray | None = None,
         element_mask: np.ndarray | None = None,
+        element_routes: np.ndarray | None = None,
     ) -> np.ndarray: ...
 
     @property

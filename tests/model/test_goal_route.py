@@ -90,9 +90,11 @@ def test_the_config_guards_goal_route():
     from densetnt.model import ModelConfig
 
     with pytest.raises(ConfigError, match="goal_route must be"):
-        replace(ModelConfig(), goal_route="lane")
+        replace(ModelConfig(), goal_route="road")
     with pytest.raises(ConfigError, match="goal_route=element belongs to goal_context=shared"):
         replace(ModelConfig(), goal_route="element")
+    with pytest.raises(ConfigError, match="goal_route=lane belongs to goal_context=shared"):
+        replace(ModelConfig(), goal_route="lane")
 
 
 def test_the_route_loss_leaves_the_encoder_alone():

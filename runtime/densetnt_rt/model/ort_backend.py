@@ -100,8 +100,18 @@ class OrtBackend:
         return feats, ctx
 
     def score_goals(
-        self, stage, goals, goal_mask, element_features, polyline_mask, target_context, prefixes, prefix_mask
+        self,
+        stage,
+        goals,
+        goal_mask,
+        element_features,
+        polyline_mask,
+        target_context,
+        prefixes,
+        prefix_mask,
+        element_routes=None,
     ):
+        routes = () if element_routes is None else (np.ascontiguousarray(element_routes),)
         (lp,) = self._run(
             "goal_scorer",
             stage,
@@ -112,6 +122,7 @@ class OrtBackend:
             np.ascontiguousarray(target_context),
             prefixes,
             prefix_mask,
+            *routes,
         )
         return lp
 
@@ -134,10 +145,12 @@ class OrtBackend:
         prefix_mask,
         element_features=None,
         element_mask=None,
+        element_routes=None,
     ):
         args = (stage, goals, goal_mask, np.ascontiguousarray(context), np.ascontiguousarray(target_context))
         elements = () if element_features is None else (np.ascontiguousarray(element_features), element_mask)
-        (lp,) = self._run("context_scorer", *args, prefixes, prefix_mask, *elements)
+        routes = () if element_routes is None else (np.ascontiguousarray(element_routes),)
+        (lp,) = self._run("context_scorer", *args, prefixes, prefix_mask, *elements, *routes)
         return lp
 
     @property
@@ -145,6 +158,11 @@ class OrtBackend:
         """Whether the context scorer reads the target's elements (a ``goal_route`` model's)."""
         spec = self.manifest.graphs.get("context_scorer")
         return spec is not None and any(name == "element_features" for name, _ in spec.inputs)
+
+    @property
+    def reads_routes(self) -> bool:
+        """Whether the scorers read the elements' lane route features (a ``goal_route: lane`` model's)."""
+        return any(name == "element_routes" for name, _ in self.manifest.graphs["goal_scorer"].inputs)
 
     def complete(self, goal_sets, element_features, polyline_mask, target_context):
         (traj,) = self._run("completer", goal_sets, element_features, polyline_mask, target_context)

@@ -25,7 +25,8 @@ class Encoded:
     none), which lets each call take only the elements near its goals (:mod:`~densetnt_rt.pipeline.keys`). With a
     shared goal context: the scene's ``cache`` and the rows of the targets' candidates in it (``slots`` (1, G)
     int64; padding: 0). ``goal_pmask`` (1, P) bool: the elements the goal scorer reads (a ``map_context: map``
-    model's real map elements; None: ``pmask``); the completer reads ``pmask``."""
+    model's real map elements; None: ``pmask``); the completer reads ``pmask``. ``routes`` (1, P, R) float32:
+    the elements' lane route features (a ``lane_route`` vectoriser's; None without)."""
 
     feats: np.ndarray
     pmask: np.ndarray
@@ -34,6 +35,7 @@ class Encoded:
     cache: ContextCache | None = None
     slots: np.ndarray | None = None
     goal_pmask: np.ndarray | None = None
+    routes: np.ndarray | None = None
 
     @property
     def scored_pmask(self) -> np.ndarray:
@@ -44,7 +46,10 @@ class Encoded:
         """The targets ``rows`` (R,) int64 of a batch, in that order."""
         slots = None if self.slots is None else self.slots[rows]
         own = None if self.goal_pmask is None else self.goal_pmask[rows]
-        return Encoded(self.feats[rows], self.pmask[rows], self.ctx[rows], self.radius_m, self.cache, slots, own)
+        routes = None if self.routes is None else self.routes[rows]
+        return Encoded(
+            self.feats[rows], self.pmask[rows], self.ctx[rows], self.radius_m, self.cache, slots, own, routes
+        )
 
 
 def goal_elements(vectors: np.ndarray, vector_mask: np.ndarray, polyline_mask: np.ndarray, map_only: bool):
@@ -65,7 +70,7 @@ def encode_rows(
         with timer.stage("encoder"):
             feats, ctx = backend.encode(row.vectors, row.vector_mask, row.polyline_mask, row.poses)
         gmask = goal_elements(row.vectors, row.vector_mask, row.polyline_mask, map_only) if map_only else None
-        out.append(Encoded(feats, row.polyline_mask, ctx, radius_m, goal_pmask=gmask))
+        out.append(Encoded(feats, row.polyline_mask, ctx, radius_m, goal_pmask=gmask, routes=row.routes))
     return out
 
 
@@ -106,7 +111,8 @@ def encode_scene(
         ctx = np.ascontiguousarray(f[:, :, 0, :h])
         slots = None if cache is None else cache.target_slots[b][None]
         own = gmask[:, rows] if map_only else None
-        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, slots, own))
+        routes = None if row.routes is None else row.routes[b][None]
+        out.append(Encoded(f, np.ones((1, len(rows)), bool), ctx, radius_m, cache, slots, own, routes))
     return out
 
 
@@ -119,11 +125,14 @@ def stack_encoded(parts: list[Encoded]) -> Encoded:
     pmask = np.zeros((b, p), dtype=bool)
     gmask = np.zeros((b, p), dtype=bool)
     ctx = np.zeros((b, s, h), dtype=np.float32)
+    routes = np.zeros((b, p, parts[0].routes.shape[2]), np.float32) if parts[0].routes is not None else None
     for i, x in enumerate(parts):
         feats[i, :, : x.feats.shape[2]] = x.feats[0]
         pmask[i, : x.pmask.shape[1]] = x.pmask[0]
         gmask[i, : x.pmask.shape[1]] = x.scored_pmask[0]
         ctx[i] = x.ctx[0]
+        if routes is not None and x.routes is not None:
+            routes[i, : x.routes.shape[1]] = x.routes[0]
     own = None if all(x.goal_pmask is None for x in parts) else gmask
     cache, slots = parts[0].cache, None
     rows = [x.slots[0] for x in parts if x.cache is cache and x.slots is not None]
@@ -133,4 +142,4 @@ def stack_encoded(parts: list[Encoded]) -> Encoded:
             slots[i, : len(r)] = r
     else:
         cache = None
-    return Encoded(feats, pmask, ctx, parts[0].radius_m, cache, slots, own)
+    return Encoded(feats, pmask, ctx, parts[0].radius_m, cache, slots, own, routes)

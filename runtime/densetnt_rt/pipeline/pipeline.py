@@ -66,14 +66,32 @@ def _score(
         context[bi, gi] = enc.cache.lookup(shared, stage, enc.slots[bi, index[bi, gi]])
         args = (stage_arr, goals.points, goals.mask, context, tctx, prefixes, pmask_prefix)
         if getattr(shared, "context_reads_elements", False):
-            return shared.score_context(*args, np.ascontiguousarray(enc.feats[:, stage]), enc.scored_pmask)
+            elements = (np.ascontiguousarray(enc.feats[:, stage]), enc.scored_pmask)
+            return shared.score_context(*args, *elements, *_routes(backend, enc))
         return shared.score_context(*args)
     # a goal_route model's scorer also reads the target's distribution over all its map elements: no cut
     radius_m = 0.0 if getattr(backend, "context_reads_elements", False) else enc.radius_m
     feats, pmask = cut_to_goals(enc.feats, enc.scored_pmask, goals.points, radius_m, goals.mask)
     return backend.score_goals(
-        stage_arr, goals.points, goals.mask, feats[:, stage], pmask, tctx, prefixes, pmask_prefix
+        stage_arr,
+        goals.points,
+        goals.mask,
+        feats[:, stage],
+        pmask,
+        tctx,
+        prefixes,
+        pmask_prefix,
+        *_routes(backend, enc),
     )
+
+
+def _routes(backend: Backend, enc: Encoded) -> tuple[np.ndarray, ...]:
+    """(the targets' element_routes (B, P, R),) for a backend whose scorers read them, else ()."""
+    if not getattr(backend, "reads_routes", False):
+        return ()
+    if enc.routes is None:
+        raise ValueError("a goal_route=lane model needs the vectoriser's lane route features (lane_route)")
+    return (np.ascontiguousarray(enc.routes),)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,8 @@ class VectorBatch:
     Polyline 0 of every row is the target's own history; polylines 1..num_agents-1 are other agents, the
     rest are map segments. num_agents: (B,) int64. frames: the B target frames (to go back to the world).
     poses: (B, P, 4) float32 every polyline's pose (x, y, cos, sin) in the target frame (zero for padding; see
-    :mod:`densetnt_rt.vectorise.poses`).
+    :mod:`densetnt_rt.vectorise.poses`). routes: (B, P, R) float32 every polyline's lane route features
+    (:mod:`densetnt_rt.vectorise.lane_route`) when the vectoriser gives them (``lane_route``), else None.
     """
 
     vectors: np.ndarray
@@ -28,6 +29,7 @@ class VectorBatch:
     frames: tuple[TargetFrame, ...]
     target_ids: tuple[str, ...]
     poses: np.ndarray
+    routes: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -44,6 +46,7 @@ class VectorBatch:
             frames=(self.frames[b],),
             target_ids=(self.target_ids[b],),
             poses=self.poses[b : b + 1, :p],
+            routes=None if self.routes is None else self.routes[b : b + 1, :p],
         )
 
 
@@ -62,3 +65,11 @@ def stack_rows(
         vmask[b, : len(m)] = m
         poses[b, : len(q)] = q
     return vectors, vmask, np.asarray(vmask.any(axis=2)), poses
+
+
+def stack_routes(routes: list[np.ndarray], p_max: int) -> np.ndarray:
+    """Per-target (P_b, R) lane route features -> (B, p_max, R) float32 (padding zero)."""
+    out = np.zeros((len(routes), p_max, routes[0].shape[1]), dtype=np.float32)
+    for b, r in enumerate(routes):
+        out[b, : len(r)] = r
+    return out

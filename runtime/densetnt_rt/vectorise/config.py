@@ -25,6 +25,9 @@ class VectoriserConfig:
     ``frame``: "target" writes every vector in the target frame (the paper); "polyline" writes each polyline's
     vectors in its own frame (origin at its anchor, its heading along +y; see :mod:`densetnt_rt.vectorise.poses`),
     so a polyline's vectors do not depend on the target and the encoder can be shared by every target of a scene.
+
+    ``lane_route``: also give each target every polyline's relation to its own lane over the lane graph
+    (:mod:`~densetnt_rt.vectorise.lane_route`; a ``model.goal_route: lane`` model reads it).
     """
 
     radius_m: float = 80.0
@@ -39,6 +42,7 @@ class VectoriserConfig:
     submap_speed_factor: float = 1.2
     submap_margin_m: float = 20.0
     frame: str = "target"
+    lane_route: bool = False
 
     def __post_init__(self) -> None:
         if self.radius_m <= 0 or self.point_spacing_m <= 0:

@@ -10,6 +10,7 @@ import numpy as np
 from densetnt_rt.scene.model import AGENT_TYPES, LANE_TYPES, VX, VY, Scene
 from densetnt_rt.vectorise import features as F
 from densetnt_rt.vectorise.config import VectoriserConfig
+from densetnt_rt.vectorise.lane_route import lane_graph
 from densetnt_rt.vectorise.polylines import cut_segments, resample_polylines
 
 DEFAULT_LANE_WIDTH_M = {"vehicle": 3.7, "bus": 3.7, "bike": 1.8}
@@ -26,7 +27,9 @@ class PreparedScene:
     lane index, lane_k: (M,) int64 index of the point along its lane, lane_width_m: (num_lanes,) float64, hist: (A, H, 6) float64 last H observed states of every agent,
     agent_attr: (A, F) float32 static agent features, agent_ids: track ids of the A agents; seg_ids: (S,) int64
     each segment's index in the map's :class:`MapGeometry` when prepared from one (the same segment in every frame
-    of that map), else None.
+    of that map), else None. seg_lane: (S,) int64 the lane a segment lies on (-1: not a lane), seg_arc_m: (S, Q)
+    float64 each point's arc length along that lane (0 for other segments), lane_length_m: (num_lanes,) float64;
+    lane_graph: the map's :func:`~densetnt_rt.vectorise.lane_route.lane_graph` (``config.lane_route`` only).
     """
 
     scene: Scene
@@ -43,6 +46,10 @@ class PreparedScene:
     agent_ids: tuple[str, ...]
     target_ids: tuple[str, ...]
     seg_ids: np.ndarray | None = None
+    seg_lane: np.ndarray | None = None
+    seg_arc_m: np.ndarray | None = None
+    lane_length_m: np.ndarray | None = None
+    lane_graph: tuple | None = None
 
 
 def region_boxes(scene: Scene, target_ids: Sequence[str], config: VectoriserConfig) -> np.ndarray:
@@ -105,6 +112,22 @@ def _lane_widths(scene: Scene) -> np.ndarray:
     )
 
 
+def _lane_lengths(scene: Scene) -> np.ndarray:
+    """(num_lanes,) float64 centreline lengths."""
+    return np.array([np.hypot(*np.diff(l.centerline, axis=0).T).sum() for l in scene.map.lanes], dtype=np.float64)
+
+
+def _segment_arcs(scene: Scene, config: VectoriserConfig, k: np.ndarray, idx: np.ndarray, seg_owner: np.ndarray):
+    """seg_lane (S,) int64 (-1: not a lane), seg_arc_m (S, Q) float64 and lane lengths (num_lanes,): the arc
+    length of resampled point k of a lane of length L is k * L / (n - 1), n its point count
+    (:func:`~densetnt_rt.vectorise.polylines.resample_polylines`)."""
+    length = _lane_lengths(scene)
+    n_lanes = len(length)
+    seg_lane = np.where(seg_owner < n_lanes, seg_owner, -1)
+    step = np.append(length / np.maximum(1, np.round(length / config.point_spacing_m)), 0.0)  # [-1]: no lane
+    return seg_lane, k[idx] * step[seg_lane][:, None], length
+
+
 def map_geometry(scene: Scene, config: VectoriserConfig) -> MapGeometry:
     """The whole map of ``scene`` resampled and segmented (the part of :func:`prepare_scene` that depends on the
     map alone)."""
@@ -143,6 +166,7 @@ def prepare_scene(
     else:
         all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths, seg_ids = _near_regions(geometry, boxes)
     hist, agent_attr, agent_ids = _agents(scene, config)
+    seg_lane, seg_arc, lane_length = _segment_arcs(scene, config, all_k, idx, seg_owner)
     return PreparedScene(
         scene=scene,
         config=config,
@@ -158,6 +182,10 @@ def prepare_scene(
         agent_ids=agent_ids,
         target_ids=target_ids,
         seg_ids=seg_ids,
+        seg_lane=seg_lane,
+        seg_arc_m=seg_arc,
+        lane_length_m=lane_length,
+        lane_graph=lane_graph(scene) if config.lane_route else None,
     )
 
 

@@ -21,6 +21,7 @@ from densetnt_rt.vectorise.vectoriser import (
     all_agent_vectors,
     kept_agents,
     kept_segments,
+    polyline_routes,
     segment_vectors,
     target_frame,
 )
@@ -32,7 +33,7 @@ class SceneRow:
     poses (1, P, 4) float32 in the first target's frame; per target b: rows[b] (P_b,) int64 its polylines in the
     row (its own track first), poses[b] (P_b, 4) float32 theirs in its frame, frames[b] its frame. The row's
     first ``n_agents`` polylines are agents, the rest the map segments ``segments`` (M,) int64 (into the prepared
-    scene's segments)."""
+    scene's segments). routes[b] (P_b, R) float32: its polylines' lane route features (``lane_route`` only)."""
 
     vectors: np.ndarray
     vector_mask: np.ndarray
@@ -44,6 +45,7 @@ class SceneRow:
     target_ids: tuple[str, ...]
     n_agents: int = 0
     segments: np.ndarray | None = None
+    routes: tuple[np.ndarray, ...] | None = None
 
 
 def scene_row(prepared: PreparedScene, target_ids: Sequence[str]) -> SceneRow:
@@ -70,12 +72,14 @@ def scene_row(prepared: PreparedScene, target_ids: Sequence[str]) -> SceneRow:
     seg_pos[segments] = len(agents) + np.arange(len(segments))
     world_xy = f0.to_world(poses0[:, :2])
     world_h = poses0[:, 2] - (np.pi / 2 - f0.heading_rad)
-    rows, poses = [], []
+    rows, poses, routes = [], [], []
     for a_idx, keep, frame in zip(agent_sets, seg_keeps, frames):
         r = np.concatenate([agent_pos[a_idx], seg_pos[np.flatnonzero(keep)]])
         local = np.concatenate([frame.to_local(world_xy[r]), frame.heading_to_local(world_h[r])[:, None]], 1)
         rows.append(r)
         poses.append(pose_features(local))
+        if prepared.config.lane_route:
+            routes.append(polyline_routes(prepared, frame, len(a_idx), np.flatnonzero(keep)))
     return SceneRow(
         vectors=vectors[None],
         vector_mask=mask[None],
@@ -87,6 +91,7 @@ def scene_row(prepared: PreparedScene, target_ids: Sequence[str]) -> SceneRow:
         target_ids=tuple(target_ids),
         n_agents=len(agents),
         segments=segments,
+        routes=tuple(routes) if prepared.config.lane_route else None,
     )
 
 

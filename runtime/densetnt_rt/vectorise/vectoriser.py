@@ -9,9 +9,10 @@ import numpy as np
 
 from densetnt_rt.scene.model import HEADING, VALID, VX, VY, Scene
 from densetnt_rt.vectorise import features as F
-from densetnt_rt.vectorise.batch import VectorBatch, stack_rows
+from densetnt_rt.vectorise.batch import VectorBatch, stack_routes, stack_rows
 from densetnt_rt.vectorise.config import VectoriserConfig
 from densetnt_rt.vectorise.frame import TargetFrame
+from densetnt_rt.vectorise.lane_route import NUM_ROUTE_FEATURES, lane_route_features
 from densetnt_rt.vectorise.poses import pose_features, segment_poses, to_polyline_frames
 from densetnt_rt.vectorise.prepared import PreparedScene, prepare_scene
 
@@ -38,21 +39,39 @@ def target_frame(prepared: PreparedScene, target_id: str) -> TargetFrame:
 def vectorise_targets(prepared: PreparedScene, target_ids: Sequence[str]) -> VectorBatch:
     """(B, P, V, F) polylines for each target (see :class:`VectorBatch`), in the target frame or, with
     ``config.frame == "polyline"``, each in its own frame."""
-    rows, frames, n_agents = [], [], []
+    rows, frames, n_agents, routes = [], [], [], []
     for tid in target_ids:
         frame = target_frame(prepared, tid)
         av, am, ap = _agent_vectors(prepared, frame, tid)
-        sv, sm, sp = _map_vectors(prepared, frame)
+        local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
+        keep = kept_segments(prepared, frame, local)
+        sv, sm, sp = segment_vectors(prepared, local[keep], keep)
         vectors, mask, poses = np.concatenate([av, sv]), np.concatenate([am, sm]), np.concatenate([ap, sp])
         if prepared.config.frame == "polyline":
             vectors = to_polyline_frames(vectors, mask, poses)
         rows.append((vectors, mask, pose_features(poses)))
         frames.append(frame)
         n_agents.append(len(av))
+        if prepared.config.lane_route:
+            routes.append(polyline_routes(prepared, frame, len(av), np.flatnonzero(keep)))
     vectors, vmask, pmask, poses = stack_rows(rows)
     return VectorBatch(
-        vectors, vmask, pmask, np.array(n_agents, dtype=np.int64), tuple(frames), tuple(target_ids), poses
+        vectors,
+        vmask,
+        pmask,
+        np.array(n_agents, dtype=np.int64),
+        tuple(frames),
+        tuple(target_ids),
+        poses,
+        stack_routes(routes, vectors.shape[1]) if prepared.config.lane_route else None,
     )
+
+
+def polyline_routes(prepared: PreparedScene, frame: TargetFrame, n_agents: int, segments: np.ndarray) -> np.ndarray:
+    """(n_agents + S_b, R) float32 every polyline's lane route features (:mod:`~densetnt_rt.vectorise.lane_route`;
+    zero for the agents), the map ``segments`` (S_b,) int64 after the agents."""
+    agents = np.zeros((n_agents, NUM_ROUTE_FEATURES), dtype=np.float32)
+    return np.concatenate([agents, lane_route_features(prepared, frame, segments)])
 
 
 def in_submap(local: np.ndarray, config: VectoriserConfig, extra_m: float = 0.0) -> np.ndarray:
@@ -126,14 +145,6 @@ def all_agent_vectors(prepared: PreparedScene, frame: TargetFrame):
     last_step = np.where(count > 0, order[rows, count - 1], 0)
     heading = frame.heading_to_local(hist[rows, last_step, HEADING])
     return out, mask, np.concatenate([local[rows, last_step], heading[:, None]], axis=1)
-
-
-def _map_vectors(prepared: PreparedScene, frame: TargetFrame):
-    """(S_b, V, F) vectors, (S_b, V) mask and (S_b, 3) local poses of the map segments with a point inside the
-    submap."""
-    local = frame.to_local(prepared.seg_points)  # (S, Q, 2)
-    keep = kept_segments(prepared, frame, local)
-    return segment_vectors(prepared, local[keep], keep)
 
 
 def kept_segments(prepared: PreparedScene, frame: TargetFrame, local: np.ndarray) -> np.ndarray:

@@ -159,7 +159,9 @@ class TrainConfig:
                 f"model.encoder={self.model.encoder} reads vectors in {frame} frames: set data.vectoriser.frame={frame}"
             )
         if (self.model.goal_route == "lane") != self.data.vectoriser.lane_route:
-            raise ConfigError("model.goal_route=lane reads lane route features: set data.vectoriser.lane_route=true")
+            raise ConfigError(
+                "model.goal_route=lane and data.vectoriser.lane_route=true go together: one reads what the other writes"
+            )
 
     def per_rank_batch(self, world_size: int) -> tuple[int, int]:
         """(micro-batch size, micro-batches per optimizer step) of one of ``world_size`` ranks."""

@@ -38,12 +38,15 @@ CFG = ModelConfig(
 def _export(cfg: ModelConfig, folder):
     torch.manual_seed(0)
     bc = BundleConfig()
-    bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
+    vectoriser = replace(bc.vectoriser, frame="polyline", lane_route=cfg.goal_route == "lane")
+    bc = replace(bc, vectoriser=vectoriser, goals=replace(bc.goals, lattice="scene"))
     model = DenseTNT(cfg).eval()
     if model.scorer.target_goal is not None:  # its output starts at zero: make the layer count
         torch.nn.init.normal_(model.scorer.target_goal.out.weight, 0.0, 0.5)
     if model.scorer.route_in is not None:  # the same for the route feature
         torch.nn.init.normal_(model.scorer.route_in.weight, 0.0, 2.0)
+    if model.route is not None and model.route.lane is not None:  # and for the lane route features
+        torch.nn.init.normal_(model.route.lane.weight, 0.0, 2.0)
     return export_bundle(model, bc, folder / "b").path
 
 
@@ -72,7 +75,14 @@ def route_bundle(tmp_path_factory):
     return _export(replace(CFG, goal_route="element"), tmp_path_factory.mktemp("route"))
 
 
-@pytest.mark.parametrize("bundle", ["shared_bundle", "log_bump_bundle", "goal_target_bundle", "route_bundle"])
+@pytest.fixture(scope="module")
+def lane_bundle(tmp_path_factory):
+    return _export(replace(CFG, goal_route="lane"), tmp_path_factory.mktemp("lane"))
+
+
+@pytest.mark.parametrize(
+    "bundle", ["shared_bundle", "log_bump_bundle", "goal_target_bundle", "route_bundle", "lane_bundle"]
+)
 def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
     name, bundle = bundle, request.getfixturevalue(bundle)
     doc = json.loads((bundle / "model.json").read_text())
@@ -80,13 +90,16 @@ def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) 
     backend = Predictor.load(bundle).models["vehicle"].backend
     assert backend.has_shared_context
     sizes = {"B": 2, "P": 9, "V": 4, "G": 13, "M": 3, "Z": 2}
-    x = synthetic_inputs(graph_signatures(CFG)["goal_scorer"], sizes, np.random.default_rng(0), stage=2)
+    cfg = replace(CFG, goal_route="lane") if name == "lane_bundle" else CFG
+    x = synthetic_inputs(graph_signatures(cfg)["goal_scorer"], sizes, np.random.default_rng(0), stage=2)
     whole = backend.score_goals(*x.values())
     keys = backend.context_keys(x["stage"], x["element_features"])
     context = backend.goal_context(x["stage"], x["goals"], keys, x["polyline_mask"])
     args = (x["stage"], x["goals"], x["goal_mask"], context, x["target_context"], x["prefixes"], x["prefix_mask"])
-    assert backend.context_reads_elements == (name == "route_bundle")
+    assert backend.context_reads_elements == (name in ("route_bundle", "lane_bundle"))
+    assert backend.reads_routes == (name == "lane_bundle")
     elements = (x["element_features"], x["polyline_mask"]) if backend.context_reads_elements else ()
+    elements += (x["element_routes"],) if backend.reads_routes else ()
     np.testing.assert_allclose(backend.score_context(*args, *elements), whole, atol=1e-5)
 
 
@@ -119,7 +132,7 @@ def _counting_cache(monkeypatch, caches: list):
     monkeypatch.setattr(encode_module, "ContextCache", Counting)
 
 
-@pytest.mark.parametrize("bundle", ["shared_bundle", "map_context_bundle", "route_bundle"])
+@pytest.mark.parametrize("bundle", ["shared_bundle", "map_context_bundle", "route_bundle", "lane_bundle"])
 def test_one_target_predicts_the_same_with_and_without_the_cache(bundle, monkeypatch, request) -> None:
     """With one target the scene row is its own submap, so the cache (tiles, row frame) and the per-call context
     (the call's elements, the target frame) must agree; a map_context=map model's cache and calls both read the
@@ -186,7 +199,7 @@ def test_the_cache_computes_each_cell_once_as_one_call_over_the_whole_row_would(
     np.testing.assert_allclose(cache._values[0][extra], direct, atol=2e-5)
 
 
-@pytest.mark.parametrize("bundle", ["shared_bundle", "route_bundle"])
+@pytest.mark.parametrize("bundle", ["shared_bundle", "route_bundle", "lane_bundle"])
 def test_targets_batched_through_the_cache_predict_as_target_by_target(bundle, monkeypatch, request) -> None:
     """``batched``: a scene's targets go through each stage's scorer call together, their contexts read from the
     one cache in one lookup (padded candidates get none); the same predictions as one target after another."""

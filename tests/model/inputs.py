@@ -47,8 +47,25 @@ def scores_both_ways(model: DenseTNT, stage: int = 1):
     elements, target_context = elements[:, stage], target_context[:, stage]
     goals, goal_mask, prefixes, prefix_mask = goal_inputs(b=2, g_count=12, m=3)
     st = torch.tensor([stage])
-    whole = model.score_goals(st, goals, goal_mask, elements, pmask, target_context, prefixes, prefix_mask)
     context = model.goal_context_of(st, goals, elements, pmask)
-    route = (elements, pmask) if model.route is not None else ()
+    routes = lane_routes(2, 6) if model.route is not None and model.route.lane is not None else None
+    route = (elements, pmask, routes) if model.route is not None else ()
+    whole = model.score_goals(st, goals, goal_mask, elements, pmask, target_context, prefixes, prefix_mask, routes)
     split = model.score_context(st, goals, goal_mask, context, target_context, prefixes, prefix_mask, *route)
     return whole, split
+
+
+def lane_routes(b: int, p: int, seed: int = 6) -> torch.Tensor:
+    """(B, P, R) lane route features as the vectoriser writes them: about half the polylines reachable, with a
+    route distance, hops and a lane-change flag; the rest zero; column 4 (links known) one."""
+    from densetnt_rt.vectorise.lane_route import NUM_ROUTE_FEATURES
+
+    g = torch.Generator().manual_seed(seed)
+    r = torch.zeros(b, p, NUM_ROUTE_FEATURES)
+    on = torch.rand(b, p, generator=g) > 0.5
+    r[..., 0] = on.float()
+    r[..., 1] = torch.rand(b, p, generator=g) * 3.0 * on
+    r[..., 2] = torch.randint(0, 3, (b, p), generator=g) * 0.25 * on
+    r[..., 3] = (torch.rand(b, p, generator=g) > 0.7) * on
+    r[..., 4] = 1.0
+    return r

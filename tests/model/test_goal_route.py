@@ -14,7 +14,7 @@ from densetnt.model.route import SIGMA_M, element_targets, kernel_log_weights
 from densetnt.train.trainer import load_initial
 from densetnt_rt.errors import ConfigError
 from densetnt_rt.vectorise import features as F
-from tests.model.inputs import goal_inputs, scene_inputs, scores_both_ways, tiny_model
+from tests.model.inputs import goal_inputs, lane_routes, scene_inputs, scores_both_ways, tiny_model
 
 SHARED = dict(
     subgraph_depth=1, encoder="scene", global_radius_m=50.0, goal_radius_m=12.0, goal_context="shared", goal_heads=2
@@ -127,3 +127,51 @@ def test_the_route_weights_learn_at_their_own_rate():
         assert rest["lr"] == 1e-4 and own["lr"] == pytest.approx(3e-3)
     (plain,) = make_optimizer(tiny_model(**SHARED), cfg).param_groups  # no route: one group at the rate
     assert plain["lr"] == 1e-4
+
+
+def test_a_lane_head_started_from_an_element_model_scores_as_before():
+    element = tiny_model(goal_route="element", **SHARED)
+    lane = tiny_model(seed=1, goal_route="lane", **SHARED)
+    load_initial(lane, element.state_dict(), "element")
+    assert lane.route.lane is not None and element.route.lane is None
+    for a, b in zip(scores_both_ways(element), scores_both_ways(lane)):
+        torch.testing.assert_close(a, b, atol=0, rtol=0)
+
+
+def test_the_lane_route_features_reach_the_element_distribution_and_the_scores():
+    lane = tiny_model(goal_route="lane", **SHARED)
+    with torch.no_grad():
+        lane.scorer.route_in.weight.normal_(0.0, 0.5, generator=torch.Generator().manual_seed(9))
+    before, _ = scores_both_ways(lane)
+    with torch.no_grad():
+        lane.route.lane.weight.normal_(0.0, 1.0, generator=torch.Generator().manual_seed(4))
+    whole, split = scores_both_ways(lane)
+    torch.testing.assert_close(whole, split, atol=1e-5, rtol=1e-5)
+    real = torch.isfinite(before) & (before > -1e4)
+    assert (whole[real] - before[real]).abs().max() > 1e-2
+    vectors, vmask, pmask = scene_inputs(b=2, p=6)
+    vectors[..., F.KIND] = 0.0
+    poses = torch.randn(2, 6, 4, generator=torch.Generator().manual_seed(5)) * 5.0
+    elements, context = lane.encode(vectors, vmask, pmask, poses)
+    emask = lane.context_mask(vectors, vmask, pmask)
+    true = torch.randn(2, 3, 2, generator=torch.Generator().manual_seed(3)) * 5.0
+    lane.route_nll(elements, emask, context, true, lane_routes(2, 6)).sum().backward()
+    assert lane.route.lane.weight.grad.abs().sum() > 0
+    with pytest.raises(ValueError, match="lane route features"):
+        lane.route_nll(elements, emask, context, true)
+
+
+def test_a_lane_model_and_the_lane_route_vectoriser_go_together():
+    from densetnt.model import ModelConfig
+    from densetnt.train.config import TrainConfig
+
+    cfg = TrainConfig()
+    element = replace(ModelConfig(), encoder="scene", goal_radius_m=12.0, goal_context="shared", goal_route="element")
+    polyline = replace(cfg.data.vectoriser, frame="polyline")
+    cfg = replace(cfg, model=element, data=replace(cfg.data, vectoriser=polyline))
+    lane_model = replace(element, goal_route="lane")
+    lane_data = replace(cfg.data, vectoriser=replace(polyline, lane_route=True))
+    for model, data in ((lane_model, cfg.data), (element, lane_data)):
+        with pytest.raises(ConfigError, match="go together"):
+            replace(cfg, model=model, data=data)
+    assert replace(cfg, model=lane_model, data=lane_data).model.goal_route == "lane"

@@ -166,7 +166,9 @@ def prepare_scene(
     else:
         all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths, seg_ids = _near_regions(geometry, boxes)
     hist, agent_attr, agent_ids = _agents(scene, config)
-    seg_lane, seg_arc, lane_length = _segment_arcs(scene, config, all_k, idx, seg_owner)
+    seg_lane, seg_arc, lane_length = (
+        _segment_arcs(scene, config, all_k, idx, seg_owner) if config.lane_route else (None, None, None)
+    )
     return PreparedScene(
         scene=scene,
         config=config,

@@ -15,6 +15,6 @@ exec .venv/bin/python -m densetnt train --agent-type vehicle --train-dir runs/pa
   --set max_val_scenes=16 --set optim.lr_step_epochs=2 --set optim.lr=1e-4 --set model.encoder=scene \
   --set data.vectoriser.frame=polyline --set model.global_radius_m=50 --set model.goal_radius_m=12 \
   --set model.goal_context=shared --set data.goals.lattice=scene --set data.goals.mode=dense \
-  --set model.map_context=map --set model.goal_target=mlp --set model.goal_route=lane --set data.vectoriser.lane_route=true \
-  --set optim.route_lr_factor=30 \
+  --set model.map_context=map --set model.goal_target=mlp --set model.goal_route=lane \
+  --set data.vectoriser.lane_route=true --set optim.route_lr_factor=30 \
   --set "init_weights=${INIT:-checkpoints/pack15/vehicle/best.pt}" "$@"

@@ -18,6 +18,7 @@ from densetnt_rt.vectorise.lane_route import (
     lane_graph,
     lane_route_features,
 )
+from densetnt_rt.vectorise.prepared import map_geometry
 from densetnt_rt.vectorise.scene_row import scene_row
 from densetnt_rt.vectorise.vectoriser import target_frame, vectorise_targets
 from tests.scenes import straight_track
@@ -132,6 +133,33 @@ def test_the_scene_row_and_the_per_target_rows_give_every_polyline_the_same_rout
         np.testing.assert_array_equal(batch.routes[b, real], routes)
         assert not batch.routes[b, ~real].any()
         assert routes[:, 0].sum() > 0  # every synthetic target drives on a lane
+
+
+def _routes_by_first_point(prepared, target_id: str) -> dict[tuple[float, float], np.ndarray]:
+    """{a segment's first point (rounded): its (R,) route features} for one target (the two ways of preparing
+    a frame order and cut segments differently)."""
+    every = np.arange(len(prepared.seg_points))
+    feats = lane_route_features(prepared, target_frame(prepared, target_id), every)
+    return {tuple(np.round(prepared.seg_points[i, 0], 6)): feats[i] for i in every}
+
+
+def test_frames_of_one_map_share_its_lane_graph_and_route_as_a_cold_frame_does():
+    """A stream prepares each frame from the map's MapGeometry: the lane graph is the one built with it (not
+    rebuilt per frame, inferred links included), and every target's routes equal a cold prepare's."""
+    from densetnt.synth import generate_scene
+
+    for scene in (generate_scene(300001, target_type="vehicle"), chain_scene(links=False)):
+        geometry = map_geometry(scene, CFG)
+        assert geometry.lane_graph is not None and geometry.lane_graph == lane_graph(scene)
+        kept, cold = prepare_scene(scene, CFG, geometry=geometry), prepare_scene(scene, CFG)
+        assert kept.lane_graph is geometry.lane_graph
+        for tid in scene.targets:
+            kept_rows, cold_rows = (_routes_by_first_point(prep, tid) for prep in (kept, cold))
+            common = kept_rows.keys() & cold_rows.keys()
+            assert len(common) >= 0.9 * len(cold_rows)
+            for key in common:
+                np.testing.assert_allclose(kept_rows[key], cold_rows[key], atol=1e-5)
+    assert map_geometry(chain_scene(), VectoriserConfig()).lane_graph is None
 
 
 def test_without_lane_route_nothing_is_computed():

@@ -73,7 +73,9 @@ class MapGeometry:
 
     points (M, 2) float64, owner (M,) int64, k (M,) int64 as from ``resample_polylines``; n_lane_points: the
     lanes' points come first; seg_idx (S, Q) int64 into the points, seg_mask (S, Q) bool, seg_owner (S,) int64;
-    seg_box (S, 4) float64 each segment's (xmin, ymin, xmax, ymax); lane_width_m (num_lanes,) float64.
+    seg_box (S, 4) float64 each segment's (xmin, ymin, xmax, ymax); lane_width_m (num_lanes,) float64;
+    lane_length_m (num_lanes,) float64 and lane_graph (:func:`~densetnt_rt.vectorise.lane_route.lane_graph`) with
+    ``config.lane_route``, else None: the map's lane graph, built once (inferring links costs O(lanes^2)).
     """
 
     points: np.ndarray
@@ -85,6 +87,8 @@ class MapGeometry:
     seg_owner: np.ndarray
     seg_box: np.ndarray
     lane_width_m: np.ndarray
+    lane_length_m: np.ndarray | None = None
+    lane_graph: tuple | None = None
 
 
 def _map_polylines(scene: Scene, config: VectoriserConfig) -> list[np.ndarray]:
@@ -117,15 +121,14 @@ def _lane_lengths(scene: Scene) -> np.ndarray:
     return np.array([np.hypot(*np.diff(l.centerline, axis=0).T).sum() for l in scene.map.lanes], dtype=np.float64)
 
 
-def _segment_arcs(scene: Scene, config: VectoriserConfig, k: np.ndarray, idx: np.ndarray, seg_owner: np.ndarray):
-    """seg_lane (S,) int64 (-1: not a lane), seg_arc_m (S, Q) float64 and lane lengths (num_lanes,): the arc
-    length of resampled point k of a lane of length L is k * L / (n - 1), n its point count
+def _segment_arcs(length: np.ndarray, config: VectoriserConfig, k: np.ndarray, idx: np.ndarray, seg_owner: np.ndarray):
+    """seg_lane (S,) int64 (-1: not a lane) and seg_arc_m (S, Q) float64 from the lane lengths (num_lanes,)
+    float64: the arc length of resampled point k of a lane of length L is k * L / (n - 1), n its point count
     (:func:`~densetnt_rt.vectorise.polylines.resample_polylines`)."""
-    length = _lane_lengths(scene)
     n_lanes = len(length)
     seg_lane = np.where(seg_owner < n_lanes, seg_owner, -1)
     step = np.append(length / np.maximum(1, np.round(length / config.point_spacing_m)), 0.0)  # [-1]: no lane
-    return seg_lane, k[idx] * step[seg_lane][:, None], length
+    return seg_lane, k[idx] * step[seg_lane][:, None]
 
 
 def map_geometry(scene: Scene, config: VectoriserConfig) -> MapGeometry:
@@ -138,7 +141,8 @@ def map_geometry(scene: Scene, config: VectoriserConfig) -> MapGeometry:
     seg = pts[idx]  # (S, Q, 2); padding repeats a real point, so it never widens a box
     box = np.concatenate([seg.min(1), seg.max(1)], 1) if len(seg) else np.zeros((0, 4))
     n_lane = int(np.searchsorted(owner, len(scene.map.lanes)))
-    return MapGeometry(pts, owner, k, n_lane, idx, mask, seg_owner, box, _lane_widths(scene))
+    length, graph = (_lane_lengths(scene), lane_graph(scene)) if config.lane_route else (None, None)
+    return MapGeometry(pts, owner, k, n_lane, idx, mask, seg_owner, box, _lane_widths(scene), length, graph)
 
 
 def prepare_scene(
@@ -166,9 +170,13 @@ def prepare_scene(
     else:
         all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths, seg_ids = _near_regions(geometry, boxes)
     hist, agent_attr, agent_ids = _agents(scene, config)
-    seg_lane, seg_arc, lane_length = (
-        _segment_arcs(scene, config, all_k, idx, seg_owner) if config.lane_route else (None, None, None)
-    )
+    seg_lane = seg_arc = lane_length = graph = None
+    if config.lane_route:
+        if geometry is not None and geometry.lane_length_m is not None:
+            lane_length, graph = geometry.lane_length_m, geometry.lane_graph
+        else:
+            lane_length, graph = _lane_lengths(scene), lane_graph(scene)
+        seg_lane, seg_arc = _segment_arcs(lane_length, config, all_k, idx, seg_owner)
     return PreparedScene(
         scene=scene,
         config=config,
@@ -187,7 +195,7 @@ def prepare_scene(
         seg_lane=seg_lane,
         seg_arc_m=seg_arc,
         lane_length_m=lane_length,
-        lane_graph=lane_graph(scene) if config.lane_route else None,
+        lane_graph=graph,
     )
 
 

@@ -21,12 +21,14 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from densetnt.model.attention import MASKED_LOGIT
 from densetnt.model.branch import BranchLinear
 from densetnt_rt.vectorise.lane_route import NUM_ROUTE_FEATURES
 
 SIGMA_M = 3.0  # width of the candidate's and the true goal's kernel over element centres
 MASK = -1.0e4  # logit of an element that is not a real map element (exp underflows, no inf - inf)
 FLOOR = -30.0  # r(g) below this is clamped (an element distribution far from any real element)
+TINY = 1.0e-30  # floor of the summed probability in read_at (log -69, under FLOOR)
 SCALE = 1.0  # r(g) enters the scorer as SCALE * r (Adam moves the zero-started W_r by ~lr per step: r stays O(10))
 
 
@@ -80,9 +82,30 @@ class GoalRoute(nn.Module):
     ) -> torch.Tensor:
         """goals (B, G, 2) in the target frame -> (B, G, 1): SCALE * max(r(g), FLOOR)."""
         lp = self.element_log_probs(stage, elements, element_mask, target_context, routes)  # (B, P)
-        kernel = kernel_log_weights(goals, elements[..., self.hidden_size : self.hidden_size + 2], element_mask)
-        r = torch.logsumexp(kernel + lp.unsqueeze(1), -1)  # (B, G)
+        r = read_at(goals, elements[..., self.hidden_size : self.hidden_size + 2], element_mask, lp)
         return (torch.clamp(r, min=FLOOR) * SCALE).unsqueeze(-1)
+
+
+def read_at(
+    points: torch.Tensor, centres: torch.Tensor, element_mask: torch.Tensor, log_probs: torch.Tensor
+) -> torch.Tensor:
+    """points (B, N, 2), element centres (B, P, 2) in one frame, element_mask (B, P), log_probs (B, P) ->
+    (B, N) r = log sum_p softmax_p(-|x - m_p|^2 / 2 SIGMA_M^2) exp(log_probs_p) over the real elements, or
+    log(TINY) where that is below it (FLOOR clamps it later) or there is no real element.
+
+    The value of ``logsumexp(kernel_log_weights(...) + log_probs)`` (to float rounding) in two passes over
+    (B, N, P) besides one softmax: an (N, 3) @ (3, P) product gives the kernel's logits less the point's own
+    |x|^2 / 2 sigma^2 (which the softmax cancels), and an (N, P) @ (P, 1) product sums the kernel's weights times
+    the probabilities. onnxruntime's ReduceLogSumExp and the masked log-softmax of the direct form took ~70 % of
+    a route model's context scorer (docs/decisions.md, "The route head's reading in two products")."""
+    inv = 1.0 / (SIGMA_M * SIGMA_M)
+    bias = torch.where(element_mask, 0.0, MASKED_LOGIT) - (0.5 * inv) * (centres * centres).sum(-1)  # (B, P)
+    keys = torch.cat([centres * inv, bias.unsqueeze(-1)], -1)  # (B, P, 3)
+    queries = torch.cat([points, torch.ones_like(points[..., :1])], -1)  # (B, N, 3)
+    weights = torch.softmax(torch.matmul(queries, keys.transpose(1, 2)), -1)  # (B, N, P); padded elements 0
+    probs = torch.exp(log_probs) * element_mask.to(points.dtype)  # (B, P)
+    mass = torch.matmul(weights, probs.unsqueeze(-1)).squeeze(-1)  # (B, N); 0 where no element is real
+    return torch.log(torch.clamp(mass, min=TINY))
 
 
 def kernel_log_weights(points: torch.Tensor, centres: torch.Tensor, element_mask: torch.Tensor) -> torch.Tensor:

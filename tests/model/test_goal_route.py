@@ -10,7 +10,7 @@ from dataclasses import replace
 import pytest
 import torch
 
-from densetnt.model.route import SIGMA_M, element_targets, kernel_log_weights
+from densetnt.model.route import FLOOR, SIGMA_M, element_targets, kernel_log_weights, read_at
 from densetnt.train.trainer import load_initial
 from densetnt_rt.errors import ConfigError
 from densetnt_rt.vectorise import features as F
@@ -60,6 +60,25 @@ def test_the_kernel_is_a_softmax_of_the_squared_distance_over_real_elements():
     want = torch.log_softmax((-d2 / (2 * SIGMA_M**2)).masked_fill(~mask[:, None], float("-inf")), -1)
     torch.testing.assert_close(got.exp(), want.exp(), atol=1e-6, rtol=0)
     assert got.exp()[~mask[:, None].expand_as(got)].max() == 0
+
+
+def test_the_two_product_reading_is_the_log_sum_exp_of_kernel_and_probabilities():
+    """read_at (the deployed form) against the direct log-sum-exp in float64, at submap distances: padded elements
+    count for nothing, and a target with no real element reads the floor."""
+    g = torch.Generator().manual_seed(4)
+    points = torch.rand(3, 300, 2, generator=g, dtype=torch.float64) * 240 - 80
+    centres = torch.rand(3, 60, 2, generator=g, dtype=torch.float64) * 240 - 80
+    mask = torch.rand(3, 60, generator=g) > 0.3
+    mask[2] = False
+    lp = torch.log_softmax((torch.randn(3, 60, generator=g, dtype=torch.float64) * 8).masked_fill(~mask, -1e4), -1)
+    got = read_at(points, centres, mask, lp).clamp(min=FLOOR)
+    want = torch.logsumexp(kernel_log_weights(points, centres, mask) + lp.unsqueeze(1), -1).clamp(min=FLOOR)
+    torch.testing.assert_close(got[:2], want[:2], atol=1e-9, rtol=0)
+    assert (got[:2] > FLOOR).float().mean() > 0.5  # most points read real mass, not the floor
+    assert (got[2] == FLOOR).all()
+    moved = centres.clone()
+    moved[~mask] += 1.0  # padded elements' centres are not read
+    torch.testing.assert_close(read_at(points, moved, mask, lp)[:2], read_at(points, centres, mask, lp)[:2])
 
 
 def test_the_training_target_peaks_at_the_element_nearest_the_true_goal():

@@ -93,28 +93,31 @@ def read_at(
     (B, N) r = log sum_p softmax_p(-|x - m_p|^2 / 2 SIGMA_M^2) exp(log_probs_p) over the real elements, or
     log(TINY) where that is below it (FLOOR clamps it later) or there is no real element.
 
-    The value of ``logsumexp(kernel_log_weights(...) + log_probs)`` (to float rounding) in two passes over
-    (B, N, P) besides one softmax: an (N, 3) @ (3, P) product gives the kernel's logits less the point's own
-    |x|^2 / 2 sigma^2 (which the softmax cancels), and an (N, P) @ (P, 1) product sums the kernel's weights times
-    the probabilities. onnxruntime's ReduceLogSumExp and the masked log-softmax of the direct form took ~70 % of
-    a route model's context scorer (docs/decisions.md, "The route head's reading in two products")."""
-    inv = 1.0 / (SIGMA_M * SIGMA_M)
-    bias = torch.where(element_mask, 0.0, MASKED_LOGIT) - (0.5 * inv) * (centres * centres).sum(-1)  # (B, P)
-    keys = torch.cat([centres * inv, bias.unsqueeze(-1)], -1)  # (B, P, 3)
-    queries = torch.cat([points, torch.ones_like(points[..., :1])], -1)  # (B, N, 3)
-    weights = torch.softmax(torch.matmul(queries, keys.transpose(1, 2)), -1)  # (B, N, P); padded elements 0
+    The value of ``logsumexp(kernel_log_weights(...) + log_probs)`` (to float rounding) as one softmax of
+    :func:`kernel_logits` and one (N, P) @ (P, 1) product that sums the kernel's weights times the probabilities.
+    onnxruntime's ReduceLogSumExp and the masked log-softmax of the direct form took ~70 % of a route model's
+    context scorer (docs/decisions.md, "The route head's reading in two products")."""
+    weights = torch.softmax(kernel_logits(points, centres, element_mask), -1)  # (B, N, P); padded elements 0
     probs = torch.exp(log_probs) * element_mask.to(points.dtype)  # (B, P)
     mass = torch.matmul(weights, probs.unsqueeze(-1)).squeeze(-1)  # (B, N); 0 where no element is real
     return torch.log(torch.clamp(mass, min=TINY))
 
 
+def kernel_logits(points: torch.Tensor, centres: torch.Tensor, element_mask: torch.Tensor) -> torch.Tensor:
+    """points (B, N, 2), element centres (B, P, 2) in one frame, element_mask (B, P) -> (B, N, P) the kernel's
+    logits -(|x - m_p|^2 - |x|^2) / 2 SIGMA_M^2 (the point's own |x|^2 dropped: a softmax over p cancels it),
+    MASKED_LOGIT-level at padded elements, in one (N, 3) @ (3, P) product (no (B, N, P, 2) difference)."""
+    inv = 1.0 / (SIGMA_M * SIGMA_M)
+    bias = torch.where(element_mask, 0.0, MASKED_LOGIT) - (0.5 * inv) * (centres * centres).sum(-1)  # (B, P)
+    keys = torch.cat([centres * inv, bias.unsqueeze(-1)], -1)  # (B, P, 3)
+    queries = torch.cat([points, torch.ones_like(points[..., :1])], -1)  # (B, N, 3)
+    return torch.matmul(queries, keys.transpose(1, 2))
+
+
 def kernel_log_weights(points: torch.Tensor, centres: torch.Tensor, element_mask: torch.Tensor) -> torch.Tensor:
     """points (B, N, 2), element centres (B, P, 2) in one frame, element_mask (B, P) -> (B, N, P) the log of
-    softmax_p(-|x - m_p|^2 / 2 SIGMA_M^2) over the real elements (one product, no (B, N, P, 2) difference)."""
-    cross = torch.matmul(points, centres.transpose(1, 2))  # (B, N, P)
-    d2 = (points * points).sum(-1, keepdim=True) - 2.0 * cross + (centres * centres).sum(-1).unsqueeze(1)
-    logits = (-0.5 / (SIGMA_M * SIGMA_M)) * d2
-    return torch.log_softmax(logits.masked_fill(~element_mask.unsqueeze(1), MASK), -1)
+    softmax_p(-|x - m_p|^2 / 2 SIGMA_M^2) over the real elements."""
+    return torch.log_softmax(kernel_logits(points, centres, element_mask), -1)
 
 
 def element_targets(true_goals: torch.Tensor, centres: torch.Tensor, element_mask: torch.Tensor) -> torch.Tensor:

@@ -24,6 +24,9 @@ used for training, which uses seeds below 100000, nor for validation, 100000-199
 ``--stream N`` scores the pack a second time on the real sets as a tracker's stream would run it
 (``pack, streamed``: each scene's N earlier steps streamed first, :class:`densetnt_rt.evaluation.StreamReplay`);
 for bundles without the map stream it equals the pack.
+With ``--previous``, the pack against it target by target: per set and horizon the ratio of the two minFDE means
+with its 95 % interval from resampling whole scenes (:func:`densetnt_rt.metrics.paired_ratio`), so that a gap on
+a set of a dozen scenes can be told from one target's miss.
 Writes accuracy.json and accuracy.md to --out and prints the tables; progress on stderr.
 """
 
@@ -32,7 +35,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +46,16 @@ from densetnt.synth.config import TEST_SEED
 from densetnt.train.config import AGENT_TYPES
 from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.evaluation import AV2_STEPS, StreamReplay, evaluate_predictor
-from densetnt_rt.metrics import COVERAGE_RADII_M, argoverse_metrics, endpoint_spread_m, goal_coverage, rms_jerk_mps3
+from densetnt_rt.metrics import (
+    COVERAGE_RADII_M,
+    PairedRatio,
+    argoverse_metrics,
+    endpoint_spread_m,
+    goal_coverage,
+    paired_ratio,
+    rms_jerk_mps3,
+    waymo_min_fde,
+)
 from densetnt_rt.predictor import Predictor, TargetPrediction
 from densetnt_rt.progress import Progress
 from densetnt_rt.scene import Scene
@@ -66,12 +78,14 @@ SET_NOTES = {
 @dataclass(frozen=True)
 class Scored:
     """One target's prediction with its truth: now_xy (2,) current position; gt (T, 2) future positions and
-    valid (T,) bool, T the steps scored (80 Waymo, 60 Argoverse); focal: the Argoverse scene's focal track."""
+    valid (T,) bool, T the steps scored (80 Waymo, 60 Argoverse); scene: its scene's id; focal: the Argoverse
+    scene's focal track."""
 
     pred: TargetPrediction
     now_xy: np.ndarray
     gt: np.ndarray
     valid: np.ndarray
+    scene: str = ""
     focal: bool = False
 
 
@@ -95,7 +109,7 @@ class Recorder:
     def predict(self, scene: Scene, name: str = "<scene>") -> list[TargetPrediction]:
         preds = self.predictor.predict(scene, name)
         for p in preds:
-            self.scored.append(Scored(p, *truth(scene, p.track_id, self.steps)))
+            self.scored.append(Scored(p, *truth(scene, p.track_id, self.steps), scene=scene.scenario_id))
         return preds
 
 
@@ -224,15 +238,43 @@ def score_set(name: str, scenes: list[Scene], predictors: dict) -> dict:
     horizons = AV2_HORIZONS_S if is_av2 else WAYMO_HORIZONS_S
     score = score_av2 if is_av2 else score_waymo
     out: dict = {"scenes": len(scenes), "horizons_s": list(horizons), "predictors": {}}
+    kept = {}
     for pname, p in predictors.items():
         row, scored = score(p, scenes, f"{name} {pname}")
         row |= counts(scored, horizons) | spread_jerk(scored, horizon_steps(horizons)[-1])
         out["predictors"][pname] = row
+        kept[pname] = scored
         if pname == PACK:
             out["coverage"] = coverage(scored, horizons)
         if is_av2:
             out.setdefault("focal", {})[pname] = focal_row(scored)
     out["bar"] = bar_check(out["predictors"], horizons)
+    if PREVIOUS in kept:
+        out["paired"] = paired_rows(kept[PACK], kept[PREVIOUS], horizons, argoverse=is_av2)
+    return out
+
+
+def target_fde(s: Scored, horizon_s: float, argoverse: bool) -> float:
+    """One target's minFDE at a horizon as its set's row scores it (NaN where the truth is missing there)."""
+    if argoverse:
+        return av2_metrics(s, round(horizon_s / DT_S))[1]
+    k = horizon_steps([horizon_s])[0]
+    return waymo_min_fde(s.pred.trajectories[:, : len(s.gt)], s.gt, s.valid, k)
+
+
+def paired_rows(pack: list[Scored], previous: list[Scored], horizons_s, argoverse: bool = False) -> dict:
+    """Per horizon, the pack's minFDE over the previous pack's on the same targets (matched by scene and track),
+    with the scene-bootstrap interval of :func:`densetnt_rt.metrics.paired_ratio`."""
+    before = {(s.scene, s.pred.track_id): s for s in previous}
+    pairs = [(s, before[(s.scene, s.pred.track_id)]) for s in pack]
+    if len(pairs) != len(previous):
+        raise ValueError(f"paired_rows: the packs scored different targets ({len(pack)} and {len(previous)})")
+    scenes = np.array([s.scene for s, _ in pairs])
+    out = {}
+    for h in horizons_s:
+        a = np.array([target_fde(s, h, argoverse) for s, _ in pairs])
+        b = np.array([target_fde(p, h, argoverse) for _, p in pairs])
+        out[f"minFDE@{h}s"] = asdict(paired_ratio(a, b, scenes))
     return out
 
 
@@ -240,9 +282,11 @@ PREVIOUS = "previous pack"
 STREAMED = "pack, streamed"
 
 
-def synth_rows(predictor, agent: str, n: int) -> dict[str, float]:
+def synth_rows(predictor, agent: str, n: int) -> tuple[dict[str, float], list[Scored]]:
+    """The split's metrics row for one agent type and its scored targets."""
     scenes = Progress(synth_test_scenes(agent, n), f"synthetic {agent}", total=n, unit="scenes")
-    return evaluate_predictor(predictor, scenes, [agent], WAYMO_STEPS)[0].get(agent, {})
+    rec = Recorder(predictor, WAYMO_STEPS)
+    return evaluate_predictor(rec, scenes, [agent], WAYMO_STEPS)[0].get(agent, {}), rec.scored
 
 
 def parse_args(argv=None) -> argparse.Namespace:
@@ -273,11 +317,17 @@ def main(argv=None) -> None:
     result: dict = {"model": str(args.model or "installed pack"), "real": {}, "synthetic": {}}
     for name, scenes in real_sets(REAL_SETS, args.max_scenes).items():
         result["real"][name] = score_set(name, scenes, real)
+        if "paired" in result["real"][name]:
+            result.setdefault("paired", {})[name] = result["real"][name].pop("paired")
     if args.sparse:
         predictors["sparse TNT"] = Predictor.load(args.sparse)
     if args.synth_scenes > 0:
         for agent in AGENT_TYPES:
-            result["synthetic"][agent] = {n: synth_rows(p, agent, args.synth_scenes) for n, p in predictors.items()}
+            rows = {n: synth_rows(p, agent, args.synth_scenes) for n, p in predictors.items()}
+            result["synthetic"][agent] = {n: row for n, (row, _) in rows.items()}
+            if PREVIOUS in rows:
+                pair = paired_rows(rows[PACK][1], rows[PREVIOUS][1], WAYMO_HORIZONS_S)
+                result.setdefault("paired", {})[f"synthetic {agent}"] = pair
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "accuracy.json").write_text(json.dumps(result, indent=1, default=float))
     md = render(result, args)
@@ -297,7 +347,29 @@ def render(result: dict, args) -> str:
         ]
         for agent, by_pred in result["synthetic"].items():
             out += [f"{agent}:", "", *table(by_pred, WAYMO_KEYS), ""]
+    if result.get("paired"):
+        out += render_paired(result["paired"])
     return "\n".join(out).rstrip()
+
+
+def render_paired(paired: dict) -> list[str]:
+    """The pack against the previous pack, set by set and horizon by horizon."""
+    out = [
+        "## The pack against the previous pack (same targets)",
+        "",
+        "minFDE of the pack / of the previous pack; the interval resamples whole scenes (4000 rounds, 95 %); "
+        "worse / better: the whole interval above / below 1.",
+        "",
+        "| set | horizon | targets (scenes) | pack | previous | ratio | 95 % interval | verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, by_h in paired.items():
+        for key, r in by_h.items():
+            out.append(
+                f"| {name} | {key.split('@')[1]} | {r['n']} ({r['scenes']}) | {r['mean_a']:.3f} | {r['mean_b']:.3f} "
+                f"| {r['ratio']:.3f} | {r['low']:.3f}-{r['high']:.3f} | {PairedRatio(**r).verdict()} |"
+            )
+    return out + [""]
 
 
 def render_set(name: str, r: dict) -> list[str]:

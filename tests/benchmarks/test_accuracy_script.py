@@ -83,3 +83,43 @@ def test_a_track_repeated_by_two_scenes_is_scored_once(accuracy) -> None:
     row, scored = accuracy.score_av2(BaselinePredictor("constant_velocity"), [first, second], "hand")
     assert [s.pred.track_id for s in scored] == ["a", "b"] and all(s.focal for s in scored)
     assert row["minFDE@6s"] == pytest.approx(0.0, abs=1e-9)
+
+
+def _scored(accuracy, scene: str, tid: str, end_x: float, truth_x: float, focal: bool = False):
+    """A one-mode prediction ending at (end_x, 0) after 80 steps against a truth ending at (truth_x, 0)."""
+    from densetnt_rt.predictor import TargetPrediction
+
+    steps = np.linspace(0.0, 1.0, 80)[:, None]
+    traj = (steps * [end_x, 0.0])[None]  # (1, 80, 2)
+    pred = TargetPrediction(
+        tid, "vehicle", "vehicle", np.ones(1), traj, np.zeros((1, 3, 2)), np.zeros((0, 2)), np.zeros(0), False
+    )
+    return accuracy.Scored(pred, np.zeros(2), steps * [truth_x, 0.0], np.ones(80, bool), scene=scene, focal=focal)
+
+
+def test_paired_rows_match_targets_by_scene_and_track(accuracy) -> None:
+    pack = [_scored(accuracy, "s0", "a", 12.0, 10.0), _scored(accuracy, "s1", "a", 14.0, 10.0)]
+    previous = [_scored(accuracy, "s1", "a", 11.0, 10.0), _scored(accuracy, "s0", "a", 11.0, 10.0)]  # other order
+    rows = accuracy.paired_rows(pack, previous, (8,))
+    r = rows["minFDE@8s"]
+    assert (r["mean_a"], r["mean_b"], r["n"], r["scenes"]) == (pytest.approx(3.0), pytest.approx(1.0), 2, 2)
+    assert r["ratio"] == pytest.approx(3.0) and r["low"] == pytest.approx(2.0) and r["high"] == pytest.approx(4.0)
+    with pytest.raises(KeyError):
+        accuracy.paired_rows(pack, [_scored(accuracy, "s2", "a", 1.0, 1.0)] * 2, (8,))
+
+
+def test_previous_pack_is_paired_on_every_set(accuracy, shared_data, tmp_path) -> None:
+    pack = str(ROOT / "runtime" / "densetnt_rt" / "models" / "default")
+    accuracy.main(["--synth-scenes", "1", "--max-scenes", "1", "--previous", pack, "--out", str(tmp_path)])
+    result = json.loads((tmp_path / "accuracy.json").read_text())
+    assert set(result["paired"]) == {"waymo", "waymo_gd_report", "av2"} | {
+        f"synthetic {a}" for a in ("vehicle", "pedestrian", "cyclist")
+    }
+    for name, by_h in result["paired"].items():
+        rows = (
+            result["synthetic"][name.split()[1]] if name.startswith("synthetic") else result["real"][name]["predictors"]
+        )
+        for key, r in by_h.items():  # the same pack twice: ratio 1, and the paired means are the table's
+            assert r["mean_a"] == pytest.approx(rows[accuracy.PACK][key], nan_ok=True)
+            assert r["ratio"] == r["low"] == r["high"] == 1.0 or r["n"] == 0
+    assert "## The pack against the previous pack" in (tmp_path / "accuracy.md").read_text()

@@ -32,6 +32,7 @@ from densetnt_rt.metrics.overlap import (
     most_likely_overlap,
     trajectory_headings,
 )
+from densetnt_rt.metrics.paired import PairedRatio, paired_ratio
 from densetnt_rt.metrics.smoothness import endpoint_spread_m, rms_jerk_mps3
 from densetnt_rt.metrics.trajectory_type import TrajectoryType, classify_trajectory
 from densetnt_rt.metrics.waymo import WaymoSampleResult, evaluate_waymo_sample
@@ -57,6 +58,7 @@ __all__ = [
     "MapAccumulator",
     "MetricAccumulator",
     "MissThreshold",
+    "PairedRatio",
     "TargetBox",
     "TrajectoryType",
     "WaymoSampleResult",
@@ -84,6 +86,7 @@ __all__ = [
     "mode_matches",
     "most_likely_overlap",
     "nearest_candidate_distance_m",
+    "paired_ratio",
     "rms_jerk_mps3",
     "sample_outcomes",
     "speed_scale",

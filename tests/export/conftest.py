@@ -1,7 +1,10 @@
-"""A tiny random-weight model (hidden 16) exported once per session, and the real scenes it is checked on."""
+"""A tiny random-weight model (hidden 16) exported once per session, and the real scenes it is checked on; and the
+tiny scene models (polyline frames, the shared goal context on the scene lattice) the shared-context and map
+stream tests read, each exported once per session (a scene bundle's eight graphs take a minute or two)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -21,6 +24,42 @@ AV2_DIR = SHARED_DATA / "av2" / "0a1e6f0a-1817-4a98-b02e-db8c9327d151"
 def tiny_model(seed: int = 0) -> DenseTNT:
     torch.manual_seed(seed)
     return DenseTNT(ModelConfig(hidden_size=16)).eval()
+
+
+SCENE_CFG = ModelConfig(
+    hidden_size=16,
+    subgraph_depth=1,
+    encoder="scene",
+    global_radius_m=50.0,
+    goal_radius_m=20.0,
+    goal_context="shared",
+)
+
+
+def export_scene_bundle(cfg: ModelConfig, folder: Path) -> Path:
+    """A random-weight scene model of ``cfg`` exported on the scene lattice, its zero-started layers drawn at
+    random so that they count in the graphs' outputs."""
+    torch.manual_seed(0)
+    bc = BundleConfig()
+    vectoriser = replace(bc.vectoriser, frame="polyline", lane_route=cfg.goal_route == "lane")
+    bc = replace(bc, vectoriser=vectoriser, goals=replace(bc.goals, lattice="scene"))
+    model = DenseTNT(cfg).eval()
+    if model.scorer.target_goal is not None:  # its output starts at zero: make the layer count
+        torch.nn.init.normal_(model.scorer.target_goal.out.weight, 0.0, 0.5)
+    if model.scorer.route_in is not None:  # the same for the route feature
+        torch.nn.init.normal_(model.scorer.route_in.weight, 0.0, 2.0)
+    if model.route is not None and model.route.lane is not None:  # and for the lane route features
+        torch.nn.init.normal_(model.route.lane.weight, 0.0, 2.0)
+    return export_bundle(model, bc, folder / "b").path
+
+
+@pytest.fixture(scope="session")
+def map_context_bundle(tmp_path_factory) -> Path:
+    """A ``map_context: map`` scene bundle (map and agent encoders as separate graphs, the map stream's). Its
+    goal radius is 12 m: the map stream's first-frame test needs weights whose picks stay put (random heatmaps are
+    flat, docs/decisions.md), which these are."""
+    cfg = replace(SCENE_CFG, map_context="map", goal_radius_m=12.0)
+    return export_scene_bundle(cfg, tmp_path_factory.mktemp("map_context"))
 
 
 def real_scene(kind: str) -> Scene | None:

@@ -10,13 +10,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import torch
 
 import densetnt_rt.pipeline.encode as encode_module
-from densetnt.model import DenseTNT, ModelConfig
 from densetnt.synth import generate_scene
-from densetnt_export.bundle import export_bundle
-from densetnt_export.config import BundleConfig
 from densetnt_rt import Predictor, StreamingPredictor
 from densetnt_rt.errors import ModelError
 from densetnt_rt.model.manifest import STREAM_GRAPHS
@@ -24,23 +20,10 @@ from densetnt_rt.pipeline.map_stream import MapStore
 from densetnt_rt.scene.model import MapData, SignalState
 from tests.runtime.test_streaming_predictor import _frames
 
-CFG = ModelConfig(
-    hidden_size=16,
-    subgraph_depth=1,
-    encoder="scene",
-    global_radius_m=50.0,
-    goal_radius_m=12.0,
-    goal_context="shared",
-    map_context="map",
-)
-
 
 @pytest.fixture(scope="module")
-def bundle(tmp_path_factory):
-    torch.manual_seed(0)
-    bc = BundleConfig()
-    bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"), goals=replace(bc.goals, lattice="scene"))
-    return export_bundle(DenseTNT(CFG).eval(), bc, tmp_path_factory.mktemp("map_stream") / "b").path
+def bundle(map_context_bundle):
+    return map_context_bundle
 
 
 def _computed(monkeypatch) -> list[list[int]]:

@@ -9,13 +9,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import torch
 
 import densetnt_rt.predictor as predictor_module
-from densetnt.model import DenseTNT, ModelConfig
 from densetnt.synth import generate_scene
-from densetnt_export.bundle import export_bundle
-from densetnt_export.config import BundleConfig
 from densetnt_export.inputs import synthetic_inputs
 from densetnt_export.signature import graph_signatures
 from densetnt_rt.goals import sample_goals
@@ -24,30 +20,10 @@ from densetnt_rt.pipeline.shared_context import DONE, cell_keys
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.vectorise import prepare_scene
 from densetnt_rt.vectorise.vectoriser import target_frame
+from tests.export.conftest import SCENE_CFG, export_scene_bundle
 
-CFG = ModelConfig(
-    hidden_size=16,
-    subgraph_depth=1,
-    encoder="scene",
-    global_radius_m=50.0,
-    goal_radius_m=20.0,
-    goal_context="shared",
-)
-
-
-def _export(cfg: ModelConfig, folder):
-    torch.manual_seed(0)
-    bc = BundleConfig()
-    vectoriser = replace(bc.vectoriser, frame="polyline", lane_route=cfg.goal_route == "lane")
-    bc = replace(bc, vectoriser=vectoriser, goals=replace(bc.goals, lattice="scene"))
-    model = DenseTNT(cfg).eval()
-    if model.scorer.target_goal is not None:  # its output starts at zero: make the layer count
-        torch.nn.init.normal_(model.scorer.target_goal.out.weight, 0.0, 0.5)
-    if model.scorer.route_in is not None:  # the same for the route feature
-        torch.nn.init.normal_(model.scorer.route_in.weight, 0.0, 2.0)
-    if model.route is not None and model.route.lane is not None:  # and for the lane route features
-        torch.nn.init.normal_(model.route.lane.weight, 0.0, 2.0)
-    return export_bundle(model, bc, folder / "b").path
+CFG = SCENE_CFG
+_export = export_scene_bundle
 
 
 @pytest.fixture(scope="module")
@@ -56,18 +32,9 @@ def shared_bundle(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def log_bump_bundle(tmp_path_factory):
-    return _export(replace(CFG, goal_bump="log"), tmp_path_factory.mktemp("log_bump"))
-
-
-@pytest.fixture(scope="module")
-def map_context_bundle(tmp_path_factory):
-    return _export(replace(CFG, map_context="map"), tmp_path_factory.mktemp("map_context"))
-
-
-@pytest.fixture(scope="module")
-def goal_target_bundle(tmp_path_factory):
-    return _export(replace(CFG, goal_target="mlp"), tmp_path_factory.mktemp("goal_target"))
+def options_bundle(tmp_path_factory):
+    """The scorer's options in one bundle: the log bump width and the goal-target hidden layer."""
+    return _export(replace(CFG, goal_bump="log", goal_target="mlp"), tmp_path_factory.mktemp("options"))
 
 
 @pytest.fixture(scope="module")
@@ -80,9 +47,7 @@ def lane_bundle(tmp_path_factory):
     return _export(replace(CFG, goal_route="lane"), tmp_path_factory.mktemp("lane"))
 
 
-@pytest.mark.parametrize(
-    "bundle", ["shared_bundle", "log_bump_bundle", "goal_target_bundle", "route_bundle", "lane_bundle"]
-)
+@pytest.mark.parametrize("bundle", ["shared_bundle", "options_bundle", "route_bundle", "lane_bundle"])
 def test_six_graphs_and_the_split_calls_equal_the_whole_scorer(bundle, request) -> None:
     name, bundle = bundle, request.getfixturevalue(bundle)
     doc = json.loads((bundle / "model.json").read_text())

@@ -48,6 +48,7 @@ from densetnt_rt.baselines import BaselinePredictor
 from densetnt_rt.evaluation import AV2_STEPS, StreamReplay, evaluate_predictor
 from densetnt_rt.metrics import (
     COVERAGE_RADII_M,
+    MIN_SCENES,
     PairedRatio,
     argoverse_metrics,
     endpoint_spread_m,
@@ -358,7 +359,8 @@ def render_paired(paired: dict) -> list[str]:
         "## The pack against the previous pack (same targets)",
         "",
         "minFDE of the pack / of the previous pack; the interval resamples whole scenes (4000 rounds, 95 %); "
-        "worse / better: the whole interval above / below 1.",
+        f"worse / better: the whole interval above / below 1; no verdict from fewer than {MIN_SCENES} scenes "
+        "(Argoverse 2 tracks count in the scene that first scores them: its scenes repeat a few log windows).",
         "",
         "| set | horizon | targets (scenes) | pack | previous | ratio | 95 % interval | verdict |",
         "|---|---|---|---|---|---|---|---|",

@@ -20,7 +20,7 @@ from densetnt.model import DenseTNT, TorchBackend
 from densetnt_export.config import BundleConfig
 from densetnt_export.fuse_attention import fuse_attention
 from densetnt_export.manifest import build_manifest, graph_entry, identifiers, model_id, stamp, write_manifest
-from densetnt_export.onnx_export import OPSET, ExportedGraph, export_graph
+from densetnt_export.onnx_export import OPSET, ExportedGraph, export_graphs
 from densetnt_export.parity import ParityReport, Tolerances, check_onnx, check_parity
 from densetnt_export.probe_scenes import probe_scenes
 from densetnt_export.signature import graph_signatures
@@ -55,13 +55,15 @@ def export_bundle(
     overwrite: bool = False,
     fuse_attentions: bool = True,
     source: dict | None = None,
+    workers: int | None = None,
     log: Callable[[str], None] = lambda _: None,
 ) -> ExportResult:
     """Export ``model`` for ``config.agent_type`` into ``out_dir``.
 
     scenes: (name, scene) pairs checked for parity besides the synthetic batches and the built-in probe scenes;
     source: what the weights came from (recorded as is); fuse_attentions: run the graphs' plain attentions as
-    onnxruntime's fused kernel (:mod:`densetnt_export.fuse_attention`; parity is checked on the fused graphs).
+    onnxruntime's fused kernel (:mod:`densetnt_export.fuse_attention`; parity is checked on the fused graphs);
+    workers: processes exporting the graphs side by side (:func:`~densetnt_export.onnx_export.export_graphs`).
     Raises ParityError when onnxruntime and torch differ beyond ``tolerances``, FileExistsError when ``out_dir``
     exists and not ``overwrite``.
     """
@@ -80,6 +82,7 @@ def export_bundle(
             source,
             log,
             fuse_attentions,
+            workers,
         )
         doc, parity = _build(job, tmp, exporter)
         _install(tmp, out)
@@ -102,6 +105,7 @@ class _Job:
     source: dict | None
     log: Callable[[str], None]
     fuse: bool = True
+    workers: int | None = None
     mid: str = ""
     exported: dict[str, ExportedGraph] | None = None
 
@@ -150,11 +154,14 @@ def _build(job: _Job, tmp: Path, exporter: str):
     timings: dict[str, float] = {}
     start = time.perf_counter()
     job.mid, mods, sigs = model_id(job.model), graph_modules(job.model), graph_signatures(job.model.config)
-    job.exported = {}
-    for name in sigs:  # GRAPHS, then a shared-context model's SHARED_GRAPHS
-        job.exported[name] = e = export_graph(mods[name], sigs[name], job.opset, exporter)
-        timings[f"export_{name}"] = e.seconds
-        job.log(f"exported {name} with the {e.exporter} exporter in {e.seconds:.1f} s")
+
+    def done(e: ExportedGraph) -> None:
+        timings[f"export_{e.name}"] = e.seconds
+        job.log(f"exported {e.name} with the {e.exporter} exporter in {e.seconds:.1f} s")
+
+    job.exported = export_graphs(mods, sigs, job.opset, exporter, job.workers, done)  # GRAPHS, then SHARED_GRAPHS
+    timings = {f"export_{name}": timings[f"export_{name}"] for name in job.exported}  # in graph order
+    timings["export_wall"] = time.perf_counter() - start
     graphs = job.write_graphs(tmp)
     write_manifest(tmp, job.manifest(graphs))
     t = time.perf_counter()

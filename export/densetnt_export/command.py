@@ -93,6 +93,11 @@ def _from_bundle(folder: Path, decode_overrides: list[str]):
 )
 @click.option("--force", is_flag=True, help="Replace an existing bundle at BUNDLE_DIR.")
 @click.option("--threads", type=click.IntRange(1), help="torch CPU threads.")
+@click.option(
+    "--workers",
+    type=click.IntRange(1),
+    help="Processes exporting the graphs side by side [one per core, at most 4]; 1: all in this process.",
+)
 def command(
     checkpoint,
     out_dir,
@@ -106,6 +111,7 @@ def command(
     fused_attention,
     force,
     threads,
+    workers,
 ) -> None:
     """Export CHECKPOINT's encoder, goal scorer and completer to ONNX, check onnxruntime against torch, and write
     the bundle (three graphs + model.json) that `densetnt-rt predict --model` loads. CHECKPOINT may be a bundle
@@ -148,6 +154,7 @@ def command(
             overwrite=force,
             fuse_attentions=fused_attention,
             source=source,
+            workers=workers,
             log=click.echo,
         )
     except (DenseTNTError, ExportError, ParityError, FileExistsError, FileNotFoundError, ValueError) as e:

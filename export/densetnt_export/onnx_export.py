@@ -3,6 +3,9 @@
 The dynamo exporter (``torch.onnx.export(..., dynamo=True)`` with ``torch.export.Dim`` dynamic shapes) is the
 default; ``exporter="auto"`` falls back to the TorchScript exporter (``dynamo=False`` with ``dynamic_axes``)
 when dynamo fails or yields a graph whose signature is not the contract's, and records why.
+
+A bundle's graphs are independent, and the dynamo exporter spends ~10-25 s per graph tracing in Python on one
+core, so :func:`export_graphs` exports them in that many processes at a time (``workers``).
 """
 
 from __future__ import annotations
@@ -10,8 +13,13 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import multiprocessing
+import os
 import time
 import warnings
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Final
 
@@ -77,6 +85,44 @@ def export_graph(module: nn.Module, sig: GraphSignature, opset: int = OPSET, exp
         raise ExportError(f"{sig.name}: TorchScript export failed: {_first_line(e)}{before}") from e
     check_signature(proto, sig)
     return ExportedGraph(sig.name, proto, "torchscript", time.perf_counter() - start, reason)
+
+
+def default_workers(graphs: int) -> int:
+    """Processes :func:`export_graphs` uses by default: one per usable core, at most 4 and at most ``graphs``;
+    1 inside a daemonic process (which may not start children)."""
+    if multiprocessing.current_process().daemon:
+        return 1
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(cores, 4, graphs))
+
+
+def export_graphs(
+    modules: dict[str, nn.Module],
+    sigs: dict[str, GraphSignature],
+    opset: int = OPSET,
+    exporter: str = "auto",
+    workers: int | None = None,
+    done: Callable[[ExportedGraph], None] = lambda _: None,
+) -> dict[str, ExportedGraph]:
+    """:func:`export_graph` for every graph of ``sigs`` (returned in its order), ``workers`` at a time in fresh
+    ("spawn") processes (default :func:`default_workers`; 1: in this process), calling ``done`` as each one is
+    finished. The graphs are those of exporting them one by one here: the same tracing inputs and exporter."""
+    names = list(sigs)
+    n = default_workers(len(names)) if workers is None else max(1, min(workers, len(names)))
+    if n == 1:
+        out = {}
+        for name in names:
+            out[name] = export_graph(modules[name], sigs[name], opset, exporter)
+            done(out[name])
+        return out
+    with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+        jobs = [pool.submit(export_graph, modules[name], sigs[name], opset, exporter) for name in names]
+        try:
+            for job in as_completed(jobs):
+                done(job.result())
+        except BrokenProcessPool as e:  # a worker died (killed, out of memory): say so, not a pickling trace
+            raise ExportError(f"an export worker process died ({e}); retry with one worker") from e
+        return {name: job.result() for name, job in zip(names, jobs)}
 
 
 def _dynamo(module: nn.Module, sig: GraphSignature, args: tuple[torch.Tensor, ...], opset: int) -> onnx.ModelProto:

@@ -62,6 +62,27 @@ def map_context_bundle(tmp_path_factory) -> Path:
     return export_scene_bundle(cfg, tmp_path_factory.mktemp("map_context"))
 
 
+def reuse_graphs(monkeypatch, bundle: Path) -> list:
+    """Let ``export_bundle`` take the graphs of ``bundle`` (exported from identical weights) instead of exporting
+    them (slow, and tested on its own); returns the list each call's ``workers`` argument is appended to."""
+    import onnx
+
+    import densetnt_export.bundle as bundle_module
+    from densetnt_export.onnx_export import ExportedGraph
+
+    asked: list = []
+
+    def export_graphs(modules, sigs, opset, exporter, workers, done):
+        asked.append(workers)
+        out = {n: ExportedGraph(n, onnx.load(str(bundle / f"{n}.onnx")), "dynamo", 0.0) for n in sigs}
+        for e in out.values():
+            done(e)
+        return out
+
+    monkeypatch.setattr(bundle_module, "export_graphs", export_graphs)
+    return asked
+
+
 def real_scene(kind: str) -> Scene | None:
     """The recorded Waymo or AV2 fixture scene, or None when ../shared/data is absent."""
     if kind == "waymo" and WAYMO_FILE.is_file():

@@ -12,11 +12,10 @@ import pytest
 from densetnt_export.bundle import export_bundle
 from densetnt_export.config import BundleConfig
 from densetnt_export.manifest import model_id
-from densetnt_export.onnx_export import ExportedGraph
 from densetnt_export.parity import ParityError
 from densetnt_rt.model.manifest import BUNDLE_SCHEMA, GRAPHS, read_manifest, sha256_file
 from densetnt_rt.predictor import Predictor
-from tests.export.conftest import tiny_model
+from tests.export.conftest import reuse_graphs, tiny_model
 from tests.scenes import straight_road_scene
 
 
@@ -87,13 +86,7 @@ def _reuse_graphs(bundle, monkeypatch):
     """The already exported graphs stand in for the (slow, separately tested) exporter."""
     import densetnt_export.bundle as b
 
-    monkeypatch.setattr(
-        b,
-        "export_graph",
-        lambda module, sig, opset, exporter: ExportedGraph(
-            sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0
-        ),
-    )
+    reuse_graphs(monkeypatch, bundle)
     monkeypatch.setattr(b, "probe_scenes", lambda: [])
 
 

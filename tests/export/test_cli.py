@@ -17,10 +17,9 @@ from densetnt.model import ModelConfig
 from densetnt.train.checkpoint import save_checkpoint
 from densetnt.train.config import TrainConfig
 from densetnt_export.manifest import model_id
-from densetnt_export.onnx_export import ExportedGraph
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.scene import load_scene
-from tests.export.conftest import WAYMO_FILE, tiny_model
+from tests.export.conftest import WAYMO_FILE, reuse_graphs, tiny_model
 
 
 @pytest.fixture(scope="module")
@@ -48,27 +47,20 @@ def test_bad_inputs_are_one_line_errors(checkpoint, tmp_path):
 def test_export_from_a_checkpoint_writes_a_checked_bundle(checkpoint, bundle, tmp_path, monkeypatch):
     """The whole command; the graphs the session fixture exported from identical weights stand in for the
     (slow, separately tested) dynamo export."""
-    import densetnt_export.bundle as b
-
     if not WAYMO_FILE.is_file():
         pytest.skip(f"recorded Waymo scene not found at {WAYMO_FILE}")
     path, model = checkpoint
     assert model_id(model) == json.loads((bundle / "model.json").read_text())["model_id"]
-    monkeypatch.setattr(
-        b,
-        "export_graph",
-        lambda module, sig, opset, exporter: ExportedGraph(
-            sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0
-        ),
-    )
+    workers = reuse_graphs(monkeypatch, bundle)
     held = tmp_path / "held"
     assert convert_file("waymo", WAYMO_FILE, held, ".json.gz").error is None
     out = tmp_path / "vehicle"
     res = CliRunner().invoke(
         main,
-        ["export", str(path), "-o", str(out), "--scenes", str(held), "--goals-per-stage", "4"],
+        ["export", str(path), "-o", str(out), "--scenes", str(held), "--goals-per-stage", "4", "--workers", "2"],
     )
     assert res.exit_code == 0, res.output
+    assert workers == [2]
     assert "exported encoder with the dynamo exporter" in res.output and "(float32)" in res.output
     doc = json.loads((out / "model.json").read_text())
     assert doc["precision"] == "float32" and doc["model_id"] == model_id(model) and "quantization" not in doc
@@ -95,18 +87,11 @@ def test_export_from_a_checkpoint_writes_a_checked_bundle(checkpoint, bundle, tm
 def test_a_bundle_folder_is_exported_again_with_its_own_weights_and_configs(bundle, tmp_path, monkeypatch):
     """``densetnt export BUNDLE_DIR``: the same model id, weights and decode settings, the bundle it came from in
     ``source``; the graphs the session fixture exported stand in for the dynamo export, as above."""
-    import densetnt_export.bundle as b
-
-    monkeypatch.setattr(
-        b,
-        "export_graph",
-        lambda module, sig, opset, exporter: ExportedGraph(
-            sig.name, onnx.load(str(bundle / f"{sig.name}.onnx")), "dynamo", 0.0
-        ),
-    )
+    workers = reuse_graphs(monkeypatch, bundle)
     out = tmp_path / "again"
     res = CliRunner().invoke(main, ["export", str(bundle), "-o", str(out), "--goals-per-stage", "5"])
     assert res.exit_code == 0, res.output
+    assert workers == [None]  # the default: one per core
     old, new = (json.loads((d / "model.json").read_text()) for d in (bundle, out))
     assert new["model_id"] == old["model_id"] and new["weights"]["sha256"] == old["weights"]["sha256"]
     assert new["decode"] == {**old["decode"], "goals_per_stage": 5} and new["goals"] == old["goals"]

@@ -3,6 +3,8 @@ since the TorchScript exporter cannot trace the model's LayerNorm over ``x.shape
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import onnxruntime as ort
 import pytest
@@ -11,7 +13,7 @@ from torch import nn
 
 from densetnt.model import ModelConfig
 from densetnt_export.inputs import PARITY_SIZES, synthetic_inputs
-from densetnt_export.onnx_export import ExportError, check_signature, export_graph
+from densetnt_export.onnx_export import ExportError, check_signature, default_workers, export_graph, export_graphs
 from densetnt_export.signature import graph_signatures
 
 
@@ -74,3 +76,42 @@ def test_a_graph_with_other_names_or_fixed_axes_fails_the_signature_check(sig, b
     proto.graph.output[1].name = "context"
     with pytest.raises(ExportError, match="outputs"):
         check_signature(proto, sig)
+
+
+class Broken(MaskedMeanEncoder):
+    def forward(self, vectors, vector_mask, polyline_mask):
+        raise RuntimeError("this graph cannot be traced")
+
+
+def test_graphs_exported_in_worker_processes_are_those_exported_here(sig):
+    torch.manual_seed(0)
+    names = ("first", "second", "third")
+    sigs = {n: replace(sig, name=n) for n in names}
+    modules = {n: MaskedMeanEncoder(30, 16).eval() for n in names}
+    finished: list[str] = []
+    pooled = export_graphs(modules, sigs, exporter="dynamo", workers=2, done=lambda e: finished.append(e.name))
+    here = export_graphs(modules, sigs, exporter="dynamo", workers=1)
+    assert list(pooled) == list(here) == list(names) and sorted(finished) == sorted(names)
+    for n in names:
+        assert pooled[n].name == n and pooled[n].exporter == "dynamo"
+        assert pooled[n].model.SerializeToString() == here[n].model.SerializeToString()
+
+
+def test_a_worker_process_failure_names_its_graph(sig):
+    sigs = {n: replace(sig, name=n) for n in ("fine", "broken")}
+    modules = {"fine": MaskedMeanEncoder(30, 16), "broken": Broken(30, 16)}
+    with pytest.raises(ExportError, match="(?s)broken: dynamo export failed: .*cannot be traced"):
+        export_graphs(modules, sigs, exporter="dynamo", workers=2)
+
+
+def test_default_workers_are_bounded_by_graphs_and_cores(monkeypatch):
+    import multiprocessing
+
+    import densetnt_export.onnx_export as oe
+
+    monkeypatch.setattr(oe.os, "sched_getaffinity", lambda _: set(range(16)), raising=False)
+    assert (default_workers(1), default_workers(3), default_workers(8)) == (1, 3, 4)
+    monkeypatch.setattr(oe.os, "sched_getaffinity", lambda _: {0, 1}, raising=False)
+    assert default_workers(8) == 2
+    monkeypatch.setattr(multiprocessing.current_process(), "_config", {"daemon": True})
+    assert default_workers(8) == 1

@@ -9,18 +9,25 @@ from densetnt_rt.metrics import paired_ratio
 
 
 def test_equal_errors_give_one_and_no_verdict() -> None:
-    b = np.array([0.5, 1.0, 2.0, 4.0])
-    r = paired_ratio(b.copy(), b, np.array(["s0", "s0", "s1", "s2"]))
-    assert (r.ratio, r.low, r.high, r.n, r.scenes) == (1.0, 1.0, 1.0, 4, 3)
+    b = np.linspace(0.5, 4.0, 10)
+    r = paired_ratio(b.copy(), b, np.array(["s0", "s0", *(f"s{i}" for i in range(1, 9))]))
+    assert (r.ratio, r.low, r.high, r.n, r.scenes) == (1.0, 1.0, 1.0, 10, 9)
     assert r.verdict() == "within noise"
+
+
+def test_a_few_scenes_give_no_verdict() -> None:
+    b = np.linspace(0.5, 3.0, 30)
+    r = paired_ratio(2.0 * b, b, np.arange(30) // 10)  # 30 targets, all twice as far off, in 3 scenes
+    assert r.ratio == pytest.approx(2.0) and r.low == pytest.approx(2.0)
+    assert r.verdict() == "too few scenes (3)"
 
 
 def test_a_uniformly_worse_pack_is_worse() -> None:
     b = np.linspace(0.5, 3.0, 12)
-    r = paired_ratio(1.1 * b, b, np.arange(12) // 3)
+    r = paired_ratio(1.1 * b, b, np.arange(12) // 1.5)
     assert r.ratio == pytest.approx(1.1) and r.low == pytest.approx(1.1) and r.high == pytest.approx(1.1)
     assert r.verdict() == "worse"
-    assert paired_ratio(0.9 * b, b, np.arange(12) // 3).verdict() == "better"
+    assert paired_ratio(0.9 * b, b, np.arange(12) // 1.5).verdict() == "better"
 
 
 def test_one_scenes_miss_is_within_noise() -> None:
@@ -34,15 +41,15 @@ def test_one_scenes_miss_is_within_noise() -> None:
 
 
 def test_targets_of_one_scene_are_resampled_together() -> None:
-    # 50 targets in scene x are all worse, 50 in scene y equal: two scenes say little, 100 independent targets a lot
-    a = np.r_[np.full(50, 2.0), np.ones(50)]
+    # 10 targets in each of 10 scenes; in 3 scenes all are twice as far off: 10 draws, not 100
+    a = np.r_[np.full(30, 2.0), np.ones(70)]
     b = np.ones(100)
-    by_scene = paired_ratio(a, b, np.repeat(["x", "y"], 50))
+    by_scene = paired_ratio(a, b, np.arange(100) // 10)
     by_target = paired_ratio(a, b, np.arange(100))
-    assert by_scene.ratio == by_target.ratio == pytest.approx(1.5)
-    assert by_scene.low == pytest.approx(1.0) and by_scene.high == pytest.approx(2.0)
-    assert by_scene.verdict() == "within noise"
-    assert 1.3 < by_target.low < 1.5 < by_target.high < 1.7 and by_target.verdict() == "worse"
+    assert by_scene.ratio == by_target.ratio == pytest.approx(1.3)
+    assert by_scene.high - by_scene.low > 2.5 * (by_target.high - by_target.low)
+    assert by_scene.low <= 1.05 and by_scene.verdict() == "within noise"
+    assert 1.15 < by_target.low < 1.3 < by_target.high < 1.45 and by_target.verdict() == "worse"
 
 
 def test_unscored_targets_are_dropped_from_both() -> None:

@@ -83,12 +83,12 @@ loss:
   route_weight: 1.0
   completion_weight: 1.0
   smooth_l1_beta_m: 1.0
-epochs: 3
+epochs: 4
 batch_size: 32
 micro_batch_size: 16
 seed: 0
 device: cpu
-out_dir: runs/pack18/vehicle
+out_dir: runs/pack17/vehicle
 log_every_steps: 10
 max_val_scenes: 16
 decode:

@@ -32,7 +32,7 @@ from densetnt_rt.metrics.overlap import (
     most_likely_overlap,
     trajectory_headings,
 )
-from densetnt_rt.metrics.paired import PairedRatio, paired_ratio
+from densetnt_rt.metrics.paired import MIN_SCENES, PairedRatio, paired_ratio
 from densetnt_rt.metrics.smoothness import endpoint_spread_m, rms_jerk_mps3
 from densetnt_rt.metrics.trajectory_type import TrajectoryType, classify_trajectory
 from densetnt_rt.metrics.waymo import WaymoSampleResult, evaluate_waymo_sample
@@ -50,6 +50,7 @@ from densetnt_rt.metrics.waymo_miss import (
 
 __all__ = [
     "COVERAGE_RADII_M",
+    "MIN_SCENES",
     "OVERALL",
     "WAYMO_MISS_THRESHOLDS",
     "AgentBoxes",

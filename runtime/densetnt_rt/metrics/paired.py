@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+MIN_SCENES = 8  # fewer scenes than this give no verdict
+
 
 @dataclass(frozen=True)
 class PairedRatio:
@@ -28,7 +30,11 @@ class PairedRatio:
     level: float
 
     def verdict(self) -> str:
-        """Worse / better when the whole interval lies above / below 1, else within noise."""
+        """Worse / better when the whole interval lies above / below 1, else within noise; no verdict from fewer
+        than :data:`MIN_SCENES` scenes (resampling two or three scenes gives a handful of distinct outcomes, not
+        an interval)."""
+        if self.scenes < MIN_SCENES:
+            return f"too few scenes ({self.scenes})"
         if self.low > 1.0:
             return "worse"
         if self.high < 1.0:

@@ -122,6 +122,9 @@ def export_graphs(
                 done(job.result())
         except BrokenProcessPool as e:  # a worker died (killed, out of memory): say so, not a pickling trace
             raise ExportError(f"an export worker process died ({e}); retry with one worker") from e
+        finally:  # after a failure, the graphs not started yet are not exported
+            for job in jobs:
+                job.cancel()
         return {name: job.result() for name, job in zip(names, jobs)}
 
 

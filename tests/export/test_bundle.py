@@ -15,7 +15,7 @@ from densetnt_export.manifest import model_id
 from densetnt_export.parity import ParityError
 from densetnt_rt.model.manifest import BUNDLE_SCHEMA, GRAPHS, read_manifest, sha256_file
 from densetnt_rt.predictor import Predictor
-from tests.export.conftest import reuse_graphs, tiny_model
+from tests.export.conftest import SCENE_CFG, reuse_graphs, tiny_model
 from tests.scenes import straight_road_scene
 
 
@@ -132,18 +132,10 @@ def test_a_scene_encoder_model_exports_with_poses_and_predicts_as_torch(tmp_path
 
     import torch
 
-    from densetnt.model import DenseTNT, ModelConfig
+    from densetnt.model import DenseTNT
 
     torch.manual_seed(0)
-    cfg = ModelConfig(
-        hidden_size=16,
-        subgraph_depth=1,
-        encoder="scene",
-        global_radius_m=50.0,
-        goal_radius_m=25.0,
-        goal_context=goal_context,
-        goal_heads=2,
-    )
+    cfg = replace(SCENE_CFG, goal_radius_m=25.0, goal_context=goal_context, goal_heads=2)
     bc = BundleConfig()
     bc = replace(bc, vectoriser=replace(bc.vectoriser, frame="polyline"))
     out = export_bundle(DenseTNT(cfg).eval(), bc, tmp_path / "b", scenes=[("straight", straight_road_scene())])

@@ -151,16 +151,14 @@ class _Job:
 
 def _build(job: _Job, tmp: Path, exporter: str):
     """Export, write, check; returns (model.json document, parity report)."""
-    timings: dict[str, float] = {}
     start = time.perf_counter()
     job.mid, mods, sigs = model_id(job.model), graph_modules(job.model), graph_signatures(job.model.config)
 
     def done(e: ExportedGraph) -> None:
-        timings[f"export_{e.name}"] = e.seconds
         job.log(f"exported {e.name} with the {e.exporter} exporter in {e.seconds:.1f} s")
 
     job.exported = export_graphs(mods, sigs, job.opset, exporter, job.workers, done)  # GRAPHS, then SHARED_GRAPHS
-    timings = {f"export_{name}": timings[f"export_{name}"] for name in job.exported}  # in graph order
+    timings = {f"export_{name}": e.seconds for name, e in job.exported.items()}
     timings["export_wall"] = time.perf_counter() - start
     graphs = job.write_graphs(tmp)
     write_manifest(tmp, job.manifest(graphs))

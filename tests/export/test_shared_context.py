@@ -23,28 +23,27 @@ from densetnt_rt.vectorise.vectoriser import target_frame
 from tests.export.conftest import SCENE_CFG, export_scene_bundle
 
 CFG = SCENE_CFG
-_export = export_scene_bundle
 
 
 @pytest.fixture(scope="module")
 def shared_bundle(tmp_path_factory):
-    return _export(CFG, tmp_path_factory.mktemp("shared"))
+    return export_scene_bundle(CFG, tmp_path_factory.mktemp("shared"))
 
 
 @pytest.fixture(scope="module")
 def options_bundle(tmp_path_factory):
     """The scorer's options in one bundle: the log bump width and the goal-target hidden layer."""
-    return _export(replace(CFG, goal_bump="log", goal_target="mlp"), tmp_path_factory.mktemp("options"))
+    return export_scene_bundle(replace(CFG, goal_bump="log", goal_target="mlp"), tmp_path_factory.mktemp("options"))
 
 
 @pytest.fixture(scope="module")
 def route_bundle(tmp_path_factory):
-    return _export(replace(CFG, goal_route="element"), tmp_path_factory.mktemp("route"))
+    return export_scene_bundle(replace(CFG, goal_route="element"), tmp_path_factory.mktemp("route"))
 
 
 @pytest.fixture(scope="module")
 def lane_bundle(tmp_path_factory):
-    return _export(replace(CFG, goal_route="lane"), tmp_path_factory.mktemp("lane"))
+    return export_scene_bundle(replace(CFG, goal_route="lane"), tmp_path_factory.mktemp("lane"))
 
 
 @pytest.mark.parametrize("bundle", ["shared_bundle", "options_bundle", "route_bundle", "lane_bundle"])

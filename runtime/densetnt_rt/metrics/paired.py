@@ -66,7 +66,7 @@ def paired_ratio(
     rng = np.random.default_rng(seed)
     draws = rng.multinomial(s, np.full(s, 1.0 / s), size=rounds).astype(np.float64)  # (R, S) times drawn
     with np.errstate(divide="ignore", invalid="ignore"):
-        boot = (draws @ sum_a) / (draws @ sum_b)  # (R,) the same targets' counts cancel in a ratio of means
+        boot = (draws @ sum_a) / (draws @ sum_b)  # (R,) sums over the same targets: their means' ratio
     boot = boot[np.isfinite(boot)]  # a draw of scenes whose b errors are all 0 has no ratio
     tail = (1.0 - level) / 2.0
     low, high = np.quantile(boot, [tail, 1.0 - tail]) if len(boot) else (np.nan, np.nan)

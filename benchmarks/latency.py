@@ -305,7 +305,9 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=100, help="timed runs per case and backend")
     ap.add_argument("--runs-multi", type=int, help="timed runs of the 8-target cases [--runs]")
     ap.add_argument("--warmup", type=int, default=5)
-    ap.add_argument("--throughput-scenes", type=int, default=500)
+    ap.add_argument(
+        "--throughput-scenes", type=int, default=500, help="scenes for `densetnt-rt predict`'s throughput (0: skip it)"
+    )
     src = ap.add_mutually_exclusive_group()
     src.add_argument("--bundle", type=Path, help="a vehicle bundle with weights.npz (default: the shipped pack's)")
     src.add_argument("--checkpoint", type=Path, help="a vehicle training checkpoint instead of a bundle")
@@ -321,6 +323,8 @@ def main() -> None:
     ap.add_argument("--smoke", action="store_true", help="seconds: a tiny model, 2 cases, 3 runs (for CI)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "latency")
     args = ap.parse_args()
+    if args.throughput_scenes < 0:
+        ap.error(f"--throughput-scenes: {args.throughput_scenes} is below 0")
     if args.smoke:
         args.runs, args.warmup, args.throughput_scenes = 3, 1, 2
     start = time.perf_counter()
@@ -357,7 +361,8 @@ def main() -> None:
             "rates": product_rates(rows[first]["shapes"], models["vehicle"].config.hidden_size),
         }
         result["cold_start"] = cold_start(bundle, work, cases[0], 1 if args.smoke else 3)
-        result["throughput"] = throughput(bundle, work, args.throughput_scenes)
+        if args.throughput_scenes > 0:
+            result["throughput"] = throughput(bundle, work, args.throughput_scenes)
     result["seconds"] = time.perf_counter() - start
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "latency.json").write_text(json.dumps(result, indent=1) + "\n")

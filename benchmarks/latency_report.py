@@ -95,6 +95,8 @@ def render(result: dict, stages: tuple[str, ...]) -> str:
     ]
     for name, r in result["cold_start"].items():
         out.append(f"| {name} | {r['seconds']:.2f} | {r['peak_rss_mb']:.0f} |")
+    if "throughput" not in result:
+        return "\n".join(out + ["", "Throughput: not measured (`--throughput-scenes 0`)."])
     out += [
         "",
         "Throughput of `densetnt-rt predict` on a folder of synthetic scenes:",

@@ -240,7 +240,7 @@ def render(doc: dict) -> str:
         "| run | ranks x threads | samples/s | per process | loader share | RSS first / last third, max (MB) | "
         + " | ".join(VAL_KEYS)
         + " |",
-        "|---" * (5 + len(VAL_KEYS)) + "|",
+        "|---" * (6 + len(VAL_KEYS)) + "|",
     ]
     for r in doc["runs"]:
         m = r["rss_mb"]

@@ -21,7 +21,7 @@ from densetnt_rt.pipeline import DecodeConfig, decode, encode_rows, encode_scene
 from densetnt_rt.pipeline.map_stream import KEEP_FRAMES, MapStore
 from densetnt_rt.pipeline.shared_context import TargetCells
 from densetnt_rt.scene import Scene
-from densetnt_rt.scene.model import HEADING, VX
+from densetnt_rt.scene.model import HEADING, VALID, VX, X, Y
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
 from densetnt_rt.vectorise.frame import TargetFrame
@@ -168,6 +168,7 @@ class Predictor:
         map of ``scene.map`` per vectoriser config, filled and reused across calls (:class:`StreamingPredictor`);
         ``stores``: per model (agent type) the kept map encodings and goal contexts of a ``map_context: map``
         model, filled and reused the same way (with ``maps``)."""
+        _check_targets(scene, name)
         observed = scene.observed()
         groups: dict[str, list[str]] = {}
         for tid in observed.targets:
@@ -362,6 +363,18 @@ def _with_k(cfg: DecodeConfig, k: int) -> DecodeConfig:
 def off_rate(scene: Scene, dt_s: float) -> bool:
     """Whether ``scene``'s step differs from ``dt_s`` (beyond float noise) though within :data:`DT_TOLERANCE`."""
     return 1e-6 < abs(scene.dt_s - dt_s) <= DT_TOLERANCE * dt_s
+
+
+def _check_targets(scene: Scene, name: str) -> None:
+    """Every target is a track observed at the current step with a finite position and heading (an in-memory scene
+    is not validated like a scene file; the loader's wording)."""
+    index, c = scene.track_index(), scene.current_index
+    for i, tid in enumerate(scene.targets):
+        if tid not in index:
+            raise InputError(name, f"targets[{i}]", f"{tid!r} is not the id of a track")
+        now = scene.tracks[index[tid]].states[c]
+        if now[VALID] < 0.5 or not np.isfinite(now[[X, Y, HEADING]]).all():
+            raise InputError(name, f"targets[{i}]", f"track {tid!r} has no valid state at current_index {c}")
 
 
 def _check_time_layout(scene: Scene, spec: ModelSpec, name: str) -> None:

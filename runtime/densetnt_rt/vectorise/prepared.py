@@ -10,6 +10,7 @@ import numpy as np
 from densetnt_rt.scene.model import AGENT_TYPES, LANE_TYPES, VX, VY, Scene
 from densetnt_rt.vectorise import features as F
 from densetnt_rt.vectorise.config import VectoriserConfig
+from densetnt_rt.vectorise.history import repair_histories
 from densetnt_rt.vectorise.lane_route import lane_graph
 from densetnt_rt.vectorise.polylines import cut_segments, resample_polylines
 
@@ -52,18 +53,30 @@ class PreparedScene:
     lane_graph: tuple | None = None
 
 
-def region_boxes(scene: Scene, target_ids: Sequence[str], config: VectoriserConfig) -> np.ndarray:
+def region_boxes(now: np.ndarray, config: VectoriserConfig) -> np.ndarray:
     """(R, 4) float64 world boxes (xmin, ymin, xmax, ymax) around each target's submap (circle or capsule),
-    grown by ``REGION_MARGIN_M`` so that goal sampling near its edge sees every lane point it needs."""
-    c = scene.current_index
+    grown by ``REGION_MARGIN_M`` so that goal sampling near its edge sees every lane point it needs: now (R, 6)
+    float64 the targets' current states."""
     boxes = []
     r = config.radius_m + REGION_MARGIN_M
-    for tid in target_ids:
-        x, y, heading, vx, vy = scene.track(tid).states[c, [0, 1, 2, VX, VY]]
+    for x, y, heading, vx, vy in now[:, [0, 1, 2, VX, VY]]:
         ahead = np.array([config.center_ahead_m, config.center_ahead_m + config.submap_extra_m(np.hypot(vx, vy))])
         cx, cy = x + ahead * np.cos(heading), y + ahead * np.sin(heading)
         boxes.append([cx.min() - r, cy.min() - r, cx.max() + r, cy.max() + r])
     return np.array(boxes, dtype=np.float64).reshape(-1, 4)
+
+
+def _current_states(
+    scene: Scene, hist: np.ndarray, agent_ids: tuple[str, ...], target_ids: Sequence[str]
+) -> np.ndarray:
+    """(R, 6) float64 each target's current state as the model reads it (from ``hist``, repaired); a target
+    without an observed step in the window keeps its recorded one (it is refused later, by name)."""
+    row = {tid: i for i, tid in enumerate(agent_ids)}
+    c = scene.current_index
+    return np.array(
+        [hist[row[t], -1] if t in row else np.nan_to_num(scene.track(t).states[c]) for t in target_ids],
+        dtype=np.float64,
+    ).reshape(-1, 6)
 
 
 @dataclass(frozen=True)
@@ -156,7 +169,8 @@ def prepare_scene(
     :func:`map_geometry`: the same polylines, segments and goal candidates come out). Reads only observed
     states."""
     target_ids = tuple(scene.targets if target_ids is None else target_ids)
-    boxes = region_boxes(scene, target_ids, config)
+    hist, agent_attr, agent_ids = _agents(scene, config)
+    boxes = region_boxes(_current_states(scene, hist, agent_ids, target_ids), config)
     all_attr = _map_attrs(scene, config)  # per frame: signals change, the geometry does not
     if geometry is None:
         # one pass over every map polyline (lanes first): a call per kind cost ~0.3 ms of numpy overhead each
@@ -169,7 +183,6 @@ def prepare_scene(
         seg_ids = None
     else:
         all_pts, all_owner, all_k, n_lane, idx, mask, seg_owner, widths, seg_ids = _near_regions(geometry, boxes)
-    hist, agent_attr, agent_ids = _agents(scene, config)
     seg_lane = seg_arc = lane_length = graph = None
     if config.lane_route:
         if geometry is not None and geometry.lane_length_m is not None:
@@ -247,7 +260,7 @@ def _lane_attrs(scene: Scene) -> np.ndarray:
     signal = {s.lane: F.SIGNAL_CLASS.get(s.state) for s in scene.signals}
     stop = {lane_id for s in scene.map.stop_signs for lane_id in s.lanes}
     for i, lane in enumerate(lanes):
-        a[i, F.LANE_TYPE + LANE_TYPES.index(lane.type)] = 1.0
+        a[i, F.LANE_TYPE + _vocab_index(LANE_TYPES, lane.type, f"map.lanes[{i}] (id {lane.id}).type")] = 1.0
         a[i, F.IS_INTERSECTION] = float(lane.is_intersection)
         cls = signal.get(lane.id)
         if cls is not None:
@@ -256,8 +269,16 @@ def _lane_attrs(scene: Scene) -> np.ndarray:
     return a
 
 
+def _vocab_index(vocab: tuple[str, ...], value: str, where: str) -> int:
+    """``value``'s index in ``vocab``; a clear error naming the field for a value outside it."""
+    if value not in vocab:
+        raise ValueError(f"{where}: {value!r} is not one of {', '.join(vocab)}")
+    return vocab.index(value)
+
+
 def _agents(scene: Scene, config: VectoriserConfig) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
-    """Histories (A, H, 6) of the agents with at least one valid observed state, and their static features."""
+    """Histories (A, H, 6) of the agents with at least one valid observed state (non-finite numbers repaired:
+    :func:`repair_histories`), and their static features."""
     h, c = config.history_steps, scene.current_index
     lo = max(0, c - h + 1)
     kept = [t for t in scene.tracks if t.valid[lo : c + 1].any()]
@@ -265,10 +286,11 @@ def _agents(scene: Scene, config: VectoriserConfig) -> tuple[np.ndarray, np.ndar
     for i, t in enumerate(kept):
         window = t.states[lo : c + 1]
         hist[i, h - len(window) :] = window
+    hist = repair_histories(hist, scene.dt_s)
     attr = np.zeros((len(kept), F.NUM_FEATURES), dtype=np.float32)
     attr[:, F.KIND + F.KINDS.index("agent")] = 1.0
     for i, t in enumerate(kept):
-        attr[i, F.AGENT_TYPE + AGENT_TYPES.index(t.type)] = 1.0
+        attr[i, F.AGENT_TYPE + _vocab_index(AGENT_TYPES, t.type, f"track {t.id!r}.type")] = 1.0
         attr[i, F.IS_SDC] = float(t.id == scene.sdc)
         attr[i, F.SIZE] = (t.length_m, t.width_m)
     return hist, attr, tuple(t.id for t in kept)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -259,8 +259,9 @@ def _lane_attrs(scene: Scene) -> np.ndarray:
     a[:, F.KIND + F.KINDS.index("lane")] = 1.0
     signal = {s.lane: F.SIGNAL_CLASS.get(s.state) for s in scene.signals}
     stop = {lane_id for s in scene.map.stop_signs for lane_id in s.lanes}
+    _check_vocab([lane.type for lane in lanes], LANE_TYPES, lambda i: f"map.lanes[{i}] (id {lanes[i].id}).type")
     for i, lane in enumerate(lanes):
-        a[i, F.LANE_TYPE + _vocab_index(LANE_TYPES, lane.type, f"map.lanes[{i}] (id {lane.id}).type")] = 1.0
+        a[i, F.LANE_TYPE + LANE_TYPES.index(lane.type)] = 1.0
         a[i, F.IS_INTERSECTION] = float(lane.is_intersection)
         cls = signal.get(lane.id)
         if cls is not None:
@@ -269,11 +270,11 @@ def _lane_attrs(scene: Scene) -> np.ndarray:
     return a
 
 
-def _vocab_index(vocab: tuple[str, ...], value: str, where: str) -> int:
-    """``value``'s index in ``vocab``; a clear error naming the field for a value outside it."""
-    if value not in vocab:
-        raise ValueError(f"{where}: {value!r} is not one of {', '.join(vocab)}")
-    return vocab.index(value)
+def _check_vocab(types: list[str], vocab: tuple[str, ...], where: Callable[[int], str]) -> None:
+    """A clear error naming the field (``where(i)`` of the first bad one) for a type outside ``vocab``."""
+    if not set(types) <= set(vocab):
+        i = next(i for i, t in enumerate(types) if t not in vocab)
+        raise ValueError(f"{where(i)}: {types[i]!r} is not one of {', '.join(vocab)}")
 
 
 def _agents(scene: Scene, config: VectoriserConfig) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
@@ -289,8 +290,9 @@ def _agents(scene: Scene, config: VectoriserConfig) -> tuple[np.ndarray, np.ndar
     hist = repair_histories(hist, scene.dt_s)
     attr = np.zeros((len(kept), F.NUM_FEATURES), dtype=np.float32)
     attr[:, F.KIND + F.KINDS.index("agent")] = 1.0
+    _check_vocab([t.type for t in kept], AGENT_TYPES, lambda i: f"track {kept[i].id!r}.type")
     for i, t in enumerate(kept):
-        attr[i, F.AGENT_TYPE + _vocab_index(AGENT_TYPES, t.type, f"track {t.id!r}.type")] = 1.0
+        attr[i, F.AGENT_TYPE + AGENT_TYPES.index(t.type)] = 1.0
         attr[i, F.IS_SDC] = float(t.id == scene.sdc)
         attr[i, F.SIZE] = (t.length_m, t.width_m)
     return hist, attr, tuple(t.id for t in kept)

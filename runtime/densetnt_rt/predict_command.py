@@ -34,7 +34,7 @@ def run_predict(
     """Predict every scene of every input (scene file, Waymo TFRecord, Argoverse 2 folder); a bad input is
     reported and skipped whole. Returns the number of failed inputs. ``out`` None writes the JSON lines to stdout
     (and the summary to stderr)."""
-    failed = targets = scenes = off_rate = 0
+    failed = targets = scenes = off_rate = resampled = 0
     start = time.perf_counter()
     bar = Progress(files, "predicting", unit="inputs")
     with _output(out) as f:
@@ -43,10 +43,11 @@ def run_predict(
                 click.echo(f"error: {error}", err=True)
                 failed += 1
                 continue
-            for line, n, jittered in lines:
+            for line, n, jittered, other_rate in lines:
                 targets += n
                 scenes += 1
                 off_rate += jittered
+                resampled += other_rate
                 f.write(line + "\n")
             bar.note = f"{targets} targets"
     elapsed = time.perf_counter() - start
@@ -58,6 +59,7 @@ def run_predict(
             if off_rate
             else ""
         )
+        + (f"; {resampled} scenes at another rate resampled to the model's step" if resampled else "")
         + (f"; predictions in {out}" if out is not None else "")
         + (f", pictures in {plot_dir}" if plot_dir else ""),
         err=out is None,
@@ -77,8 +79,8 @@ def _output(out: Path | None):
 
 
 def _results(files, model, plot_dir, threads, k, workers, provider) -> Iterator[tuple[Path, list, str | None]]:
-    """(path, [(JSON line, targets, predicted at a rate within DT_TOLERANCE of the scene's) per scene], error)
-    per input, in input order."""
+    """(path, [(JSON line, targets, predicted at a rate within DT_TOLERANCE of the scene's, resampled from another
+    rate) per scene], error) per input, in input order."""
     if workers <= 1:
         _init_worker(model, plot_dir, threads, k, provider)
         yield from map(_predict_file, files)
@@ -102,7 +104,7 @@ def _init_worker(model, plot_dir, threads, k, provider="cpu") -> None:
     )
 
 
-def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool]], str | None]:
+def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool, bool]], str | None]:
     from densetnt_rt.plot import plot_target
     from densetnt_rt.predictions import prediction_record
     from densetnt_rt.readers.inputs import read_input
@@ -116,7 +118,8 @@ def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool]], str | 
                     plot_target(scene, p, _WORKER["plot_dir"] / f"{scene.scenario_id}_{p.track_id}.png")
             record = prediction_record(scene.scenario_id, preds, _WORKER["info"])
             jittered = any(off_rate(scene, s.dt_s) for s in predictor.models.values())
-            lines.append((json.dumps(record, separators=(",", ":")), len(preds), jittered))
+            other_rate = any(abs(scene.dt_s - s.dt_s) > DT_TOLERANCE * s.dt_s for s in predictor.models.values())
+            lines.append((json.dumps(record, separators=(",", ":")), len(preds), jittered, other_rate))
     except DenseTNTError as e:
         return path, [], str(e)
     return path, lines, None
@@ -135,4 +138,5 @@ def _model_info(raw: Mapping) -> dict:
         "exported_by": (raw.get("producer") or {}).get("densetnt"),
         "runtime": __version__,
         "horizons_s": raw.get("horizons_s"),
+        "dt_s": raw.get("dt_s"),
     }

@@ -18,7 +18,8 @@ def goal_labels(horizons_s) -> tuple[str, ...]:
 
 
 def prediction_record(scenario_id: str, preds: list[TargetPrediction], model_info: Mapping[str, Any]) -> dict:
-    """The JSON object of one scenario's predictions (trajectories at the scene's rate, one step after now).
+    """The JSON object of one scenario's predictions (trajectories at the model's rate, ``dt_s`` in each model's
+    provenance, from one step after now; the scene's rate too unless it was resampled from another one).
     model_info: per bundle agent type, its provenance (``horizons_s`` there names the goals; default 3/5/8 s)."""
     labels = {t: goal_labels(info.get("horizons_s") or (3.0, 5.0, 8.0)) for t, info in model_info.items()}
     return {

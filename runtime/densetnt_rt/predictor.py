@@ -22,6 +22,7 @@ from densetnt_rt.pipeline.map_stream import KEEP_FRAMES, MapStore
 from densetnt_rt.pipeline.shared_context import TargetCells
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.model import HEADING, VALID, VX, X, Y
+from densetnt_rt.scene.resample import resample_observed
 from densetnt_rt.timing import NO_TIMER
 from densetnt_rt.vectorise import VectoriserConfig, prepare_scene, vectorise_targets
 from densetnt_rt.vectorise.frame import TargetFrame
@@ -176,8 +177,7 @@ class Predictor:
         tasks: list[Task] = []
         for model_type, ids in groups.items():
             spec = self.models[model_type]
-            _check_time_layout(observed, spec, name)
-            at_rate = replace(observed, dt_s=spec.dt_s) if off_rate(observed, spec.dt_s) else observed
+            at_rate = at_model_rate(observed, spec.dt_s)
             store = None
             if stores is not None and maps is not None and streams_map(spec.backend):
                 store = stores.setdefault(model_type, MapStore())
@@ -377,16 +377,16 @@ def _check_targets(scene: Scene, name: str) -> None:
             raise InputError(name, f"targets[{i}]", f"track {tid!r} has no valid state at current_index {c}")
 
 
-def _check_time_layout(scene: Scene, spec: ModelSpec, name: str) -> None:
-    """Recorded timestamps jitter (a Waymo scenario's mean step can be 0.0995 s): a step within DT_TOLERANCE of the
-    model's is predicted as if it were the model's; a farther one is refused."""
-    if abs(scene.dt_s - spec.dt_s) > DT_TOLERANCE * spec.dt_s:
-        raise InputError(
-            name,
-            "dt_s",
-            f"{scene.dt_s} s between states but the {spec.agent_type} model expects {spec.dt_s} s "
-            f"(+-{DT_TOLERANCE:.0%}); resample the scene to the model's rate",
-        )
+def at_model_rate(scene: Scene, dt_s: float) -> Scene:
+    """``scene`` (observed steps only) at the model's step ``dt_s``. Recorded timestamps jitter (a Waymo scenario's
+    mean step can be 0.0995 s): a step within DT_TOLERANCE of the model's is predicted as if it were the model's;
+    another rate (a 5 or 20 Hz tracker) is resampled to it (:func:`~densetnt_rt.scene.resample.resample_observed`),
+    and the predictions are then at the model's rate."""
+    if abs(scene.dt_s - dt_s) <= 1e-6:
+        return scene
+    if off_rate(scene, dt_s):
+        return replace(scene, dt_s=dt_s)
+    return resample_observed(scene, dt_s)
 
 
 def _target_cells(gb: GoalBatch, frames) -> list[TargetCells] | None:

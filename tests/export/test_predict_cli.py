@@ -12,6 +12,7 @@ from click.testing import CliRunner
 from densetnt_rt.cli import main
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.scene import save_scene
+from densetnt_rt.scene.resample import resample_observed
 from tests.scenes import straight_road_scene
 
 
@@ -69,14 +70,18 @@ def test_future_states_never_change_a_prediction_and_output_is_deterministic(bun
         np.testing.assert_array_equal(a.trajectories, c.trajectories)
 
 
-def test_other_time_layouts_are_refused_with_a_clear_line(bundle, tmp_path):
+def test_other_rates_are_resampled_to_the_models_step_and_said(bundle, tmp_path):
     scene = replace(straight_road_scene(), dt_s=0.2)
     save_scene(scene, tmp_path / "slow.json")
-    res = CliRunner().invoke(
-        main, ["predict", str(tmp_path / "slow.json"), "--model", str(bundle), "-o", str(tmp_path / "p.jsonl")]
-    )
-    assert res.exit_code == 1
-    assert "slow.json: dt_s: 0.2 s between states but the vehicle model expects 0.1 s" in res.output
+    out = tmp_path / "p.jsonl"
+    res = CliRunner().invoke(main, ["predict", str(tmp_path / "slow.json"), "--model", str(bundle), "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "1 scenes at another rate resampled to the model's step" in res.output
+    record = json.loads(out.read_text())
+    assert record["model"]["vehicle"]["dt_s"] == 0.1
+    want = Predictor.load(bundle).predict(resample_observed(scene.observed(), 0.1))
+    got = [np.array(m["trajectory"]) for m in record["predictions"][0]["modes"]]
+    np.testing.assert_allclose(got[0], want[0].trajectories[0], atol=1e-3)
 
 
 def test_recorded_timestamp_jitter_is_predicted_at_the_models_rate_and_said(bundle, tmp_path):
@@ -89,10 +94,10 @@ def test_recorded_timestamp_jitter_is_predicted_at_the_models_rate_and_said(bund
     exact = Predictor.load(bundle).predict(replace(scene, dt_s=0.1))[0]
     line = json.loads(out.read_text())["predictions"][0]
     np.testing.assert_allclose(np.array(line["modes"][0]["trajectory"]), exact.trajectories[0], atol=1e-3)
-    far = replace(scene, dt_s=0.097)  # 3 % off: refused
+    far = replace(scene, dt_s=0.097)  # 3 % off: resampled, not predicted as if at 0.1 s
     save_scene(far, tmp_path / "far.json")
     res = CliRunner().invoke(main, ["predict", str(tmp_path / "far.json"), "--model", str(bundle), "-o", str(out)])
-    assert res.exit_code == 1 and "far.json: dt_s: 0.097 s between states" in res.output
+    assert res.exit_code == 0 and "1 scenes at another rate resampled" in res.output and "within 2%" not in res.output
 
 
 def test_dash_writes_json_lines_to_stdout_with_provenance(bundle, tmp_path):

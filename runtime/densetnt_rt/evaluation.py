@@ -15,10 +15,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from densetnt_rt.errors import InputError
 from densetnt_rt.metrics import MetricAccumulator, argoverse_metrics, classify_trajectory, evaluate_waymo_sample
 from densetnt_rt.metrics.waymo_miss import WAYMO_MISS_THRESHOLDS, MissThreshold, horizon_step
 from densetnt_rt.pipeline.map_stream import KEEP_FRAMES
-from densetnt_rt.predictor import Predictor, StreamingPredictor, TargetPrediction
+from densetnt_rt.predictor import DT_TOLERANCE, Predictor, StreamingPredictor, TargetPrediction
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.frames import frames_at
 from densetnt_rt.scene.model import HEADING, VALID, VX, VY
@@ -121,8 +122,21 @@ def score_scene(
     counts = {}
     for agent in agent_types:
         n = steps if steps is not None else predictor.route(agent).future_steps
+        if hasattr(predictor, "route"):
+            _check_scored_rate(scene, predictor.route(agent).dt_s)
         counts[agent] = add_scene(acc, predictor, scene, agent, n, scene.dt_s)
     return counts
+
+
+def _check_scored_rate(scene: Scene, model_dt_s: float) -> None:
+    """Metrics compare the predicted steps with the recorded ones, so the scene must be at the model's rate (a
+    scene at another rate is predicted after resampling, at the model's rate, which its future is not)."""
+    if abs(scene.dt_s - model_dt_s) > DT_TOLERANCE * model_dt_s:
+        raise InputError(
+            scene.scenario_id,
+            "dt_s",
+            f"{scene.dt_s} s between states: scoring needs the model's {model_dt_s} s (its predictions' step)",
+        )
 
 
 def evaluate_predictor(

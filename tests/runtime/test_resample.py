@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 import densetnt_rt
+from densetnt_rt.errors import InputError
+from densetnt_rt.evaluation import evaluate_predictor
 from densetnt_rt.predictor import Predictor
 from densetnt_rt.scene.io import load_scene
 from densetnt_rt.scene.model import HEADING, VALID, Scene, Track
@@ -91,3 +93,11 @@ def test_other_rates_predict_finite_trajectories_at_the_models_rate(dt_s):
     assert pred.trajectories.shape == (6, 80, 2) and np.isfinite(pred.trajectories).all()
     # 10 m/s along +x: the first step of every mode 0.1 s ahead is about 1 m ahead
     assert np.all(np.abs(pred.trajectories[:, 0, 0] - 1.0) < 0.6)
+
+
+def test_scoring_a_scene_at_another_rate_is_refused_by_name():
+    scene = _scene(0.2, 6)
+    s = np.concatenate([scene.tracks[0].states, scene.tracks[0].states[-1:] + [2.0, 0, 0, 0, 0, 0]])
+    with_future = replace(scene, tracks=(replace(scene.tracks[0], states=s),))
+    with pytest.raises(InputError, match=r"^r: dt_s: 0.2 s between states: scoring needs the model's 0.1 s"):
+        evaluate_predictor(Predictor.load(threads=1), [with_future], ["vehicle"])

@@ -5,18 +5,11 @@ instead of failing deep inside numpy."""
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
-import pytest
 
-import densetnt_rt
-from densetnt_rt.predictor import Predictor
-from densetnt_rt.scene.io import load_scene
 from densetnt_rt.scene.model import HEADING, VALID, VX, VY, X
 from densetnt_rt.vectorise.history import repair_histories
-
-EXAMPLES = Path(densetnt_rt.__file__).parent / "examples"
 
 
 def _hist(steps: int = 5, dt_s: float = 0.1) -> np.ndarray:
@@ -72,16 +65,6 @@ def test_non_finite_numbers_on_unobserved_steps_become_zero():
     out = repair_histories(h, 0.1)
     np.testing.assert_array_equal(out[0, 0], np.zeros(6))
     np.testing.assert_array_equal(out[0, 1:], _hist(3)[0, 1:])
-
-
-@pytest.fixture(scope="module")
-def example():
-    return load_scene(sorted(EXAMPLES.glob("*.json.gz"))[0])
-
-
-@pytest.fixture(scope="module")
-def predictor():
-    return Predictor.load(threads=1)
 
 
 def _with_states(scene, fn):

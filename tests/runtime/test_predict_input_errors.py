@@ -4,28 +4,12 @@ not with a KeyError or an index error from deep inside the vectoriser."""
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import densetnt_rt
 from densetnt_rt.errors import InputError
-from densetnt_rt.predictor import Predictor
-from densetnt_rt.scene.io import load_scene
 from densetnt_rt.scene.model import HEADING, VALID
-
-EXAMPLES = Path(densetnt_rt.__file__).parent / "examples"
-
-
-@pytest.fixture(scope="module")
-def example():
-    return load_scene(sorted(EXAMPLES.glob("*.json.gz"))[0])
-
-
-@pytest.fixture(scope="module")
-def predictor():
-    return Predictor.load(threads=1)
 
 
 def _edit_target(scene, column: int, value: float):

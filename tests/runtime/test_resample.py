@@ -5,20 +5,14 @@ across a gap or beyond the first valid one."""
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import densetnt_rt
 from densetnt_rt.errors import InputError
 from densetnt_rt.evaluation import evaluate_predictor
-from densetnt_rt.predictor import Predictor
-from densetnt_rt.scene.io import load_scene
 from densetnt_rt.scene.model import HEADING, VALID, Scene, Track
 from densetnt_rt.scene.resample import resample_observed
-
-EXAMPLES = Path(densetnt_rt.__file__).parent / "examples"
 
 
 def _scene(dt_s: float, steps: int, heading=None) -> Scene:
@@ -64,8 +58,8 @@ def test_no_state_is_made_up_across_a_gap_or_before_the_first_valid_step():
     assert not out[out[:, VALID] < 0.5, :VALID].any()
 
 
-def test_a_20_hz_scene_is_predicted_like_the_10_hz_one_it_was_made_from():
-    scene = load_scene(sorted(EXAMPLES.glob("*.json.gz"))[0]).observed()
+def test_a_20_hz_scene_is_predicted_like_the_10_hz_one_it_was_made_from(example, predictor):
+    scene = example.observed()
     c = scene.current_index
 
     def upsample(states):
@@ -80,24 +74,23 @@ def test_a_20_hz_scene_is_predicted_like_the_10_hz_one_it_was_made_from():
         current_index=2 * c,
         tracks=tuple(replace(t, states=upsample(t.states)) for t in scene.tracks),
     )
-    predictor = Predictor.load(threads=1)
     for p, q in zip(predictor.predict(fast), predictor.predict(scene), strict=True):
         np.testing.assert_array_equal(p.trajectories, q.trajectories)
         np.testing.assert_array_equal(p.probabilities, q.probabilities)
 
 
 @pytest.mark.parametrize("dt_s", [0.2, 0.05, 1 / 15])
-def test_other_rates_predict_finite_trajectories_at_the_models_rate(dt_s):
+def test_other_rates_predict_finite_trajectories_at_the_models_rate(dt_s, predictor):
     steps = int(round(1.0 / dt_s)) + 1
-    (pred,) = Predictor.load(threads=1).predict(_scene(dt_s, steps))
+    (pred,) = predictor.predict(_scene(dt_s, steps))
     assert pred.trajectories.shape == (6, 80, 2) and np.isfinite(pred.trajectories).all()
     # 10 m/s along +x: the first step of every mode 0.1 s ahead is about 1 m ahead
     assert np.all(np.abs(pred.trajectories[:, 0, 0] - 1.0) < 0.6)
 
 
-def test_scoring_a_scene_at_another_rate_is_refused_by_name():
+def test_scoring_a_scene_at_another_rate_is_refused_by_name(predictor):
     scene = _scene(0.2, 6)
     s = np.concatenate([scene.tracks[0].states, scene.tracks[0].states[-1:] + [2.0, 0, 0, 0, 0, 0]])
     with_future = replace(scene, tracks=(replace(scene.tracks[0], states=s),))
     with pytest.raises(InputError, match=r"^r: dt_s: 0.2 s between states: scoring needs the model's 0.1 s"):
-        evaluate_predictor(Predictor.load(threads=1), [with_future], ["vehicle"])
+        evaluate_predictor(predictor, [with_future], ["vehicle"])

@@ -19,7 +19,7 @@ from densetnt_rt.errors import InputError
 from densetnt_rt.metrics import MetricAccumulator, argoverse_metrics, classify_trajectory, evaluate_waymo_sample
 from densetnt_rt.metrics.waymo_miss import WAYMO_MISS_THRESHOLDS, MissThreshold, horizon_step
 from densetnt_rt.pipeline.map_stream import KEEP_FRAMES
-from densetnt_rt.predictor import DT_TOLERANCE, Predictor, StreamingPredictor, TargetPrediction
+from densetnt_rt.predictor import Predictor, StreamingPredictor, TargetPrediction, other_rate
 from densetnt_rt.scene import Scene
 from densetnt_rt.scene.frames import frames_at
 from densetnt_rt.scene.model import HEADING, VALID, VX, VY
@@ -131,7 +131,7 @@ def score_scene(
 def _check_scored_rate(scene: Scene, model_dt_s: float) -> None:
     """Metrics compare the predicted steps with the recorded ones, so the scene must be at the model's rate (a
     scene at another rate is predicted after resampling, at the model's rate, which its future is not)."""
-    if abs(scene.dt_s - model_dt_s) > DT_TOLERANCE * model_dt_s:
+    if other_rate(scene, model_dt_s):
         raise InputError(
             scene.scenario_id,
             "dt_s",

@@ -15,7 +15,7 @@ import click
 
 from densetnt_rt.atomic import atomic_open
 from densetnt_rt.errors import DenseTNTError
-from densetnt_rt.predictor import DT_TOLERANCE, off_rate
+from densetnt_rt.predictor import DT_TOLERANCE, off_rate, other_rate
 from densetnt_rt.progress import Progress
 
 _WORKER: dict = {}
@@ -43,11 +43,11 @@ def run_predict(
                 click.echo(f"error: {error}", err=True)
                 failed += 1
                 continue
-            for line, n, jittered, other_rate in lines:
+            for line, n, jittered, was_resampled in lines:
                 targets += n
                 scenes += 1
                 off_rate += jittered
-                resampled += other_rate
+                resampled += was_resampled
                 f.write(line + "\n")
             bar.note = f"{targets} targets"
     elapsed = time.perf_counter() - start
@@ -118,8 +118,8 @@ def _predict_file(path: Path) -> tuple[Path, list[tuple[str, int, bool, bool]], 
                     plot_target(scene, p, _WORKER["plot_dir"] / f"{scene.scenario_id}_{p.track_id}.png")
             record = prediction_record(scene.scenario_id, preds, _WORKER["info"])
             jittered = any(off_rate(scene, s.dt_s) for s in predictor.models.values())
-            other_rate = any(abs(scene.dt_s - s.dt_s) > DT_TOLERANCE * s.dt_s for s in predictor.models.values())
-            lines.append((json.dumps(record, separators=(",", ":")), len(preds), jittered, other_rate))
+            resampled = any(other_rate(scene, s.dt_s) for s in predictor.models.values())
+            lines.append((json.dumps(record, separators=(",", ":")), len(preds), jittered, resampled))
     except DenseTNTError as e:
         return path, [], str(e)
     return path, lines, None

@@ -365,6 +365,11 @@ def off_rate(scene: Scene, dt_s: float) -> bool:
     return 1e-6 < abs(scene.dt_s - dt_s) <= DT_TOLERANCE * dt_s
 
 
+def other_rate(scene: Scene, dt_s: float) -> bool:
+    """Whether ``scene``'s step differs from ``dt_s`` by more than :data:`DT_TOLERANCE` (it is resampled)."""
+    return abs(scene.dt_s - dt_s) > DT_TOLERANCE * dt_s
+
+
 def _check_targets(scene: Scene, name: str) -> None:
     """Every target is a track observed at the current step with a finite position and heading (an in-memory scene
     is not validated like a scene file; the loader's wording)."""
@@ -382,11 +387,9 @@ def at_model_rate(scene: Scene, dt_s: float) -> Scene:
     mean step can be 0.0995 s): a step within DT_TOLERANCE of the model's is predicted as if it were the model's;
     another rate (a 5 or 20 Hz tracker) is resampled to it (:func:`~densetnt_rt.scene.resample.resample_observed`),
     and the predictions are then at the model's rate."""
-    if abs(scene.dt_s - dt_s) <= 1e-6:
-        return scene
-    if off_rate(scene, dt_s):
-        return replace(scene, dt_s=dt_s)
-    return resample_observed(scene, dt_s)
+    if other_rate(scene, dt_s):
+        return resample_observed(scene, dt_s)
+    return replace(scene, dt_s=dt_s) if off_rate(scene, dt_s) else scene
 
 
 def _target_cells(gb: GoalBatch, frames) -> list[TargetCells] | None:
